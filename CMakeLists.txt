@@ -1,0 +1,36 @@
+cmake_minimum_required(VERSION 3.25)
+project(hairlod VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+option(HAIRLOD_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+option(HAIRLOD_BUILD_TESTS "Build the test suite" ON)
+option(HAIRLOD_BUILD_BENCH "Build the benchmarks" ON)
+option(HAIRLOD_CORE_ONLY "Build only the simulation core and its tests (used by the sanitizer build)" OFF)
+# The instruction-set baseline. x86-64-v3 (AVX2, FMA) runs on every machine of this kind
+# and on any x86 CPU since 2015; -march=native is not used so binaries can move.
+set(HAIRLOD_ARCH "x86-64-v3" CACHE STRING "value for -march")
+
+include(cmake/Dependencies.cmake)
+include(cmake/Warnings.cmake)
+
+enable_testing()
+add_subdirectory(src/core)
+add_subdirectory(src/style)
+add_subdirectory(src/sim)
+add_subdirectory(src/io)
+if(NOT HAIRLOD_CORE_ONLY)
+  add_subdirectory(apps/hairlod)
+endif()
+if(HAIRLOD_BUILD_TESTS)
+  add_subdirectory(tests)
+endif()
+if(HAIRLOD_BUILD_BENCH AND NOT HAIRLOD_CORE_ONLY)
+  add_subdirectory(bench)
+endif()

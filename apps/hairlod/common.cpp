@@ -1,0 +1,60 @@
+#include "common.h"
+
+#include <unistd.h>
+
+#include <cstdio>
+
+#include "io/hair_file.h"
+#include "io/obj_file.h"
+#include "io/scene_json.h"
+#include "style/model_builder.h"
+
+namespace hairlod::app {
+
+SceneDesc loadScene(const std::string& path) {
+  if (path.empty()) return SceneDesc{};
+  return io::readScene(path);
+}
+
+Model loadModel(const std::string& path) {
+  const SceneDesc scene = loadScene(path);
+  TriangleMesh head;
+  const bool has_head = !scene.head.mesh.empty();
+  if (has_head) {
+    head = io::readObjMesh(scene.head.mesh);
+    for (Vec3& p : head.positions) p = p * scene.head.scale + scene.head.offset;
+    head.computeNormals();
+  }
+  HairCurves rest;
+  const bool has_rest = !scene.hair.file.empty();
+  if (has_rest) rest = io::readHairFile(scene.hair.file);
+  return style::buildModel(scene, has_head ? &head : nullptr, has_rest ? &rest : nullptr);
+}
+
+Progress::Progress(std::string label, int total)
+    : label_(std::move(label)), total_(total), tty_(isatty(STDERR_FILENO) != 0),
+      start_(std::chrono::steady_clock::now()), last_(start_) {}
+
+void Progress::update(int done) {
+  if (!tty_) return;
+  const auto now = std::chrono::steady_clock::now();
+  if (done < total_ && now - last_ < std::chrono::milliseconds(100)) return;
+  last_ = now;
+  const double secs = std::chrono::duration<double>(now - start_).count();
+  const double fps = secs > 0 ? done / secs : 0.0;
+  constexpr int kWidth = 30;
+  const int filled = total_ > 0 ? kWidth * done / total_ : kWidth;
+  std::string bar(static_cast<std::size_t>(filled), '#');
+  bar.resize(kWidth, '.');
+  std::fprintf(stderr, "\r%s [%s] %d/%d  %.1f frames/s ", label_.c_str(), bar.c_str(), done, total_,
+               fps);
+  std::fflush(stderr);
+}
+
+void Progress::finish() {
+  if (!tty_) return;
+  update(total_);
+  std::fprintf(stderr, "\n");
+}
+
+}  // namespace hairlod::app

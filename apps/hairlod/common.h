@@ -1,0 +1,32 @@
+#pragma once
+// What every hairlod command shares: loading a scene into a Model, progress output.
+
+#include <chrono>
+#include <string>
+
+#include "core/model.h"
+#include "core/scene.h"
+
+namespace hairlod::app {
+
+/// Reads the scene file (or the built-in default scene when path is empty), the OBJ head
+/// and .hair rest shape it names, and builds the model. Throws InputError on bad input.
+Model loadModel(const std::string& scene_path);
+SceneDesc loadScene(const std::string& scene_path);
+
+/// A one-line progress bar on stderr, drawn only when stderr is a terminal.
+class Progress {
+ public:
+  Progress(std::string label, int total);
+  void update(int done);
+  void finish();
+
+ private:
+  std::string label_;
+  int total_;
+  bool tty_;
+  std::chrono::steady_clock::time_point start_;
+  std::chrono::steady_clock::time_point last_;
+};
+
+}  // namespace hairlod::app

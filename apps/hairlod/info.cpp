@@ -1,0 +1,59 @@
+// hairlod info: what a scene builds: counts, nodes, memory.
+
+#include <fmt/format.h>
+
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <memory>
+
+#include "common.h"
+#include "core/controls.h"
+#include "sim/step.h"
+#include "style/sample_elimination.h"
+
+namespace hairlod::app {
+namespace {
+
+void runInfo(const std::string& scene_path) {
+  const Model model = loadModel(scene_path);
+  const SceneDesc& sc = model.scene;
+  fmt::print("scene        {}{}\n", sc.name, sc.source.empty() ? " (built-in)" : " (" + sc.source + ")");
+  fmt::print("head         {} ({} vertices, {} triangles); collision ellipsoid radii {:.1f} {:.1f} {:.1f} mm\n",
+             sc.head.mesh.empty() ? "built-in procedural" : sc.head.mesh, model.head.mesh.vertexCount(),
+             model.head.mesh.triangleCount(), model.head.ellipsoid_radii.x() * 1e3,
+             model.head.ellipsoid_radii.y() * 1e3, model.head.ellipsoid_radii.z() * 1e3);
+  fmt::print("hair         {} strands = {} clusters = {} strips (sections)\n", model.strandCount(),
+             model.clusterCount(), model.stripCount());
+  int nmin = kMaxNodes, nmax = 0, rings = 0;
+  for (const Section& s : model.sections) {
+    nmin = std::min(nmin, s.node_count);
+    nmax = std::max(nmax, s.node_count);
+    rings = std::max(rings, s.ring + 1);
+  }
+  fmt::print("sections     {} rows of strips; {}–{} nodes per skeleton\n", rings, nmin, nmax);
+  for (int l = 0; l < kLevelCount; ++l) {
+    const SkeletonPool& p = model.pools[l];
+    fmt::print("  {:<8}   {:>6} skeletons {:>8} nodes {:>5} dynamics blocks\n",
+               levelName(static_cast<Level>(l)), p.skeleton_count, p.node_total, p.blockCount());
+  }
+  std::vector<Vec3> roots = model.pool(Level::Strand).root_position;
+  fmt::print("roots        blue noise, minimum spacing {:.2f} mm\n", style::minimumSpacing(roots) * 1e3);
+  const State state = sim::makeState(model, Controls::fromScene(sc), sim::LodMode::Strands);
+  std::size_t state_bytes = 0;
+  for (const NodeState& n : state.nodes) state_bytes += 6 * n.px.size() * sizeof(float);
+  fmt::print("memory       model {:.1f} MiB, state {:.1f} MiB\n", model.memoryBytes() / 1048576.0,
+             state_bytes / 1048576.0);
+  fmt::print("physics      {} RK4 sub-steps per frame at {} fps; node mass {} kg; k_phi {} k_theta {} N·m/rad\n",
+             sc.physics.substeps, sc.physics.fps, sc.physics.node_mass, sc.physics.k_phi, sc.physics.k_theta);
+}
+
+}  // namespace
+
+void addInfoCommand(CLI::App& app) {
+  auto scene = std::make_shared<std::string>();
+  CLI::App* cmd = app.add_subcommand("info", "Print what a scene builds: counts, nodes, memory");
+  cmd->add_option("scene", *scene, "scene JSON file (default: the built-in benchmark head)");
+  cmd->callback([scene] { runInfo(*scene); });
+}
+
+}  // namespace hairlod::app

@@ -1,0 +1,116 @@
+// hairlod simulate: simulate a scene, write one .hair file per frame and stats.json.
+
+#include <fmt/format.h>
+#include <tbb/global_control.h>
+
+#include <CLI/CLI.hpp>
+#include <filesystem>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <stdexcept>
+#include <system_error>
+
+#include "common.h"
+#include "core/controls.h"
+#include "core/error.h"
+#include "io/atomic_file.h"
+#include "io/hair_file.h"
+#include "sim/export.h"
+#include "sim/step.h"
+
+namespace hairlod::app {
+namespace {
+
+struct SimulateOptions {
+  std::string scene;
+  std::string out = "out/simulate";
+  int frames = 0;
+  std::string lod;
+  int threads = 0;
+};
+
+nlohmann::json frameStats(int frame, const StepStats& s) {
+  return {{"frame", frame},
+          {"dyn_ms", s.dyn_ms},
+          {"collide_ms", s.collide_ms},
+          {"sections_at",
+           {{"strip", s.sections_at[0]}, {"cluster", s.sections_at[1]}, {"strand", s.sections_at[2]}}},
+          {"hidden_sections", s.hidden_sections},
+          {"transitions", s.transitions},
+          {"max_transition_jump_mm", s.max_transition_jump_mm},
+          {"active_skeletons", s.active_skeletons},
+          {"max_penetration_mm", s.max_penetration_mm},
+          {"hair_contacts", s.hair_contacts},
+          {"max_length_error", s.max_length_error}};
+}
+
+void runSimulate(const SimulateOptions& o) {
+  std::optional<tbb::global_control> threads;
+  if (o.threads > 0) threads.emplace(tbb::global_control::max_allowed_parallelism, o.threads);
+  const Model model = loadModel(o.scene);
+  const std::string lod_name = o.lod.empty() ? model.scene.simulation.lod : o.lod;
+  sim::LodMode mode = sim::LodMode::Strands;
+  sim::parseLodMode(lod_name, mode);
+  if (mode != sim::LodMode::Strands)
+    throw InputError("--lod", lod_name,
+                     "not available yet: clusters, strips and auto need the level-of-detail "
+                     "layer; use --lod strands");
+  const int frames = o.frames > 0 ? o.frames : model.scene.simulation.frames;
+
+  namespace fs = std::filesystem;
+  const fs::path out(o.out), cache = out / "cache";
+  std::error_code ec;
+  fs::create_directories(cache, ec);
+  if (ec) throw std::runtime_error(cache.string() + ": cannot create output folder: " + ec.message());
+
+  const Controls controls = Controls::fromScene(model.scene);
+  State state = sim::makeState(model, controls, mode);
+  sim::Stepper stepper;
+  HairCurves curves;
+  const double dt = 1.0 / model.scene.physics.fps;
+  nlohmann::json frames_json = nlohmann::json::array();
+  Progress progress("simulate", frames);
+  double dyn_total = 0.0;
+  for (int f = 1; f <= frames; ++f) {
+    sim::step(model, state, controls, dt, stepper);
+    sim::strandCurves(model, state, curves);
+    io::writeHairFile((cache / fmt::format("frame_{:04d}.hair", f)).string(), curves);
+    frames_json.push_back(frameStats(f, state.stats));
+    dyn_total += state.stats.dyn_ms;
+    progress.update(f);
+  }
+  progress.finish();
+  const nlohmann::json stats = {{"scene", model.scene.name},
+                                {"strands", model.strandCount()},
+                                {"clusters", model.clusterCount()},
+                                {"strips", model.stripCount()},
+                                {"lod", lod_name},
+                                {"fps", model.scene.physics.fps},
+                                {"substeps", model.scene.physics.substeps},
+                                {"frames", frames_json}};
+  io::writeFileAtomic((out / "stats.json").string(), stats.dump(1));
+  fmt::print("simulated {} frames of '{}' ({} strands, {} clusters, {} strips): "
+             "dynamics {:.2f} ms/frame; wrote {}\n",
+             frames, model.scene.name, model.strandCount(), model.clusterCount(), model.stripCount(),
+             dyn_total / frames, out.string());
+}
+
+}  // namespace
+
+void addSimulateCommand(CLI::App& app) {
+  auto o = std::make_shared<SimulateOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "simulate", "Simulate a scene; write OUT/cache/frame_NNNN.hair (every strand's curve) and OUT/stats.json");
+  cmd->add_option("scene", o->scene, "scene JSON file (default: the built-in benchmark head)");
+  cmd->add_option("--frames,-n", o->frames, "frames to simulate (default: the scene's simulation.frames)")
+      ->check(CLI::Range(1, 1000000));
+  cmd->add_option("--out,-o", o->out, "output folder")->capture_default_str();
+  cmd->add_option("--lod", o->lod, "level of detail: strands|clusters|strips|auto (default: the scene's)")
+      ->check(CLI::IsMember({"strands", "clusters", "strips", "auto"}));
+  cmd->add_option("--threads,-t", o->threads, "worker threads (default: all cores)")
+      ->check(CLI::Range(1, 1024));
+  cmd->callback([o] { runSimulate(*o); });
+}
+
+}  // namespace hairlod::app

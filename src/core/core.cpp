@@ -1,0 +1,86 @@
+#include <algorithm>
+
+#include "core/hair_curves.h"
+#include "core/mesh.h"
+#include "core/model.h"
+#include "core/scene.h"
+#include "core/state.h"
+#include "core/types.h"
+
+namespace hairlod {
+
+const char* levelName(Level l) {
+  switch (l) {
+    case Level::Strip: return "strip";
+    case Level::Cluster: return "cluster";
+    case Level::Strand: return "strand";
+  }
+  return "?";
+}
+
+const char* styleKindName(StyleKind k) {
+  switch (k) {
+    case StyleKind::Straight: return "straight";
+    case StyleKind::Wavy: return "wavy";
+    case StyleKind::Curly: return "curly";
+  }
+  return "?";
+}
+
+const char* motionKindName(MotionKind k) {
+  switch (k) {
+    case MotionKind::Still: return "still";
+    case MotionKind::Nod: return "nod";
+    case MotionKind::Shake: return "shake";
+    case MotionKind::Keyframes: return "keyframes";
+  }
+  return "?";
+}
+
+void TriangleMesh::computeNormals() {
+  normals.assign(positions.size(), Vec3::Zero());
+  for (const auto& t : triangles) {
+    const Vec3 n = (positions[t[1]] - positions[t[0]]).cross(positions[t[2]] - positions[t[0]]);
+    for (int k = 0; k < 3; ++k) normals[t[k]] += n;  // area weighted
+  }
+  for (auto& n : normals) {
+    const float len = n.norm();
+    n = len > 0 ? Vec3(n / len) : Vec3(0, 1, 0);
+  }
+}
+
+bool TriangleMesh::bounds(Vec3& lo, Vec3& hi) const {
+  if (positions.empty()) return false;
+  lo = hi = positions[0];
+  for (const auto& p : positions) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  return true;
+}
+
+void HairCurves::addCurve(const Vec3* p, int count) {
+  if (point_offset.empty()) point_offset.push_back(0);
+  points.insert(points.end(), p, p + count);
+  point_offset.push_back(static_cast<std::uint32_t>(points.size()));
+}
+
+void NodeState::resize(int n) {
+  for (auto* a : {&px, &py, &pz, &vx, &vy, &vz}) a->assign(static_cast<std::size_t>(n), 0.0f);
+}
+
+std::size_t Model::memoryBytes() const {
+  std::size_t b = head.mesh.positions.size() * sizeof(Vec3) * 2 +
+                  head.mesh.triangles.size() * sizeof(Eigen::Vector3i);
+  for (const auto& p : pools) {
+    b += (p.node_offset.size() + p.section.size() + p.parent.size() + p.block_skeleton.size() +
+          p.block_lanes.size()) * sizeof(int);
+    b += (p.root_position.size() + p.root_normal.size() + p.root_tangent.size() +
+          p.rest_direction.size() + p.rest_position.size()) * sizeof(Vec3);
+    b += (p.segment_length.size() + p.radius.size()) * sizeof(float);
+  }
+  b += sections.size() * sizeof(Section) + strand_color_jitter.size() * sizeof(float);
+  return b;
+}
+
+}  // namespace hairlod

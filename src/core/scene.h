@@ -1,0 +1,130 @@
+#pragma once
+// SceneDesc: the plain description of a scene as parsed from JSON (docs/scene-format.md).
+// Every field has a default; the default SceneDesc is the built-in benchmark head
+// (paper §8.2: 8045 strands = 519 clusters = 173 strips, long wavy hair, light wind).
+// Units: metres, seconds, kilograms, degrees where a name ends in _deg.
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/types.h"
+
+namespace hairlod {
+
+enum class StyleKind : std::uint8_t { Straight, Wavy, Curly };
+const char* styleKindName(StyleKind k);
+
+/// How a section of hair is shaped at rest (paper §3.8).
+struct StyleDesc {
+  StyleKind kind = StyleKind::Wavy;
+  float length = 0.38f;            // m, hair length from root to tip
+  float length_variation = 0.08f;  // relative spread of per-strand length (uniform ±)
+  float angle_deg = 22.0f;         // rest bend φ0 per node for wavy and curly (0..90)
+  float period = 0.04f;            // m, length of one wave (wavy) or one turn (curly)
+  float variation = 0.3f;          // tip/root ratio - 1 of the angle and segment length
+  float lift_deg = 20.0f;          // angle of the first segment above the scalp
+  float droop = 1.0f;              // how fast the rest shape turns down with the head (0..4)
+  float jitter_deg = 3.0f;         // per-strand random change of the rest angles
+  float smoothness = 0.025f;       // m, longest segment for straight hair
+};
+
+/// A style for a range of strips (sections), overriding hair.style there.
+struct SectionStyle {
+  int first_strip = 0;  // inclusive
+  int last_strip = 0;   // inclusive
+  StyleDesc style;
+};
+
+struct KeyframeDesc {
+  float time = 0.0f;              // s
+  Vec3 rotation_deg{0, 0, 0};     // XYZ Euler angles of the head, degrees
+  Vec3 translation{0, 0, 0};      // m
+};
+
+enum class MotionKind : std::uint8_t { Still, Nod, Shake, Keyframes };
+const char* motionKindName(MotionKind k);
+
+/// The head's rigid motion; the roots follow it.
+struct MotionDesc {
+  MotionKind kind = MotionKind::Still;
+  float amplitude_deg = 20.0f;  // nod (about x) or shake (about y) amplitude
+  float frequency = 0.8f;       // Hz
+  float ramp = 0.5f;            // s, amplitude eases in over this time
+  std::vector<KeyframeDesc> keyframes;  // kind == Keyframes, times increasing
+};
+
+/// Wind: a steady flow plus gusts that vary in space and time.
+struct WindDesc {
+  Vec3 direction{0.0f, 0.0f, -1.0f};  // toward which the air moves (normalised on load)
+  float speed = 1.0f;                 // m/s steady speed
+  float gust_strength = 0.6f;         // m/s amplitude of the gusts
+  float gust_frequency = 0.7f;        // Hz
+  float gust_scale = 0.6f;            // m, spatial wavelength of the gusts
+  std::uint32_t seed = 7;
+};
+
+struct PhysicsDesc {
+  Vec3 gravity{0.0f, -9.81f, 0.0f};  // m/s^2
+  float node_mass = 2.0e-4f;         // kg per skeleton node (the same at every level)
+  float k_phi = 1.2e-4f;             // N·m/rad, angular spring on the bend φ
+  float k_theta = 1.2e-4f;           // N·m/rad, angular spring on the azimuth θ (as arc)
+  float k_root = 4.0e-4f;            // N·m/rad, spring holding the first segment to the scalp
+  float bend_damping = 2.0e-7f;      // N·m·s/rad, damping of relative segment rotation
+  float air_drag = 2.0e-4f;          // N·s/m per node, drag toward the wind velocity
+  float friction = 0.3f;             // Coulomb friction against the head
+  float collision_offset = 0.002f;   // m, hair keeps this far outside the collision ellipsoid
+  int substeps = 4;                  // RK4 steps per frame
+  float fps = 30.0f;                 // frames per second
+};
+
+struct HeadDesc {
+  std::string mesh;                  // "" = built-in procedural head, else an OBJ path
+  float scale = 1.0f;                // applied to the OBJ
+  Vec3 offset{0, 0, 0};              // m, applied to the OBJ after scale
+  bool has_ellipsoid = false;        // collision ellipsoid given explicitly
+  Vec3 ellipsoid_center{0, 0, 0};    // m, head frame
+  Vec3 ellipsoid_radii{0, 0, 0};     // m
+  // the scalp: angular distance from the parting point at which the hairline lies
+  float hairline_front_deg = 8.0f;
+  float hairline_side_deg = 95.0f;
+  float hairline_back_deg = 125.0f;
+  float part_elevation_deg = 50.0f;  // elevation of the parting point toward the face
+};
+
+struct HairDesc {
+  std::string file;                  // optional .hair rest shape, "" = generated
+  float file_scale = 1.0f;           // applied to the .hair points (e.g. 0.01 for cm)
+  Vec3 file_rotation_deg{0, 0, 0};   // XYZ Euler angles applied to the .hair points after scale
+  Vec3 file_offset{0, 0, 0};         // m, applied after rotation
+  int strands = 8045;
+  int strips = 173;
+  int clusters_per_strip = 3;
+  StyleDesc style;
+  std::vector<SectionStyle> sections;
+  float strand_radius = 4.0e-5f;     // m
+  float cluster_radius_top = 0.004f;     // m
+  float cluster_radius_bottom = 0.007f;  // m
+  int min_nodes = 8;
+  int max_nodes = 40;
+  float color[3] = {0.35f, 0.22f, 0.12f};  // linear RGB
+};
+
+struct SimulationDesc {
+  int frames = 240;
+  std::string lod = "strands";       // strands | clusters | strips | auto
+};
+
+struct SceneDesc {
+  std::string name = "default";
+  std::string source;                // path it was read from, "" for built-in
+  std::uint32_t seed = 1;
+  HeadDesc head;
+  HairDesc hair;
+  PhysicsDesc physics;
+  WindDesc wind;
+  MotionDesc motion;
+  SimulationDesc simulation;
+};
+
+}  // namespace hairlod

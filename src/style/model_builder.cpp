@@ -1,0 +1,272 @@
+#include "style/model_builder.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <random>
+
+#include "core/error.h"
+#include "style/grouping.h"
+#include "style/head.h"
+#include "style/rest_shape.h"
+#include "style/sample_elimination.h"
+#include "style/scalp.h"
+
+namespace hairlod::style {
+namespace {
+
+const StyleDesc& sectionStyle(const HairDesc& hair, int strip) {
+  const StyleDesc* s = &hair.style;
+  for (const SectionStyle& o : hair.sections)
+    if (strip >= o.first_strip && strip <= o.last_strip) s = &o.style;
+  return *s;
+}
+
+// appends one skeleton's arrays to a pool
+void addSkeleton(SkeletonPool& pool, int section, int parent, const Vec3& root, const Vec3& normal,
+                 const Vec3& tangent, int n, const Vec3* local, const float* seg_len,
+                 const Vec3* positions, float radius_top, float radius_bottom) {
+  pool.section.push_back(section);
+  pool.parent.push_back(parent);
+  pool.root_position.push_back(root);
+  pool.root_normal.push_back(normal);
+  pool.root_tangent.push_back(tangent);
+  for (int i = 0; i < n; ++i) {
+    pool.rest_direction.push_back(local[i]);
+    pool.segment_length.push_back(seg_len[i]);
+    pool.rest_position.push_back(positions[i]);
+    const float t = n > 1 ? static_cast<float>(i) / (n - 1) : 0.0f;
+    pool.radius.push_back(radius_top + (radius_bottom - radius_top) * t);
+  }
+  pool.node_total += n;
+  pool.node_offset.push_back(pool.node_total);
+  pool.skeleton_count += 1;
+}
+
+// a root for a group of roots: their mean, lifted to the outermost of them, with the mean
+// frame re-orthogonalised
+ScalpPoint meanRoot(const std::vector<ScalpPoint>& roots, const int* idx, int count) {
+  ScalpPoint m;
+  Vec3 p = Vec3::Zero(), n = Vec3::Zero(), t = Vec3::Zero();
+  for (int i = 0; i < count; ++i) {
+    p += roots[idx[i]].position;
+    n += roots[idx[i]].normal;
+    t += roots[idx[i]].tangent;
+  }
+  p /= static_cast<float>(count);
+  n.normalize();
+  float lift = 0.0f;
+  for (int i = 0; i < count; ++i) lift = std::max(lift, (roots[idx[i]].position - p).dot(n));
+  m.position = p + n * lift;
+  m.normal = n;
+  t -= n * t.dot(n);
+  m.tangent = t.squaredNorm() > 1e-12f ? Vec3(t.normalized()) : roots[idx[0]].tangent;
+  return m;
+}
+
+// resamples a polyline to n points equally spaced along its length
+void resample(const Vec3* p, int count, int n, Vec3* out) {
+  std::vector<float> acc(static_cast<std::size_t>(count), 0.0f);
+  for (int i = 1; i < count; ++i) acc[i] = acc[i - 1] + (p[i] - p[i - 1]).norm();
+  const float total = acc[count - 1];
+  int j = 0;
+  for (int k = 0; k < n; ++k) {
+    const float s = total * static_cast<float>(k) / static_cast<float>(n - 1);
+    while (j + 2 < count && acc[j + 1] < s) ++j;
+    const float seg = acc[j + 1] - acc[j];
+    const float t = seg > 0 ? std::clamp((s - acc[j]) / seg, 0.0f, 1.0f) : 0.0f;
+    out[k] = p[j] + (p[j + 1] - p[j]) * t;
+  }
+}
+
+float polylineLength(const Vec3* p, int n) {
+  float L = 0;
+  for (int i = 1; i < n; ++i) L += (p[i] - p[i - 1]).norm();
+  return L;
+}
+
+}  // namespace
+
+void buildBlocks(SkeletonPool& pool) {
+  std::vector<int> order(static_cast<std::size_t>(pool.skeleton_count));
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(),
+                   [&](int a, int b) { return pool.nodeCount(a) < pool.nodeCount(b); });
+  pool.block_skeleton.clear();
+  pool.block_lanes.clear();
+  for (std::size_t i = 0; i < order.size();) {
+    const int n = pool.nodeCount(order[i]);
+    std::size_t j = i;
+    while (j < order.size() && j - i < static_cast<std::size_t>(kLanes) && pool.nodeCount(order[j]) == n) ++j;
+    for (int l = 0; l < kLanes; ++l)
+      pool.block_skeleton.push_back(order[i + std::min<std::size_t>(l, j - i - 1)]);
+    pool.block_lanes.push_back(static_cast<int>(j - i));
+    i = j;
+  }
+}
+
+Model buildModel(const SceneDesc& scene, const TriangleMesh* head_obj, const HairCurves* rest) {
+  Model model;
+  model.scene = scene;
+  const HairDesc& hair = scene.hair;
+  const std::string file = scene.source.empty() ? std::string("<built-in scene>") : scene.source;
+  model.head = buildHead(scene.head, head_obj);
+  const Head& head = model.head;
+
+  // roots: blue noise over the scalp, or the first points of the rest curves
+  std::vector<ScalpPoint> roots;
+  std::vector<std::vector<Vec3>> curves;  // per root, rest polyline (from a file)
+  if (rest) {
+    const double s = scene.hair.file_scale;
+    const Vec3d r = scene.hair.file_rotation_deg.cast<double>() * (kPi / 180.0);
+    const Mat3 R = (Eigen::AngleAxisd(r.z(), Vec3d::UnitZ()) * Eigen::AngleAxisd(r.y(), Vec3d::UnitY()) *
+                    Eigen::AngleAxisd(r.x(), Vec3d::UnitX())).toRotationMatrix().cast<float>();
+    std::vector<Vec3> first;
+    for (int c = 0; c < rest->curveCount(); ++c) {
+      if (rest->curvePointCount(c) < 2) continue;
+      std::vector<Vec3> pts;
+      for (std::uint32_t i = rest->point_offset[c]; i < rest->point_offset[c + 1]; ++i)
+        pts.push_back(R * (rest->points[i] * static_cast<float>(s)) + hair.file_offset);
+      if (!(polylineLength(pts.data(), static_cast<int>(pts.size())) > 1e-5f)) continue;
+      first.push_back(pts[0]);
+      curves.push_back(std::move(pts));
+    }
+    if (curves.empty()) throw InputError(hair.file, "curves", "expected at least one curve of 2 or more distinct points");
+    std::vector<int> keep(curves.size());
+    std::iota(keep.begin(), keep.end(), 0);
+    if (static_cast<int>(curves.size()) > hair.strands) {
+      // scalp area for the spacing bound: roots on a sphere patch, estimated from bounds
+      Vec3 lo = first[0], hi = first[0];
+      for (const Vec3& p : first) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
+      const Vec3 ext = hi - lo;
+      const double area = 2.0 * (ext.x() * ext.y() + ext.y() * ext.z() + ext.z() * ext.x()) / 2.0;
+      keep = eliminateSamples(first, hair.strands, std::max(area, 1e-6));
+    }
+    std::vector<std::vector<Vec3>> chosen;
+    for (int k : keep) {
+      ScalpPoint sp;
+      const std::vector<Vec3>& pts = curves[k];
+      sp.position = pts[0];
+      const Vec3 g = (pts[0] - head.ellipsoid_center).cwiseQuotient(head.ellipsoid_radii.cwiseProduct(head.ellipsoid_radii));
+      sp.normal = g.squaredNorm() > 0 ? Vec3(g.normalized()) : Vec3::UnitY();
+      Vec3 t = (pts[1] - pts[0]);
+      t -= sp.normal * t.dot(sp.normal);
+      sp.tangent = t.squaredNorm() > 1e-14f ? Vec3(t.normalized()) : combDirection(head, sp.position, sp.normal);
+      scalpCoordinates(head, sp.position, sp.s, sp.azimuth);
+      roots.push_back(sp);
+      chosen.push_back(curves[k]);
+    }
+    curves = std::move(chosen);
+  } else {
+    try {
+      roots = sampleRoots(head, scene.head, hair.strands, scene.seed);
+    } catch (const std::exception& e) {
+      throw InputError(file, "head", e.what());
+    }
+  }
+  const int nstrand = static_cast<int>(roots.size());
+  if (static_cast<long long>(hair.strips) * hair.clusters_per_strip > nstrand)
+    throw InputError(file, "hair.strips",
+                     "expected strips × clusters_per_strip ≤ strands (" + std::to_string(nstrand) + ")");
+  const Grouping g = groupStrands(roots, hair.strips, hair.clusters_per_strip);
+
+  // layer: 1 at the parting, 0 at the farthest root
+  float smax = 1e-3f;
+  for (const ScalpPoint& r : roots) smax = std::max(smax, r.s);
+
+  SkeletonPool& strips = model.pools[levelIndex(Level::Strip)];
+  SkeletonPool& clusters = model.pools[levelIndex(Level::Cluster)];
+  SkeletonPool& strands = model.pools[levelIndex(Level::Strand)];
+  for (SkeletonPool* p : {&strips, &clusters, &strands}) p->node_offset.assign(1, 0);
+
+  std::mt19937 rng(scene.seed * 2654435761u + 17u);
+  std::uniform_real_distribution<float> u01(0.0f, 1.0f);
+  std::vector<Vec3> local(kMaxNodes), pos(kMaxNodes), mean(kMaxNodes), tmp(kMaxNodes);
+  std::vector<float> len(kMaxNodes);
+  const int nsec = g.stripCount();
+  float ylo = 1e9f, yhi = -1e9f;
+  for (int sec = 0; sec < nsec; ++sec) {
+    const StyleDesc& style = sectionStyle(hair, sec);
+    Section S;
+    S.strip = sec;
+    S.ring = g.strip_ring[sec];
+    S.style = style;
+    S.cluster_begin = g.strip_begin[sec];
+    S.cluster_end = g.strip_begin[sec + 1];
+    S.strand_begin = g.cluster_begin[S.cluster_begin];
+    S.strand_end = g.cluster_begin[S.cluster_end];
+    // node count: from the style, or from the longest rest curve of the section
+    float length = style.length;
+    if (rest) {
+      length = 0;
+      for (int s = S.strand_begin; s < S.strand_end; ++s) {
+        const auto& c = curves[g.strand_root[s]];
+        length = std::max(length, polylineLength(c.data(), static_cast<int>(c.size())));
+      }
+    }
+    const int n = nodeCountFor(style, length, hair.min_nodes, hair.max_nodes);
+    S.node_count = n;
+
+    // strands
+    const float cr0 = hair.cluster_radius_top, cr1 = hair.cluster_radius_bottom;
+    for (int c = S.cluster_begin; c < S.cluster_end; ++c) {
+      for (int s = g.cluster_begin[c]; s < g.cluster_begin[c + 1]; ++s) {
+        const ScalpPoint& r = roots[g.strand_root[s]];
+        const float layer = 1.0f - r.s / smax;
+        if (rest) {
+          const auto& cv = curves[g.strand_root[s]];
+          resample(cv.data(), static_cast<int>(cv.size()), n, pos.data());
+          localDirections(pos.data(), n, r.normal, r.tangent, local.data());
+          for (int i = 0; i + 1 < n; ++i) len[i] = (pos[i + 1] - pos[i]).norm();
+          len[n - 1] = 0;
+        } else {
+          const float L = style.length * (1.0f + style.length_variation * (2.0f * u01(rng) - 1.0f));
+          styledShape(head, scene.physics, style, r.position, r.normal, r.tangent, n, L, layer, &rng,
+                      local.data(), len.data(), pos.data());
+        }
+        addSkeleton(strands, sec, c, r.position, r.normal, r.tangent, n, local.data(), len.data(),
+                    pos.data(), hair.strand_radius, hair.strand_radius);
+        model.strand_color_jitter.push_back(0.85f + 0.3f * u01(rng));
+      }
+    }
+    // clusters, then the strip: a skeleton at the middle of its children
+    auto addParent = [&](SkeletonPool& pool, int parent, int first_strand, int end_strand, float r0, float r1) {
+      const int count = end_strand - first_strand;
+      const ScalpPoint m = meanRoot(roots, &g.strand_root[first_strand], count);
+      if (rest) {
+        // node-wise mean of the children's rest shapes, moved onto this root
+        std::fill(mean.begin(), mean.begin() + n, Vec3::Zero());
+        for (int s = first_strand; s < end_strand; ++s) {
+          const int o = strands.node_offset[s];
+          for (int i = 0; i < n; ++i) mean[i] += strands.rest_position[o + i] - strands.root_position[s];
+        }
+        for (int i = 0; i < n; ++i) pos[i] = m.position + mean[i] / static_cast<float>(count);
+        localDirections(pos.data(), n, m.normal, m.tangent, local.data());
+        for (int i = 0; i + 1 < n; ++i) len[i] = (pos[i + 1] - pos[i]).norm();
+        len[n - 1] = 0;
+      } else {
+        float smean = 0;
+        for (int s = first_strand; s < end_strand; ++s) smean += roots[g.strand_root[s]].s;
+        smean /= static_cast<float>(count);
+        styledShape(head, scene.physics, style, m.position, m.normal, m.tangent, n, style.length,
+                    1.0f - smean / smax, nullptr, local.data(), len.data(), pos.data());
+      }
+      addSkeleton(pool, sec, parent, m.position, m.normal, m.tangent, n, local.data(), len.data(),
+                  pos.data(), r0, r1);
+      return m;
+    };
+    for (int c = S.cluster_begin; c < S.cluster_end; ++c)
+      addParent(clusters, sec, g.cluster_begin[c], g.cluster_begin[c + 1], cr0, cr1);
+    const ScalpPoint sm = addParent(strips, -1, S.strand_begin, S.strand_end, cr0, cr1);
+    S.width_direction = sm.normal.cross(sm.tangent).normalized();
+    ylo = std::min(ylo, sm.position.y());
+    yhi = std::max(yhi, sm.position.y());
+    model.sections.push_back(S);
+  }
+  for (Section& S : model.sections)
+    S.root_height = yhi > ylo ? (strips.root_position[S.strip].y() - ylo) / (yhi - ylo) : 1.0f;
+  for (SkeletonPool* p : {&strips, &clusters, &strands}) buildBlocks(*p);
+  return model;
+}
+
+}  // namespace hairlod::style

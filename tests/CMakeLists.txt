@@ -1,0 +1,17 @@
+# One GoogleTest program per layer; one test file per source file (tests/<layer>/test_<file>.cpp).
+function(hairlod_layer_tests layer)
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${layer}/*.cpp)
+  if(NOT sources)
+    return()
+  endif()
+  add_executable(test_${layer} ${sources})
+  target_link_libraries(test_${layer} PRIVATE ${ARGN} hairlod_options GTest::gtest_main)
+  target_compile_definitions(test_${layer} PRIVATE
+    HAIRLOD_SOURCE_DIR="${PROJECT_SOURCE_DIR}" HAIRLOD_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp")
+  gtest_discover_tests(test_${layer} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${layer})
+endfunction()
+
+hairlod_layer_tests(core hairlod_core)
+hairlod_layer_tests(io hairlod_io)
+hairlod_layer_tests(style hairlod_style)
+hairlod_layer_tests(sim hairlod_sim hairlod_style TBB::tbb)
