@@ -13,7 +13,7 @@ namespace hairlod {
 
 /// Lanes of one dynamics block: skeletons with the same node count are integrated
 /// kLanes at a time, node-major, so the node loop vectorises across skeletons.
-constexpr int kLanes = 8;
+constexpr int kLanes = 16;
 /// Upper bound on nodes per skeleton (scene hair.max_nodes is checked against it).
 constexpr int kMaxNodes = 64;
 

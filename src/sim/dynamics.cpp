@@ -4,386 +4,38 @@
 #include <tbb/parallel_reduce.h>
 
 #include <algorithm>
-#include <cmath>
+#include <cstdlib>
+#include <cstring>
 
-#include "sim/simd.h"
+#include "sim/dynamics_kernel.h"
 
 namespace hairlod::sim {
 namespace {
 
-using V = FloatV;
+using KernelFn = DynamicsStats (*)(const Model&, State&, Level, const FrameInputs&, int, int);
 
-// one vector of kLanes 3-vectors
-struct V3 {
-  V x, y, z;
-};
-inline V3 operator+(const V3& a, const V3& b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
-inline V3 operator-(const V3& a, const V3& b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
-inline V3 operator*(const V3& a, V s) { return {a.x * s, a.y * s, a.z * s}; }
-inline V3 operator*(V s, const V3& a) { return {a.x * s, a.y * s, a.z * s}; }
-inline V3 operator*(const V3& a, float s) { return {a.x * s, a.y * s, a.z * s}; }
-inline V dot(const V3& a, const V3& b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
-inline V3 cross(const V3& a, const V3& b) {
-  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
-}
-inline V3 select(const IntV& m, const V3& a, const V3& b) {
-  return {m ? a.x : b.x, m ? a.y : b.y, m ? a.z : b.z};
-}
-// 3x3 matrix (broadcast to all lanes) times per-lane vector
-inline V3 mul(const Mat3d& M, const V3& p) {
-  auto r = [&](int i) {
-    return p.x * static_cast<float>(M(i, 0)) + p.y * static_cast<float>(M(i, 1)) +
-           p.z * static_cast<float>(M(i, 2));
-  };
-  return {r(0), r(1), r(2)};
-}
-inline V3 mulT(const Mat3d& M, const V3& p) {
-  auto r = [&](int i) {
-    return p.x * static_cast<float>(M(0, i)) + p.y * static_cast<float>(M(1, i)) +
-           p.z * static_cast<float>(M(2, i));
-  };
-  return {r(0), r(1), r(2)};
-}
-inline V3 splat3(const Vec3d& v) {
-  return {splat(static_cast<float>(v.x())), splat(static_cast<float>(v.y())),
-          splat(static_cast<float>(v.z()))};
-}
-
-// Node arrays of one block, node-major: a[i] holds node i of every lane.
-struct Nodes {
-  V3 a[kMaxNodes];
-};
-
-// Per-block constants gathered from the model.
-struct BlockConsts {
-  int n = 0;
-  V3 rest[kMaxNodes];     // rest direction of segment i in the frame of segment i-1
-  V len[kMaxNodes];       // rest length of segment i
-  V3 root_p, root_n, root_t;  // head frame
-};
-
-// Parameters shared by every block.
-struct Params {
-  float mass, inv_mass, k_phi, k_theta, k_root, damping, drag, friction;
-  float aniso_s0_sq;      // below sin²φ = this, the θ spring blends into the φ spring
-  Vec3 gravity;
-  Vec3 radii_in;          // collision ellipsoid radii (inflated by the offset)
-  Vec3 radii_true;
-  Vec3 center;
-};
-
-// The root's world state at one stage time.
-struct Root {
-  V3 p, v, acc, n, t;
-  V3 omega;  // head angular velocity
-};
-
-inline Root rootAt(const BlockConsts& c, const HeadKinematics& k) {
-  Root r;
-  const V3 T = splat3(k.T), dT = splat3(k.dT), ddT = splat3(k.ddT);
-  r.p = mul(k.R, c.root_p) + T;
-  r.v = mul(k.dR, c.root_p) + dT;
-  r.acc = mul(k.ddR, c.root_p) + ddT;
-  r.n = mul(k.R, c.root_n);
-  r.t = mul(k.R, c.root_t);
-  r.omega = splat3(k.omega);
-  return r;
-}
-
-// Wind velocity at x (the same sum as WindField::sample, kLanes at a time).
-inline V3 windAt(const WindField& w, const V3& x) {
-  V3 r{splat(w.steady.x()), splat(w.steady.y()), splat(w.steady.z())};
-  for (int k = 0; k < w.waves; ++k) {
-    const Vec3& kv = w.wave_vector[k];
-    const V s = vsin(x.x * kv.x() + x.y * kv.y() + x.z * kv.z() + w.phase[k]);
-    r.x += s * w.amplitude[k].x();
-    r.y += s * w.amplitude[k].y();
-    r.z += s * w.amplitude[k].z();
-  }
-  return r;
-}
-
-// Scratch of one force evaluation.
-struct Scratch {
-  V3 d[kMaxNodes];     // unit segment directions
-  V L[kMaxNodes];      // current segment lengths
-  V invL[kMaxNodes];
-  V3 f[kMaxNodes];     // applied (non-constraint) forces
-  V3 wind[kMaxNodes];  // air velocity at each node, held over a sub-step
-  V cp[kMaxNodes], rp[kMaxNodes], T[kMaxNodes];  // tridiagonal solve
-};
-
-// Accelerations of nodes 1..n-1 for positions x and velocities v (root prescribed by r).
-// Writes acc[1..n-1]; acc[0] = root acceleration.
-template <bool kAniso, bool kDamp>
-void accelerations(const Params& P, const BlockConsts& c, const Nodes& x, const Nodes& v,
-                   const Root& r, Scratch& s, Nodes& acc) {
-  const int n = c.n;
-  const int ns = n - 1;  // segments
-
-  // segment directions
-  for (int i = 0; i < ns; ++i) {
-    const V3 e = x.a[i + 1] - x.a[i];
-    const V L = vsqrt(dot(e, e));
-    const V inv = 1.0f / L;
-    s.d[i] = e * inv;
-    s.L[i] = L;
-    s.invL[i] = inv;
-  }
-
-  // gravity and air drag toward the wind
-  const V3 g{splat(P.gravity.x() * P.mass), splat(P.gravity.y() * P.mass),
-             splat(P.gravity.z() * P.mass)};
-  s.f[0] = V3{splat(0), splat(0), splat(0)};
-  for (int i = 1; i < n; ++i) s.f[i] = g + (s.wind[i] - v.a[i]) * splat(P.drag);
-
-  // angular springs: the rest direction of segment i lives in the frame of segment i-1,
-  // carried from the root frame by parallel transport along the current shape
-  V3 u = r.t;         // carried frame axis x
-  V3 z = r.n;         // direction of the parent segment (the scalp normal for i = 0)
-  V3 omega_prev = r.omega;
-  for (int i = 0; i < ns; ++i) {
-    const V3 y = cross(z, u);
-    const V3 rest = u * c.rest[i].x + y * c.rest[i].y + z * c.rest[i].z;
-    const V3& d = s.d[i];
-    const V3 err = rest - d * dot(rest, d);  // ⊥ d, |err| = sin(angle to rest)
-    const float k = i == 0 ? P.k_root : P.k_phi;
-    V3 F;
-    if constexpr (kAniso) {
-      // split the error into bend (away from the parent, φ) and azimuth (θ) parts
-      const V3 q = d * dot(z, d) - z;
-      const V q2 = dot(q, q);
-      const V alpha = i == 0 ? splat(0) : vmin(splat(1), q2 * (1.0f / P.aniso_s0_sq));
-      const V3 qh = q * (1.0f / vsqrt(vmax(q2, splat(1e-20f))));
-      const V3 er = qh * dot(err, qh);
-      const V3 ea = err - er;
-      const V kth = alpha * P.k_theta + (1.0f - alpha) * k;
-      F = (er * k + ea * kth) * s.invL[i];
-    } else {
-      F = err * (k * s.invL[i]);
-    }
-    if constexpr (kDamp) {
-      // damp the rotation of segment i relative to its parent
-      const V3 dv = v.a[i + 1] - v.a[i];
-      const V3 dv_perp = dv - d * dot(dv, d);
-      const V3 rigid = cross(omega_prev, d) * s.L[i];
-      F = F - (dv_perp - rigid) * (P.damping * s.invL[i] * s.invL[i]);
-      omega_prev = cross(d, dv) * s.invL[i];
-    }
-    // the spring turns segment i: +F at its tip, -F at its base ...
-    s.f[i + 1] = s.f[i + 1] + F;
-    s.f[i] = s.f[i] - F;
-    // ... and the reaction turns the parent segment the other way (no net torque)
-    if (i > 0) {
-      const V3 G = cross(cross(d, F), z) * (s.L[i] * s.invL[i - 1]);
-      s.f[i - 1] = s.f[i - 1] + G;
-      s.f[i] = s.f[i] - G;
-    }
-    // carry the frame axis onto segment i
-    const V den = vmax(1.0f + dot(z, d), splat(1e-4f));
-    u = u - (z + d) * (dot(u, d) / den);
-    z = d;
-  }
-
-  // tensions T_j that keep every segment's length:
-  //   b_j T_j − c_j T_{j+1} − c_{j−1} T_{j−1} = m|ė_j|²/L_j + d_j·f_{j+1} − d_j·f_j
-  // with b_0 = 1 (the root does not move with the tension), b_j = 2 otherwise,
-  // c_j = d_j·d_{j+1}; solved by the Thomas algorithm (the matrix is SPD)
-  for (int j = 0; j < ns; ++j) {
-    const V3 de = v.a[j + 1] - v.a[j];
-    V rhs = dot(de, de) * s.invL[j] * P.mass + dot(s.d[j], s.f[j + 1]);
-    rhs = j == 0 ? rhs - dot(s.d[0], r.acc) * P.mass : rhs - dot(s.d[j], s.f[j]);
-    const V b = splat(j == 0 ? 1.0f : 2.0f);
-    const V cj = j + 1 < ns ? dot(s.d[j], s.d[j + 1]) : splat(0);
-    if (j == 0) {
-      s.cp[0] = cj / b;
-      s.rp[0] = rhs / b;
-    } else {
-      const V cprev = dot(s.d[j - 1], s.d[j]);
-      const V inv = 1.0f / (b - cprev * s.cp[j - 1]);
-      s.cp[j] = cj * inv;
-      s.rp[j] = (rhs + cprev * s.rp[j - 1]) * inv;
-    }
-  }
-  s.T[ns - 1] = s.rp[ns - 1];
-  for (int j = ns - 2; j >= 0; --j) s.T[j] = s.rp[j] + s.cp[j] * s.T[j + 1];
-
-  // accelerations
-  acc.a[0] = r.acc;
-  for (int i = 1; i < n; ++i) {
-    V3 F = s.f[i] - s.d[i - 1] * s.T[i - 1];
-    if (i < ns) F = F + s.d[i] * s.T[i];
-    acc.a[i] = F * P.inv_mass;
-  }
-}
-
-// per-lane statistics of one block over a frame
-struct BlockResult {
-  V max_length_error;
-  V max_penetration;
-  IntV contacts;
-};
-
-// Restores segment lengths from the root outward, pushes nodes out of the collision
-// ellipsoid, removes stretching velocity and applies contact friction.
-// Returns the number of nodes in contact.
-IntV restoreAndCollide(const Params& P, const BlockConsts& c, const HeadKinematics& k,
-                       bool collide, Nodes& x, Nodes& v) {
-  IntV contacts{};
-  const V3 T = splat3(k.T), dT = splat3(k.dT), center = splat3(P.center.cast<double>());
-  const V3 inv_r{splat(1.0f / P.radii_in.x()), splat(1.0f / P.radii_in.y()),
-                 splat(1.0f / P.radii_in.z())};
-  for (int i = 1; i < c.n; ++i) {
-    V3 p = x.a[i];
-    IntV inside{};
-    V3 normal{}, surface{};
-    if (collide) {
-      // head frame, relative to the ellipsoid centre
-      const V3 q = mulT(k.R, p - T) - center;
-      const V3 sq{q.x * inv_r.x, q.y * inv_r.y, q.z * inv_r.z};
-      const V f = dot(sq, sq);
-      inside = f < 1.0f;
-      // radial projection onto the ellipsoid in its own parameter space
-      const V scale = 1.0f / vsqrt(vmax(f, splat(1e-12f)));
-      const V3 qs = q * scale;
-      const V3 nh{qs.x * inv_r.x * inv_r.x, qs.y * inv_r.y * inv_r.y, qs.z * inv_r.z * inv_r.z};
-      const V3 nw = mul(k.R, nh);
-      normal = nw * (1.0f / vsqrt(vmax(dot(nw, nw), splat(1e-30f))));
-      surface = qs + center;
-      p = select(inside, mul(k.R, surface) + T, p);
-    }
-    // restore the length from the (final) parent
-    const V3 e = p - x.a[i - 1];
-    const V L = vsqrt(vmax(dot(e, e), splat(1e-30f)));
-    const V3 d = e * (1.0f / L);
-    x.a[i] = x.a[i - 1] + d * c.len[i - 1];
-    // no stretching velocity relative to the parent
-    V3 vi = v.a[i];
-    const V3 dv = vi - v.a[i - 1];
-    vi = vi - d * dot(dv, d);
-    if (collide) {
-      // contact: no velocity into the head, Coulomb friction along it
-      const V3 vs = mul(k.dR, surface) + dT;
-      V3 vr = vi - vs;
-      const V vn = dot(vr, normal);
-      const IntV approaching = inside & (vn < 0.0f);
-      const V3 vt = vr - normal * vn;
-      const V vt_len = vsqrt(dot(vt, vt));
-      const V keep = vmax(splat(0), 1.0f - P.friction * vabs(vn) / vmax(vt_len, splat(1e-12f)));
-      vr = select(approaching, vt * keep, vr);
-      vi = vs + vr;
-      contacts -= inside;  // true lanes are -1
-    }
-    v.a[i] = vi;
-  }
-  return contacts;
-}
-
-template <bool kAniso, bool kDamp>
-BlockResult integrateBlock(const Params& P, const BlockConsts& c, const FrameInputs& in, Nodes& x,
-                           Nodes& v, Scratch& s) {
-  BlockResult res;
-  Nodes x0, v0, xs, vs, sx, sv, acc;
-  const int n = c.n;
-  const float h = static_cast<float>(in.dt);
-  IntV contacts{};
-  for (int step = 0; step < in.substeps; ++step) {
-    const HeadKinematics& k0 = in.head[2 * step];
-    const HeadKinematics& km = in.head[2 * step + 1];
-    const HeadKinematics& k1 = in.head[2 * step + 2];
-    const Root r0 = rootAt(c, k0), rm = rootAt(c, km), r1 = rootAt(c, k1);
-    // air velocity at the nodes, at the sub-step's midpoint
-    for (int i = 0; i < n; ++i) s.wind[i] = windAt(in.wind[step], x.a[i]);
-    x.a[0] = r0.p;
-    v.a[0] = r0.v;
-    for (int i = 0; i < n; ++i) {
-      x0.a[i] = x.a[i];
-      v0.a[i] = v.a[i];
-    }
-    // classic RK4: k1 at t, k2 and k3 at t + h/2, k4 at t + h
-    const float w[4] = {h / 6, h / 3, h / 3, h / 6};
-    const float adv[3] = {h / 2, h / 2, h};
-    const Root* roots[4] = {&r0, &rm, &rm, &r1};
-    const Nodes* cx = &x0;
-    const Nodes* cv = &v0;
-    for (int stage = 0; stage < 4; ++stage) {
-      accelerations<kAniso, kDamp>(P, c, *cx, *cv, *roots[stage], s, acc);
-      for (int i = 0; i < n; ++i) {
-        if (stage == 0) {
-          sx.a[i] = cv->a[i] * splat(w[0]);
-          sv.a[i] = acc.a[i] * splat(w[0]);
-        } else {
-          sx.a[i] = sx.a[i] + cv->a[i] * splat(w[stage]);
-          sv.a[i] = sv.a[i] + acc.a[i] * splat(w[stage]);
-        }
-      }
-      if (stage < 3) {
-        const Root& next = *roots[stage + 1];
-        // the stage state; copy velocity first, as cv may alias vs
-        for (int i = 1; i < n; ++i) {
-          const V3 vi = cv->a[i];
-          xs.a[i] = x0.a[i] + vi * splat(adv[stage]);
-          vs.a[i] = v0.a[i] + acc.a[i] * splat(adv[stage]);
-        }
-        xs.a[0] = next.p;
-        vs.a[0] = next.v;
-        cx = &xs;
-        cv = &vs;
-      }
-    }
-    for (int i = 1; i < n; ++i) {
-      x.a[i] = x0.a[i] + sx.a[i];
-      v.a[i] = v0.a[i] + sv.a[i];
-    }
-    x.a[0] = r1.p;
-    v.a[0] = r1.v;
-    const IntV cnt = restoreAndCollide(P, c, k1, in.head_collision, x, v);
-    if (step == in.substeps - 1) contacts = cnt;
-  }
-
-  // what the frame left: length error and penetration into the true ellipsoid
-  const HeadKinematics& kend = in.head[2 * in.substeps];
-  const V3 T = splat3(kend.T), center = splat3(P.center.cast<double>());
-  V maxerr = splat(0), maxpen = splat(0);
-  for (int i = 1; i < n; ++i) {
-    const V3 e = x.a[i] - x.a[i - 1];
-    const V rel = vabs(vsqrt(dot(e, e)) / c.len[i - 1] - 1.0f);
-    maxerr = vmax(maxerr, rel);
-    if (in.head_collision) {
-      const V3 q = mulT(kend.R, x.a[i] - T) - center;
-      const V3 sq{q.x * (1.0f / P.radii_true.x()), q.y * (1.0f / P.radii_true.y()),
-                  q.z * (1.0f / P.radii_true.z())};
-      const V f = vsqrt(dot(sq, sq));
-      const V depth = vsqrt(dot(q, q)) * (1.0f / vmax(f, splat(1e-6f)) - 1.0f);
-      maxpen = vmax(maxpen, f < 1.0f ? depth : splat(0));
-    }
-  }
-  res.max_length_error = maxerr;
-  res.max_penetration = maxpen;
-  res.contacts = contacts;
-  return res;
-}
-
-Params makeParams(const Model& m, const FrameInputs& in) {
-  const PhysicsDesc& ph = m.scene.physics;
-  Params P{};
-  P.mass = ph.node_mass;
-  P.inv_mass = 1.0f / ph.node_mass;
-  P.k_phi = ph.k_phi;
-  P.k_theta = ph.k_theta;
-  P.k_root = ph.k_root;
-  P.damping = ph.bend_damping;
-  P.drag = ph.air_drag;
-  P.friction = ph.friction;
-  P.aniso_s0_sq = 0.1f * 0.1f;
-  P.gravity = in.gravity;
-  P.center = m.head.ellipsoid_center;
-  P.radii_true = m.head.ellipsoid_radii;
-  P.radii_in = m.head.ellipsoid_radii + Vec3::Constant(ph.collision_offset);
-  return P;
+// AVX-512 where the CPU has it (x86-64-v4), else AVX2 (x86-64-v3, the build's baseline).
+// HAIRLOD_SIMD=avx2 forces the AVX2 kernel.
+KernelFn chooseKernel() {
+  const char* force = std::getenv("HAIRLOD_SIMD");
+  if (force && std::strcmp(force, "avx2") == 0) return &kernel_avx2::integrateBlocks;
+#if defined(__x86_64__)
+  __builtin_cpu_init();
+  if (__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
+      __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512vl") &&
+      __builtin_cpu_supports("avx512cd"))
+    return &kernel_avx512::integrateBlocks;
+#endif
+  return &kernel_avx2::integrateBlocks;
 }
 
 }  // namespace
+
+const char* dynamicsKernelName() {
+  static const char* name =
+      chooseKernel() == &kernel_avx512::integrateBlocks ? "avx512 (16 lanes)" : "avx2 (8 lanes)";
+  return name;
+}
 
 void FrameInputs::prepare(const Model& model, const Controls& controls, double start,
                           double frame_dt) {
@@ -391,95 +43,28 @@ void FrameInputs::prepare(const Model& model, const Controls& controls, double s
   t0 = start;
   dt = frame_dt / substeps;
   head.resize(static_cast<std::size_t>(2 * substeps + 1));
-  for (int j = 0; j <= 2 * substeps; ++j) head[j] = headKinematics(controls.motion, t0 + j * dt / 2);
-  wind.resize(static_cast<std::size_t>(substeps));
-  for (int s = 0; s < substeps; ++s)
-    wind[s] = WindField::at(controls.wind, t0 + (s + 0.5) * dt, controls.wind_enabled);
+  for (int j = 0; j <= 2 * substeps; ++j)
+    head[j] = headKinematics(controls.motion, t0 + j * dt / 2);
+  wind = WindField::at(controls.wind, t0 + 0.5 * frame_dt, controls.wind_enabled);
   gravity = controls.gravity_enabled ? model.scene.physics.gravity : Vec3::Zero();
 }
 
-DynamicsStats integrateLevel(const Model& model, State& state, Level level,
-                             const FrameInputs& in) {
-  const SkeletonPool& pool = model.pool(level);
-  NodeState& ns = state.level(level);
-  const Params P = makeParams(model, in);
-  const bool aniso = P.k_phi != P.k_theta;
-  const bool damp = P.damping > 0;
-  const int nblocks = pool.blockCount();
-
-  struct Acc {
-    DynamicsStats s;
-    void join(const Acc& o) {
-      s.max_length_error = std::max(s.max_length_error, o.s.max_length_error);
-      s.max_penetration = std::max(s.max_penetration, o.s.max_penetration);
-      s.contacts += o.s.contacts;
-      s.active_skeletons += o.s.active_skeletons;
-    }
+DynamicsStats integrateLevel(const Model& model, State& state, Level level, const FrameInputs& in) {
+  static const KernelFn kernel = chooseKernel();
+  auto join = [](DynamicsStats a, const DynamicsStats& b) {
+    a.max_length_error = std::max(a.max_length_error, b.max_length_error);
+    a.max_penetration = std::max(a.max_penetration, b.max_penetration);
+    a.contacts += b.contacts;
+    a.active_skeletons += b.active_skeletons;
+    return a;
   };
-
-  auto body = [&](const tbb::blocked_range<int>& range, Acc acc) {
-    BlockConsts c;
-    Nodes x, v;
-    Scratch scratch;
-    for (int b = range.begin(); b != range.end(); ++b) {
-      const int* lanes = &pool.block_skeleton[static_cast<std::size_t>(b) * kLanes];
-      // which lanes are active at this level
-      bool active[kLanes];
-      int live = 0;
-      for (int l = 0; l < kLanes; ++l) {
-        active[l] = l < pool.block_lanes[b] &&
-                    state.section_level[pool.section[lanes[l]]] == level;
-        live += active[l] ? 1 : 0;
-      }
-      if (live == 0) continue;
-      const int n = pool.nodeCount(lanes[0]);
-      c.n = n;
-      // gather
-      for (int l = 0; l < kLanes; ++l) {
-        const int sk = lanes[l];
-        const int o = pool.node_offset[sk];
-        const Vec3& rp = pool.root_position[sk];
-        const Vec3& rn = pool.root_normal[sk];
-        const Vec3& rt = pool.root_tangent[sk];
-        c.root_p.x[l] = rp.x(), c.root_p.y[l] = rp.y(), c.root_p.z[l] = rp.z();
-        c.root_n.x[l] = rn.x(), c.root_n.y[l] = rn.y(), c.root_n.z[l] = rn.z();
-        c.root_t.x[l] = rt.x(), c.root_t.y[l] = rt.y(), c.root_t.z[l] = rt.z();
-        for (int i = 0; i < n; ++i) {
-          const Vec3& rd = pool.rest_direction[o + i];
-          c.rest[i].x[l] = rd.x(), c.rest[i].y[l] = rd.y(), c.rest[i].z[l] = rd.z();
-          c.len[i][l] = pool.segment_length[o + i];
-          x.a[i].x[l] = ns.px[o + i], x.a[i].y[l] = ns.py[o + i], x.a[i].z[l] = ns.pz[o + i];
-          v.a[i].x[l] = ns.vx[o + i], v.a[i].y[l] = ns.vy[o + i], v.a[i].z[l] = ns.vz[o + i];
-        }
-      }
-      BlockResult r;
-      if (aniso && damp) r = integrateBlock<true, true>(P, c, in, x, v, scratch);
-      else if (aniso) r = integrateBlock<true, false>(P, c, in, x, v, scratch);
-      else if (damp) r = integrateBlock<false, true>(P, c, in, x, v, scratch);
-      else r = integrateBlock<false, false>(P, c, in, x, v, scratch);
-      // scatter the active lanes and take their statistics
-      for (int l = 0; l < kLanes; ++l) {
-        if (!active[l]) continue;
-        const int o = pool.node_offset[lanes[l]];
-        for (int i = 0; i < n; ++i) {
-          ns.px[o + i] = x.a[i].x[l], ns.py[o + i] = x.a[i].y[l], ns.pz[o + i] = x.a[i].z[l];
-          ns.vx[o + i] = v.a[i].x[l], ns.vy[o + i] = v.a[i].y[l], ns.vz[o + i] = v.a[i].z[l];
-        }
-        acc.s.max_length_error = std::max(acc.s.max_length_error, r.max_length_error[l]);
-        acc.s.max_penetration = std::max(acc.s.max_penetration, r.max_penetration[l]);
-        acc.s.contacts += r.contacts[l];
-      }
-      acc.s.active_skeletons += live;
-    }
-    return acc;
-  };
-  const Acc total = tbb::parallel_reduce(
-      tbb::blocked_range<int>(0, nblocks, 4), Acc{}, body,
-      [](Acc a, const Acc& b) {
-        a.join(b);
-        return a;
-      });
-  return total.s;
+  // blocks are independent: any split over threads gives the same result
+  return tbb::parallel_reduce(
+      tbb::blocked_range<int>(0, model.pool(level).blockCount(), 4), DynamicsStats{},
+      [&](const tbb::blocked_range<int>& r, DynamicsStats acc) {
+        return join(acc, kernel(model, state, level, in, r.begin(), r.end()));
+      },
+      join);
 }
 
 }  // namespace hairlod::sim

@@ -21,28 +21,27 @@ namespace hairlod::sim {
 /// Inputs shared by every skeleton during one frame.
 struct FrameInputs {
   int substeps = 1;
-  double t0 = 0.0;                    // s, frame start
-  double dt = 0.0;                    // s, one sub-step
-  std::vector<HeadKinematics> head;   // (2·substeps+1) at t0 + j·dt/2
-  std::vector<WindField> wind;        // (substeps) at each sub-step's midpoint
-  Vec3 gravity{0, 0, 0};              // m/s²
-  bool head_collision = true;         // push nodes out of the head's collision ellipsoid
+  double t0 = 0.0;                   // s, frame start
+  double dt = 0.0;                   // s, one sub-step
+  std::vector<HeadKinematics> head;  // (2·substeps+1) at t0 + j·dt/2
+  WindField wind;                     // at the frame's midpoint
+  Vec3 gravity{0, 0, 0};             // m/s²
+  bool head_collision = true;        // push nodes out of the head's collision ellipsoid
 
   /// Fills the inputs for a frame of length frame_dt starting at t0. Reuses storage.
   void prepare(const Model& model, const Controls& controls, double t0, double frame_dt);
 };
 
 struct DynamicsStats {
-  float max_length_error = 0.0f;   // relative, after the frame
-  float max_penetration = 0.0f;    // m, into the collision ellipsoid after the frame
-  int contacts = 0;                // nodes pushed out of the head in the last sub-step
+  float max_length_error = 0.0f;  // relative, after the frame
+  float max_penetration = 0.0f;   // m, into the collision ellipsoid after the frame
+  int contacts = 0;               // nodes pushed out of the head in the last sub-step
   int active_skeletons = 0;
 };
 
 /// Integrates, over one frame, every skeleton of `level` whose section is at that level
 /// (section_level[s] == level). Blocks of kLanes skeletons run in parallel with oneTBB;
 /// the result does not depend on the number of threads.
-DynamicsStats integrateLevel(const Model& model, State& state, Level level,
-                             const FrameInputs& in);
+DynamicsStats integrateLevel(const Model& model, State& state, Level level, const FrameInputs& in);
 
 }  // namespace hairlod::sim

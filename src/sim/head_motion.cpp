@@ -31,7 +31,9 @@ HeadPose keyframePose(const std::vector<KeyframeDesc>& keys, double t) {
   HeadPose pose;
   if (keys.empty()) return pose;
   const int n = static_cast<int>(keys.size());
-  auto rot = [&](int i) { return keys[std::clamp(i, 0, n - 1)].rotation_deg.cast<double>().eval(); };
+  auto rot = [&](int i) {
+    return keys[std::clamp(i, 0, n - 1)].rotation_deg.cast<double>().eval();
+  };
   auto tra = [&](int i) { return keys[std::clamp(i, 0, n - 1)].translation.cast<double>().eval(); };
   if (n == 1 || t <= keys[0].time) {
     pose.rotation = eulerXYZ(rot(0));
@@ -44,11 +46,10 @@ HeadPose keyframePose(const std::vector<KeyframeDesc>& keys, double t) {
     return pose;
   }
   // segment [i, i+1] containing t
-  int i = static_cast<int>(std::upper_bound(keys.begin(), keys.end(), t,
-                                            [](double v, const KeyframeDesc& k) {
-                                              return v < k.time;
-                                            }) -
-                           keys.begin()) -
+  int i = static_cast<int>(
+              std::upper_bound(keys.begin(), keys.end(), t,
+                               [](double v, const KeyframeDesc& k) { return v < k.time; }) -
+              keys.begin()) -
           1;
   i = std::clamp(i, 0, n - 2);
   const double s = (t - keys[i].time) / (keys[i + 1].time - keys[i].time);
@@ -64,10 +65,17 @@ HeadPose headPose(const MotionDesc& m, double t) {
   const double w = 2.0 * kPi * m.frequency;
   const double angle = degToRad(m.amplitude_deg) * ease(t, m.ramp) * std::sin(w * t);
   switch (m.kind) {
-    case MotionKind::Still: break;
-    case MotionKind::Nod: pose.rotation = Eigen::AngleAxisd(angle, Vec3d::UnitX()).toRotationMatrix(); break;
-    case MotionKind::Shake: pose.rotation = Eigen::AngleAxisd(angle, Vec3d::UnitY()).toRotationMatrix(); break;
-    case MotionKind::Keyframes: pose = keyframePose(m.keyframes, t); break;
+    case MotionKind::Still:
+      break;
+    case MotionKind::Nod:
+      pose.rotation = Eigen::AngleAxisd(angle, Vec3d::UnitX()).toRotationMatrix();
+      break;
+    case MotionKind::Shake:
+      pose.rotation = Eigen::AngleAxisd(angle, Vec3d::UnitY()).toRotationMatrix();
+      break;
+    case MotionKind::Keyframes:
+      pose = keyframePose(m.keyframes, t);
+      break;
   }
   return pose;
 }

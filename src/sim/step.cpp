@@ -7,11 +7,16 @@
 namespace hairlod::sim {
 
 bool parseLodMode(const std::string& s, LodMode& mode) {
-  if (s == "strands") mode = LodMode::Strands;
-  else if (s == "clusters") mode = LodMode::Clusters;
-  else if (s == "strips") mode = LodMode::Strips;
-  else if (s == "auto") mode = LodMode::Auto;
-  else return false;
+  if (s == "strands")
+    mode = LodMode::Strands;
+  else if (s == "clusters")
+    mode = LodMode::Clusters;
+  else if (s == "strips")
+    mode = LodMode::Strips;
+  else if (s == "auto")
+    mode = LodMode::Auto;
+  else
+    return false;
   return true;
 }
 
@@ -37,8 +42,7 @@ State makeState(const Model& model, const Controls& controls, LodMode mode) {
   return state;
 }
 
-void step(const Model& model, State& state, const Controls& controls, double dt,
-          Stepper& scratch) {
+void step(const Model& model, State& state, const Controls& controls, double dt, Stepper& scratch) {
   using Clock = std::chrono::steady_clock;
   const auto t_start = Clock::now();
   StepStats st;

@@ -26,8 +26,7 @@ struct Stepper {
 /// Advances the state by one frame of length dt (s): per active level, model.scene
 /// .physics.substeps RK4 sub-steps with length restore and head collision; fills
 /// state.stats.
-void step(const Model& model, State& state, const Controls& controls, double dt,
-          Stepper& scratch);
+void step(const Model& model, State& state, const Controls& controls, double dt, Stepper& scratch);
 /// The same with a throwaway scratch (allocates; for tests and simple hosts).
 void step(const Model& model, State& state, const Controls& controls, double dt);
 

@@ -13,11 +13,11 @@ namespace hairlod::sim {
 
 struct WindField {
   static constexpr int kWaves = 4;
-  Vec3 steady{0, 0, 0};                       // m/s
-  std::array<Vec3, kWaves> wave_vector{};     // rad/m
-  std::array<Vec3, kWaves> amplitude{};       // m/s
-  std::array<float, kWaves> phase{};          // rad at the instant it was made for
-  int waves = 0;                              // 0 when there are no gusts
+  Vec3 steady{0, 0, 0};                    // m/s
+  std::array<Vec3, kWaves> wave_vector{};  // rad/m
+  std::array<Vec3, kWaves> amplitude{};    // m/s
+  std::array<float, kWaves> phase{};       // rad at the instant it was made for
+  int waves = 0;                           // 0 when there are no gusts
 
   /// The field at time t (s). A disabled wind is zero everywhere.
   static WindField at(const WindDesc& desc, double t, bool enabled = true);

@@ -1,0 +1,56 @@
+// Strands-only dynamics of the default head (8045 strands): the cost of one 1/30 s
+// frame at the default sub-steps (4 RK4 steps, length restore, head ellipsoid).
+//   bench_dynamics [--benchmark_filter=...]      (Arg = worker threads)
+
+#include <benchmark/benchmark.h>
+#include <tbb/global_control.h>
+
+#include "core/controls.h"
+#include "sim/step.h"
+#include "style/model_builder.h"
+
+namespace {
+
+using namespace hairlod;
+
+const Model& defaultModel() {
+  static const Model model = style::buildModel(SceneDesc{});
+  return model;
+}
+
+void runFrames(benchmark::State& bs, const Controls& controls) {
+  tbb::global_control threads(tbb::global_control::max_allowed_parallelism,
+                              static_cast<std::size_t>(bs.range(0)));
+  const Model& model = defaultModel();
+  State state = sim::makeState(model, controls, sim::LodMode::Strands);
+  sim::Stepper stepper;
+  const double dt = 1.0 / model.scene.physics.fps;
+  // settle a little so contacts and motion are typical
+  for (int i = 0; i < 10; ++i) sim::step(model, state, controls, dt, stepper);
+  for (auto _ : bs) {
+    sim::step(model, state, controls, dt, stepper);
+    benchmark::DoNotOptimize(state.level(Level::Strand).px.data());
+  }
+  bs.counters["strands"] = model.strandCount();
+  bs.counters["nodes"] = model.pool(Level::Strand).node_total;
+  bs.counters["substeps"] = model.scene.physics.substeps;
+}
+
+// the default scene: wind with gusts, still head
+void BM_DynamicsDefaultHead(benchmark::State& bs) {
+  runFrames(bs, Controls::fromScene(defaultModel().scene));
+}
+BENCHMARK(BM_DynamicsDefaultHead)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()
+    ->MinTime(2.0);
+
+// the same with the head shaking
+void BM_DynamicsShakingHead(benchmark::State& bs) {
+  Controls c = Controls::fromScene(defaultModel().scene);
+  c.motion.kind = MotionKind::Shake;
+  runFrames(bs, c);
+}
+BENCHMARK(BM_DynamicsShakingHead)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
+
+}  // namespace
+
+BENCHMARK_MAIN();
