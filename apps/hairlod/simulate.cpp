@@ -40,6 +40,8 @@ nlohmann::json frameStats(int frame, const StepStats& s) {
           {"transitions", s.transitions},
           {"max_transition_jump_mm", s.max_transition_jump_mm},
           {"active_skeletons", s.active_skeletons},
+          {"substeps", s.substeps},
+          {"resets", s.resets},
           {"max_penetration_mm", s.max_penetration_mm},
           {"hair_contacts", s.hair_contacts},
           {"max_length_error", s.max_length_error}};

@@ -11,6 +11,7 @@ struct Controls {
   WindDesc wind;
   bool wind_enabled = true;
   bool gravity_enabled = true;
+  bool head_collision = true;  // keep nodes out of the head
 
   static Controls fromScene(const SceneDesc& s) {
     Controls c;

@@ -16,6 +16,9 @@ namespace hairlod {
 constexpr int kLanes = 16;
 /// Upper bound on nodes per skeleton (scene hair.max_nodes is checked against it).
 constexpr int kMaxNodes = 64;
+/// Parallel transport of a frame axis from direction z to d divides by 1 + z·d; it is
+/// clamped here (a bend of about 160°) so that a hair folded back on itself stays finite.
+constexpr float kTransportMinDen = 0.05f;
 
 /// Every skeleton of one level of detail, structure-of-arrays.
 /// A skeleton's nodes are node_offset[s] .. node_offset[s+1]-1; node 0 is the root.
@@ -34,6 +37,7 @@ struct SkeletonPool {
                                        //   for i = 0 the root frame (tangent, n×t, normal)
   std::vector<Vec3> rest_position;     // (nnode) rest shape, head frame
   std::vector<float> radius;           // (nnode) thickness radius at each node, m
+  float min_segment_length = 0.0f;     // shortest segment (sets the stable time step)
   // dynamics blocks
   std::vector<int> block_skeleton;     // (nblock*kLanes) skeleton per lane; pad lanes repeat
   std::vector<int> block_lanes;        // (nblock) live lanes in each block

@@ -74,7 +74,7 @@ struct PhysicsDesc {
   float air_drag = 2.0e-4f;          // N·s/m per node, drag toward the wind velocity
   float friction = 0.3f;             // Coulomb friction against the head
   float collision_offset = 0.002f;   // m, hair keeps this far outside the collision ellipsoid
-  int substeps = 4;                  // RK4 steps per frame
+  int substeps = 4;                  // RK4 steps per frame (at least; more where needed for stability)
   float fps = 30.0f;                 // frames per second
 };
 

@@ -27,6 +27,9 @@ struct StepStats {
   double dyn_ms = 0.0;              // dynamics, wall clock
   double collide_ms = 0.0;          // collision detection and response, wall clock
   int active_skeletons = 0;         // skeletons simulated this step
+  int resets = 0;                   // skeletons restarted from rest after a numerical breakdown
+  int substeps = 0;                 // RK4 sub-steps taken (more than asked where needed)
+  float max_tension_rate = 0.0f;    // N/m, largest segment tension / length (sets sub-steps)
   int hidden_sections = 0;
   int transitions = 0;
   float max_transition_jump_mm = 0.0f;

@@ -126,6 +126,7 @@ struct Scratch {
   V3 f[kMaxNodes];                               // applied (non-constraint) forces
   V3 wind[kMaxNodes];                            // air velocity at each node, held over the frame
   V cp[kMaxNodes], rp[kMaxNodes], T[kMaxNodes];  // tridiagonal solve
+  V tension_rate;                                // max |T_j| / L_j seen, N/m
 };
 
 // Accelerations of nodes 1..n-1 for positions x and velocities v (root prescribed by r).
@@ -143,7 +144,7 @@ void accelerations(const Params& P, const BlockConsts& c, const Nodes& x, const 
              splat(P.gravity.z() * P.mass)};
   for (int i = 0; i < ns; ++i) {
     const V3 e = x.a[i + 1] - x.a[i];
-    const V L = vsqrt(dot(e, e));
+    const V L = vmax(vsqrt(dot(e, e)), splat(1e-9f));
     const V inv = 1.0f / L;
     s.d[i] = e * inv;
     s.L[i] = L;
@@ -192,9 +193,12 @@ void accelerations(const Params& P, const BlockConsts& c, const Nodes& x, const 
       s.f[i - 1] = s.f[i - 1] + G;
       s.f[i] = s.f[i] - (F + G);
     }
-    // carry the frame axis onto segment i
-    const V den = vmax(1.0f + dot(z, d), splat(1e-4f));
+    // carry the frame axis onto segment i (exact while the bend is below ~160°; beyond it
+    // the clamp and the re-orthonormalisation keep the axis a unit vector ⊥ d)
+    const V den = vmax(1.0f + dot(z, d), splat(kTransportMinDen));
     u = u - (z + d) * (dot(u, d) / den);
+    u = u - d * dot(u, d);
+    u = u * (1.0f / vsqrt(vmax(dot(u, u), splat(1e-20f))));
     z = d;
   }
 
@@ -221,6 +225,8 @@ void accelerations(const Params& P, const BlockConsts& c, const Nodes& x, const 
   }
   s.T[ns - 1] = s.rp[ns - 1];
   for (int j = ns - 2; j >= 0; --j) s.T[j] = s.rp[j] + s.cp[j] * s.T[j + 1];
+  // a tension T on a segment of length L stiffens it like a spring of T / L
+  for (int j = 0; j < ns; ++j) s.tension_rate = vmax(s.tension_rate, vabs(s.T[j]) * s.invL[j]);
 
   // accelerations
   for (int i = 1; i < n; ++i) {
@@ -234,6 +240,7 @@ void accelerations(const Params& P, const BlockConsts& c, const Nodes& x, const 
 struct BlockResult {
   V max_length_error;
   V max_penetration;
+  V max_tension_rate;
   IntV contacts;
 };
 
@@ -259,24 +266,33 @@ IntV restoreAndCollide(const Params& P, const BlockConsts& c, const HeadKinemati
       inside = f < 1.0f;
       hit = anyTrue(inside);
     }
-    if (hit) {
-      const V3 q = mulT(k.R, p - T) - center;
-      const V f = dot(V3{q.x * inv_r.x, q.y * inv_r.y, q.z * inv_r.z},
-                      V3{q.x * inv_r.x, q.y * inv_r.y, q.z * inv_r.z});
-      // radial projection onto the ellipsoid in its own parameter space
-      const V scale = 1.0f / vsqrt(vmax(f, splat(1e-12f)));
-      const V3 qs = q * scale;
-      const V3 nh{qs.x * inv_r.x * inv_r.x, qs.y * inv_r.y * inv_r.y, qs.z * inv_r.z * inv_r.z};
-      const V3 nw = mul(k.R, nh);
-      normal = nw * (1.0f / vsqrt(vmax(dot(nw, nw), splat(1e-30f))));
-      surface = qs + center;
-      p = select(inside, mul(k.R, surface) + T, p);
+    // push out of the ellipsoid and restore the length from the (final) parent; a second
+    // round catches a node that the length restore pulled back inside
+    V3 d;
+    for (int round = 0; round < (hit ? 2 : 1); ++round) {
+      if (hit) {
+        const V3 q = mulT(k.R, p - T) - center;
+        const V3 sq{q.x * inv_r.x, q.y * inv_r.y, q.z * inv_r.z};
+        const V f = dot(sq, sq);
+        const IntV in_now = f < 1.0f;
+        inside |= in_now;
+        // radial projection onto the ellipsoid in its own parameter space
+        const V scale = 1.0f / vsqrt(vmax(f, splat(1e-12f)));
+        const V3 qs = q * scale;
+        const V3 nh{qs.x * inv_r.x * inv_r.x, qs.y * inv_r.y * inv_r.y,
+                    qs.z * inv_r.z * inv_r.z};
+        const V3 nw = mul(k.R, nh);
+        const V3 nrm = nw * (1.0f / vsqrt(vmax(dot(nw, nw), splat(1e-30f))));
+        normal = select(in_now, nrm, normal);
+        surface = select(in_now, qs + center, surface);
+        p = select(in_now, mul(k.R, qs + center) + T, p);
+      }
+      const V3 e = p - x.a[i - 1];
+      const V L = vsqrt(vmax(dot(e, e), splat(1e-30f)));
+      d = e * (1.0f / L);
+      p = x.a[i - 1] + d * c.len[i - 1];
     }
-    // restore the length from the (final) parent
-    const V3 e = p - x.a[i - 1];
-    const V L = vsqrt(vmax(dot(e, e), splat(1e-30f)));
-    const V3 d = e * (1.0f / L);
-    x.a[i] = x.a[i - 1] + d * c.len[i - 1];
+    x.a[i] = p;
     // no stretching velocity relative to the parent
     V3 vi = v.a[i];
     const V3 dv = vi - v.a[i - 1];
@@ -307,6 +323,7 @@ BlockResult integrateBlock(const Params& P, const BlockConsts& c, const FrameInp
   const int n = c.n;
   const float h = static_cast<float>(in.dt);
   IntV contacts{};
+  s.tension_rate = splat(0);
   // air velocity at the nodes: gusts vary over metres and seconds, so the field is
   // sampled once per frame, at the frame's midpoint and the nodes' start positions
   for (int i = 0; i < n; ++i) s.wind[i] = windAt(in.wind, x.a[i]);
@@ -383,6 +400,7 @@ BlockResult integrateBlock(const Params& P, const BlockConsts& c, const FrameInp
     }
   }
   res.max_length_error = maxerr;
+  res.max_tension_rate = s.tension_rate;
   res.max_penetration = maxpen;
   res.contacts = contacts;
   return res;
@@ -467,6 +485,22 @@ DynamicsStats integrateBlocks(const Model& model, State& state, Level level, con
       for (int l = 0; l < kW; ++l) {
         if (!active[l]) continue;
         const int o = pool.node_offset[lanes[l]];
+        bool finite = true;
+        for (int i = 0; i < n; ++i)
+          finite = finite && std::isfinite(x.a[i].x[l] + x.a[i].y[l] + x.a[i].z[l] + v.a[i].x[l] +
+                                           v.a[i].y[l] + v.a[i].z[l]);
+        if (!finite) {
+          // last resort: a skeleton whose integration broke down restarts from its rest
+          // shape carried by the head (counted in the statistics)
+          const HeadKinematics& ke = in.head[2 * in.substeps];
+          for (int i = 0; i < n; ++i) {
+            const Vec3d p = pool.rest_position[o + i].cast<double>();
+            ns.setPosition(o + i, ke.position(p).cast<float>());
+            ns.setVelocity(o + i, ke.velocity(p).cast<float>());
+          }
+          ++out.resets;
+          continue;
+        }
         for (int i = 0; i < n; ++i) {
           ns.px[o + i] = x.a[i].x[l], ns.py[o + i] = x.a[i].y[l], ns.pz[o + i] = x.a[i].z[l];
           ns.vx[o + i] = v.a[i].x[l], ns.vy[o + i] = v.a[i].y[l], ns.vz[o + i] = v.a[i].z[l];
@@ -474,6 +508,7 @@ DynamicsStats integrateBlocks(const Model& model, State& state, Level level, con
         out.max_length_error = std::max(out.max_length_error, r.max_length_error[l]);
         out.max_penetration = std::max(out.max_penetration, r.max_penetration[l]);
         out.contacts += r.contacts[l];
+        out.max_tension_rate = std::max(out.max_tension_rate, r.max_tension_rate[l]);
       }
       out.active_skeletons += live;
     }

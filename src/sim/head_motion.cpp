@@ -20,11 +20,16 @@ double ease(double t, double ramp) {
   return s * s * (3.0 - 2.0 * s);
 }
 
+// cubic Hermite between p1 (at t1) and p2 (at t2) with Catmull–Rom tangents scaled to the
+// real key times, so that the curve is C¹ in time even for unevenly spaced keys
 template <class V>
-V catmullRom(const V& p0, const V& p1, const V& p2, const V& p3, double s) {
-  const double s2 = s * s, s3 = s2 * s;
-  return 0.5 * ((2.0 * p1) + (-p0 + p2) * s + (2.0 * p0 - 5.0 * p1 + 4.0 * p2 - p3) * s2 +
-                (-p0 + 3.0 * p1 - 3.0 * p2 + p3) * s3);
+V hermite(const V& p0, const V& p1, const V& p2, const V& p3, double t0, double t1, double t2,
+          double t3, double t) {
+  const double h = t2 - t1, s = (t - t1) / h, s2 = s * s, s3 = s2 * s;
+  const V m1 = t2 > t0 ? V((p2 - p0) / (t2 - t0)) : V((p2 - p1) / h);
+  const V m2 = t3 > t1 ? V((p3 - p1) / (t3 - t1)) : V((p2 - p1) / h);
+  return (2 * s3 - 3 * s2 + 1) * p1 + (s3 - 2 * s2 + s) * h * m1 + (-2 * s3 + 3 * s2) * p2 +
+         (s3 - s2) * h * m2;
 }
 
 HeadPose keyframePose(const std::vector<KeyframeDesc>& keys, double t) {
@@ -52,9 +57,13 @@ HeadPose keyframePose(const std::vector<KeyframeDesc>& keys, double t) {
               keys.begin()) -
           1;
   i = std::clamp(i, 0, n - 2);
-  const double s = (t - keys[i].time) / (keys[i + 1].time - keys[i].time);
-  pose.rotation = eulerXYZ(catmullRom(rot(i - 1), rot(i), rot(i + 1), rot(i + 2), s));
-  pose.translation = catmullRom(tra(i - 1), tra(i), tra(i + 1), tra(i + 2), s);
+  // the end keys are held: their neighbours outside the list repeat them
+  auto time = [&](int j) { return static_cast<double>(keys[std::clamp(j, 0, n - 1)].time); };
+  const double t0 = i > 0 ? time(i - 1) : time(i), t3 = i + 2 < n ? time(i + 2) : time(i + 1);
+  pose.rotation = eulerXYZ(hermite(rot(i - 1), rot(i), rot(i + 1), rot(i + 2), t0, time(i),
+                                   time(i + 1), t3, t));
+  pose.translation =
+      hermite(tra(i - 1), tra(i), tra(i + 1), tra(i + 2), t0, time(i), time(i + 1), t3, t);
   return pose;
 }
 
@@ -86,7 +95,7 @@ HeadKinematics headKinematics(const MotionDesc& m, double t) {
   k.R = p0.rotation;
   k.T = p0.translation;
   if (m.kind == MotionKind::Still) return k;
-  constexpr double h = 1e-3;
+  constexpr double h = 1e-4;
   const HeadPose pm = headPose(m, t - h), pp = headPose(m, t + h);
   k.dR = (pp.rotation - pm.rotation) / (2 * h);
   k.ddR = (pp.rotation - 2.0 * p0.rotation + pm.rotation) / (h * h);

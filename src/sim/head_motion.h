@@ -14,8 +14,9 @@ struct HeadPose {
 };
 
 /// The head pose at time t (s). Nod rotates about x, shake about y, both eased in over
-/// `ramp` seconds; keyframes are interpolated by Catmull–Rom splines (C¹) on the Euler
-/// angles and translation, held at the ends.
+/// `ramp` seconds; keyframes are interpolated by cubic Hermite splines with Catmull–Rom
+/// tangents in time (C¹ also for uneven key spacing) on the Euler angles and translation,
+/// held at the ends.
 HeadPose headPose(const MotionDesc& motion, double t);
 
 /// world position x = R·p + T, velocity dR·p + dT, acceleration ddR·p + ddT of a
@@ -30,7 +31,7 @@ struct HeadKinematics {
   Vec3d acceleration(const Vec3d& p) const { return ddR * p + ddT; }
 };
 
-/// Kinematics at time t by central differences of headPose (h = 1 ms, double precision).
+/// Kinematics at time t by central differences of headPose (h = 0.1 ms, double precision).
 HeadKinematics headKinematics(const MotionDesc& motion, double t);
 
 }  // namespace hairlod::sim

@@ -94,6 +94,11 @@ void buildBlocks(SkeletonPool& pool) {
                    [&](int a, int b) { return pool.nodeCount(a) < pool.nodeCount(b); });
   pool.block_skeleton.clear();
   pool.block_lanes.clear();
+  pool.min_segment_length = 0.0f;
+  for (int s = 0; s < pool.skeleton_count; ++s)
+    for (int i = pool.node_offset[s]; i + 1 < pool.node_offset[s + 1]; ++i)
+      if (pool.min_segment_length == 0.0f || pool.segment_length[i] < pool.min_segment_length)
+        pool.min_segment_length = pool.segment_length[i];
   for (std::size_t i = 0; i < order.size();) {
     const int n = pool.nodeCount(order[i]);
     std::size_t j = i;

@@ -13,6 +13,8 @@
 // scalp at lift_deg, turns down with the head at a rate set by droop and keeps just
 // outside the collision ellipsoid, so that long hair rests around the head.
 
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <random>
 #include <vector>
@@ -31,10 +33,14 @@ int nodeCountFor(const StyleDesc& style, float length, int min_nodes, int max_no
 /// root to tip by the factor 1 + style.variation.
 void segmentLengths(const StyleDesc& style, float length, int n, float* out);
 
-/// Carries the frame axis u (⊥ z) from direction z onto direction d by parallel transport.
+/// Carries the frame axis u (⊥ z) from direction z onto direction d by parallel transport:
+/// exact while the bend is below about 160°; beyond it the clamp and the
+/// re-orthonormalisation keep the axis a unit vector ⊥ d. The dynamics kernel does the same.
 inline Vec3 transportAxis(const Vec3& u, const Vec3& z, const Vec3& d) {
-  const float den = std::max(1.0f + z.dot(d), 1e-4f);
-  return u - (z + d) * (u.dot(d) / den);
+  const float den = std::max(1.0f + z.dot(d), kTransportMinDen);
+  Vec3 v = u - (z + d) * (u.dot(d) / den);
+  v -= d * v.dot(d);
+  return v / std::sqrt(std::max(v.dot(v), 1e-20f));
 }
 
 /// Local rest directions (n entries; the last is unused and set to +z) of a polyline.

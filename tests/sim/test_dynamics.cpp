@@ -1,0 +1,407 @@
+// Physics of the skeleton dynamics (src/sim/dynamics.*): analytic setups built by hand,
+// lengths, equilibria, convergence order, kernels and threads.
+
+#include "sim/dynamics.h"
+
+#include <gtest/gtest.h>
+#include <tbb/global_control.h>
+
+#include <cmath>
+#include <vector>
+
+#include "sim/dynamics_kernel.h"
+#include "sim/step.h"
+#include "style/model_builder.h"
+#include "style/rest_shape.h"
+
+namespace hairlod {
+namespace {
+
+// A model of `count` identical straight skeletons (every pool holds them, one section
+// each) with their roots at `root` + i·(0, 0, 0.05), the root frame's normal along
+// `normal`, and rest directions straight along the normal. The head's ellipsoid is tiny
+// and far away; collision is off in the controls these tests use.
+Model handModel(int nodes, float length, const Vec3& root, const Vec3& normal, int count = 1) {
+  Model m;
+  m.scene.physics.air_drag = 0;
+  m.scene.physics.bend_damping = 0;
+  m.head.ellipsoid_center = Vec3(0, 100, 0);
+  m.head.ellipsoid_radii = Vec3(0.01f, 0.01f, 0.01f);
+  const Vec3 n = normal.normalized();
+  const Vec3 t = n.unitOrthogonal();
+  std::vector<Vec3> local(nodes, Vec3::UnitZ()), pos(nodes);
+  std::vector<float> len(nodes, length / (nodes - 1));
+  len[nodes - 1] = 0;
+  for (int li = 0; li < kLevelCount; ++li) {
+    SkeletonPool& p = m.pools[li];
+    p.node_offset.assign(1, 0);
+    for (int s = 0; s < count; ++s) {
+      const Vec3 r = root + Vec3(0, 0, 0.05f * s);
+      style::integrateShape(local.data(), len.data(), nodes, r, n, t, pos.data());
+      p.section.push_back(s);
+      p.parent.push_back(li == 0 ? -1 : s);
+      p.root_position.push_back(r);
+      p.root_normal.push_back(n);
+      p.root_tangent.push_back(t);
+      for (int i = 0; i < nodes; ++i) {
+        p.rest_direction.push_back(local[i]);
+        p.segment_length.push_back(len[i]);
+        p.rest_position.push_back(pos[i]);
+        p.radius.push_back(1e-4f);
+      }
+      p.node_total += nodes;
+      p.node_offset.push_back(p.node_total);
+      p.skeleton_count++;
+    }
+    style::buildBlocks(p);
+  }
+  for (int s = 0; s < count; ++s) {
+    Section sec;
+    sec.strip = s;
+    sec.cluster_begin = s, sec.cluster_end = s + 1;
+    sec.strand_begin = s, sec.strand_end = s + 1;
+    sec.node_count = nodes;
+    m.sections.push_back(sec);
+  }
+  m.strand_color_jitter.assign(count, 1.0f);
+  return m;
+}
+
+Controls quietControls() {
+  Controls c;
+  c.wind_enabled = false;
+  c.head_collision = false;
+  return c;
+}
+
+// advances `frames` frames of 1/fps with the model's sub-steps
+void run(const Model& m, State& s, const Controls& c, int frames) {
+  sim::Stepper st;
+  for (int f = 0; f < frames; ++f) sim::step(m, s, c, 1.0 / m.scene.physics.fps, st);
+}
+
+// rotates the skeleton of strand s rigidly about its root by `angle` around `axis`
+void bendAtRoot(const Model& m, State& s, int skel, const Vec3& axis, float angle) {
+  const SkeletonPool& p = m.pool(Level::Strand);
+  NodeState& ns = s.level(Level::Strand);
+  const Eigen::AngleAxisf R(angle, axis.normalized());
+  const Vec3 r = ns.position(p.node_offset[skel]);
+  for (int i = p.node_offset[skel]; i < p.node_offset[skel + 1]; ++i)
+    ns.setPosition(i, r + R * (ns.position(i) - r));
+}
+
+double maxLengthError(const Model& m, const State& s, Level level) {
+  const SkeletonPool& p = m.pool(level);
+  const NodeState& ns = s.level(level);
+  double e = 0;
+  for (int k = 0; k < p.skeleton_count; ++k)
+    for (int i = p.node_offset[k]; i + 1 < p.node_offset[k + 1]; ++i)
+      e = std::max(e, std::abs((ns.position(i + 1) - ns.position(i)).norm() / p.segment_length[i] - 1.0));
+  return e;
+}
+
+// the period of a scalar signal from its upward zero crossings (linear interpolation)
+double periodOf(const std::vector<double>& y, double dt) {
+  std::vector<double> crossings;
+  for (std::size_t i = 1; i < y.size(); ++i)
+    if (y[i - 1] < 0 && y[i] >= 0) crossings.push_back((i - 1 + (-y[i - 1]) / (y[i] - y[i - 1])) * dt);
+  if (crossings.size() < 2) return 0;
+  return (crossings.back() - crossings.front()) / static_cast<double>(crossings.size() - 1);
+}
+
+TEST(Dynamics, SpringOscillatorFrequencyMatchesAnalytic) {
+  // one segment of length l, root fixed, mass m at the tip, no gravity: a bend δ of the
+  // segment from its rest direction gives a tangential force k·sin δ / l, and the tip moves
+  // on the circle of radius l:  m·l·δ'' = −k·δ / l  ⇒  ω² = k / (m·l²)
+  const float l = 0.05f;
+  Model m = handModel(2, l, Vec3::Zero(), Vec3::UnitX());
+  m.scene.physics.k_root = 1e-3f;
+  m.scene.physics.node_mass = 2e-3f;
+  m.scene.physics.substeps = 4;
+  Controls c = quietControls();
+  c.gravity_enabled = false;
+  State s = sim::makeState(m, c, sim::LodMode::Strands);
+  bendAtRoot(m, s, 0, Vec3::UnitZ(), 0.02f);
+  const double omega = std::sqrt(1e-3 / (2e-3 * l * l));
+  std::vector<double> y;
+  const double dt = 1.0 / m.scene.physics.fps;
+  sim::Stepper st;
+  for (int f = 0; f < 300; ++f) {
+    sim::step(m, s, c, dt, st);
+    y.push_back(s.level(Level::Strand).py[1]);
+  }
+  const double period = periodOf(y, dt);
+  ASSERT_GT(period, 0);
+  EXPECT_NEAR(2 * kPi / period, omega, 0.02 * omega);
+}
+
+TEST(Dynamics, GravityPendulumFrequencyMatchesAnalytic) {
+  // one free segment (no springs) hanging from a fixed root: ω² = g / l
+  const float l = 0.2f;
+  Model m = handModel(2, l, Vec3::Zero(), -Vec3::UnitY());
+  m.scene.physics.k_root = 0;
+  m.scene.physics.k_phi = m.scene.physics.k_theta = 0;
+  Controls c = quietControls();
+  State s = sim::makeState(m, c, sim::LodMode::Strands);
+  bendAtRoot(m, s, 0, Vec3::UnitZ(), 0.03f);
+  std::vector<double> x;
+  const double dt = 1.0 / m.scene.physics.fps;
+  sim::Stepper st;
+  for (int f = 0; f < 300; ++f) {
+    sim::step(m, s, c, dt, st);
+    x.push_back(s.level(Level::Strand).px[1]);
+  }
+  const double omega = std::sqrt(9.81 / l);
+  const double period = periodOf(x, dt);
+  ASSERT_GT(period, 0);
+  EXPECT_NEAR(2 * kPi / period, omega, 0.02 * omega);
+}
+
+TEST(Dynamics, PendulumKeepsItsEnergyWithoutDamping) {
+  // the tensions keep the motion on the constraint, so an undamped pendulum neither gains
+  // nor loses energy beyond the integrator's small error
+  const float l = 0.2f;
+  Model m = handModel(2, l, Vec3::Zero(), -Vec3::UnitY());
+  m.scene.physics.k_root = 0;
+  Controls c = quietControls();
+  State s = sim::makeState(m, c, sim::LodMode::Strands);
+  bendAtRoot(m, s, 0, Vec3::UnitZ(), 0.5f);
+  auto energy = [&] {
+    const NodeState& ns = s.level(Level::Strand);
+    return 0.5 * ns.velocity(1).squaredNorm() + 9.81 * ns.py[1];
+  };
+  const double e0 = energy();
+  run(m, s, c, 300);  // 10 s, about 11 periods
+  EXPECT_NEAR(energy(), e0, 1e-3 * 9.81 * l);
+}
+
+TEST(Dynamics, SegmentLengthsHeldOver1000Steps) {
+  SceneDesc sc;
+  sc.hair.strands = 400;
+  sc.hair.strips = 20;
+  sc.wind.speed = 4.0f;
+  sc.wind.gust_strength = 3.0f;
+  sc.motion.kind = MotionKind::Shake;
+  sc.motion.amplitude_deg = 30;
+  sc.motion.frequency = 1.0f;
+  const Model m = style::buildModel(sc);
+  const Controls c = Controls::fromScene(sc);
+  State s = sim::makeState(m, c, sim::LodMode::Strands);
+  sim::Stepper st;
+  for (int f = 0; f < 250; ++f) {  // 250 frames × 4 sub-steps
+    sim::step(m, s, c, 1.0 / 30, st);
+    ASSERT_EQ(s.stats.resets, 0) << "frame " << f;
+    ASSERT_LT(s.stats.max_length_error, 1e-4f) << "frame " << f;
+  }
+  EXPECT_LT(maxLengthError(m, s, Level::Strand), 1e-4);
+}
+
+class RestEquilibrium : public ::testing::TestWithParam<StyleKind> {};
+
+TEST_P(RestEquilibrium, RestShapeDoesNotMoveWithoutGravity) {
+  SceneDesc sc;
+  sc.hair.strands = 300;
+  sc.hair.strips = 20;
+  sc.hair.style.kind = GetParam();
+  const Model m = style::buildModel(sc);
+  Controls c = quietControls();
+  c.gravity_enabled = false;
+  State s = sim::makeState(m, c, sim::LodMode::Strands);
+  const NodeState start = s.level(Level::Strand);
+  run(m, s, c, 60);
+  const NodeState& end = s.level(Level::Strand);
+  double moved = 0;
+  for (std::size_t i = 0; i < end.px.size(); ++i)
+    moved = std::max<double>(moved, (end.position(static_cast<int>(i)) - start.position(static_cast<int>(i))).norm());
+  EXPECT_LT(moved, 2e-5) << styleKindName(GetParam());
+}
+
+INSTANTIATE_TEST_SUITE_P(Styles, RestEquilibrium,
+                         ::testing::Values(StyleKind::Straight, StyleKind::Wavy, StyleKind::Curly),
+                         [](const auto& p) { return std::string(styleKindName(p.param)); });
+
+TEST(Dynamics, StraightStrandHangingFromFixedRootSettlesAlongGravity) {
+  // a straight chain leaving its root horizontally, free to turn at the root, with
+  // bending springs between its segments and air drag: it comes to hang straight down
+  const float l = 0.2f;
+  Model m = handModel(10, l, Vec3::Zero(), Vec3::UnitX());
+  m.scene.physics.k_root = 0;
+  m.scene.physics.air_drag = 1e-3f;
+  m.scene.physics.node_mass = 2e-4f;
+  m.scene.physics.k_phi = m.scene.physics.k_theta = 2e-5f;
+  const Controls c = quietControls();
+  State s = sim::makeState(m, c, sim::LodMode::Strands);
+  run(m, s, c, 900);  // 30 s
+  const NodeState& ns = s.level(Level::Strand);
+  for (int i = 1; i < 10; ++i) {
+    EXPECT_NEAR(ns.px[i], 0.0f, 1e-3f) << "node " << i;
+    EXPECT_NEAR(ns.pz[i], 0.0f, 1e-3f) << "node " << i;
+    EXPECT_NEAR(ns.py[i], -l * i / 9.0f, 1e-3f) << "node " << i;
+  }
+}
+
+// the state of a 5-node chain released from horizontal after t = 0.5 s with `substeps`
+// RK4 steps per 1/30 s frame
+std::vector<double> chainAfterHalfSecond(int substeps) {
+  Model m = handModel(5, 0.16f, Vec3::Zero(), Vec3::UnitX());
+  m.scene.physics.substeps = substeps;
+  m.scene.physics.k_root = 2e-4f;
+  m.scene.physics.k_phi = m.scene.physics.k_theta = 5e-5f;
+  m.scene.physics.node_mass = 1e-3f;
+  const Controls c = quietControls();
+  State s = sim::makeState(m, c, sim::LodMode::Strands);
+  run(m, s, c, 15);
+  const NodeState& ns = s.level(Level::Strand);
+  std::vector<double> out;
+  for (int i = 0; i < 5; ++i) out.insert(out.end(), {ns.px[i], ns.py[i], ns.pz[i]});
+  return out;
+}
+
+double distance(const std::vector<double>& a, const std::vector<double>& b) {
+  double d = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) d = std::max(d, std::abs(a[i] - b[i]));
+  return d;
+}
+
+TEST(Dynamics, Rk4GlobalErrorShrinksAtLeast12TimesWhenDtHalves) {
+  // fourth order: the error should fall about 16× per halving of dt; the reference is
+  // dt/16 of the coarsest step
+  const auto ref = chainAfterHalfSecond(32);
+  const double e1 = distance(chainAfterHalfSecond(2), ref);
+  const double e2 = distance(chainAfterHalfSecond(4), ref);
+  ASSERT_GT(e1, 1e-5) << "the setup must move enough to measure an error above float noise";
+  EXPECT_GT(e1 / e2, 12.0) << "e(dt) = " << e1 << ", e(dt/2) = " << e2;
+}
+
+State defaultRun(const Model& m, int threads, int frames) {
+  tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
+  Controls c = Controls::fromScene(m.scene);
+  c.motion.kind = MotionKind::Shake;
+  State s = sim::makeState(m, c, sim::LodMode::Strands);
+  run(m, s, c, frames);
+  return s;
+}
+
+TEST(Dynamics, IdenticalResultsWithOneAndTwoThreads) {
+  SceneDesc sc;
+  sc.hair.strands = 3000;
+  sc.hair.strips = 60;
+  const Model m = style::buildModel(sc);
+  const State a = defaultRun(m, 1, 20);
+  const State b = defaultRun(m, 2, 20);
+  for (int li = 0; li < kLevelCount; ++li) {
+    EXPECT_EQ(a.nodes[li].px, b.nodes[li].px);
+    EXPECT_EQ(a.nodes[li].py, b.nodes[li].py);
+    EXPECT_EQ(a.nodes[li].pz, b.nodes[li].pz);
+    EXPECT_EQ(a.nodes[li].vx, b.nodes[li].vx);
+  }
+}
+
+TEST(Dynamics, Avx2AndAvx512KernelsAgree) {
+  if (!__builtin_cpu_supports("avx512f") || !__builtin_cpu_supports("avx512bw") ||
+      !__builtin_cpu_supports("avx512dq") || !__builtin_cpu_supports("avx512vl"))
+    GTEST_SKIP() << "this CPU has no AVX-512";
+  SceneDesc sc;
+  sc.hair.strands = 500;
+  sc.hair.strips = 20;
+  const Model m = style::buildModel(sc);
+  // without contacts (whose on/off switching would amplify rounding differences)
+  Controls c = Controls::fromScene(sc);
+  c.head_collision = false;
+  State a = sim::makeState(m, c, sim::LodMode::Strands), b = a;
+  sim::FrameInputs in;
+  const int nb = m.pool(Level::Strand).blockCount();
+  for (int f = 0; f < 15; ++f) {
+    in.prepare(m, c, f / 30.0, 1 / 30.0);
+    sim::kernel_avx2::integrateBlocks(m, a, Level::Strand, in, 0, nb);
+    sim::kernel_avx512::integrateBlocks(m, b, Level::Strand, in, 0, nb);
+  }
+  double d = 0;
+  for (std::size_t i = 0; i < a.nodes[2].px.size(); ++i)
+    d = std::max<double>(d, (a.level(Level::Strand).position(static_cast<int>(i)) -
+                             b.level(Level::Strand).position(static_cast<int>(i))).norm());
+  EXPECT_LT(d, 1e-5);
+}
+
+TEST(Dynamics, RootsFollowTheHead) {
+  SceneDesc sc;
+  sc.hair.strands = 200;
+  sc.hair.strips = 10;
+  sc.motion.kind = MotionKind::Nod;
+  const Model m = style::buildModel(sc);
+  const Controls c = Controls::fromScene(sc);
+  State s = sim::makeState(m, c, sim::LodMode::Strands);
+  run(m, s, c, 20);
+  const sim::HeadPose pose = sim::headPose(sc.motion, s.time);
+  const SkeletonPool& p = m.pool(Level::Strand);
+  for (int k = 0; k < p.skeleton_count; ++k) {
+    const Vec3 want = (pose.rotation * p.root_position[k].cast<double>() + pose.translation).cast<float>();
+    EXPECT_LT((s.level(Level::Strand).position(p.node_offset[k]) - want).norm(), 1e-5f);
+  }
+}
+
+TEST(Dynamics, OnlyTheActiveLevelMoves) {
+  SceneDesc sc;
+  sc.hair.strands = 200;
+  sc.hair.strips = 10;
+  const Model m = style::buildModel(sc);
+  const Controls c = Controls::fromScene(sc);
+  State s = sim::makeState(m, c, sim::LodMode::Strands);
+  const NodeState clusters = s.level(Level::Cluster);
+  run(m, s, c, 5);
+  EXPECT_EQ(s.level(Level::Cluster).px, clusters.px);
+  EXPECT_EQ(s.stats.active_skeletons, m.strandCount());
+  // the clusters move when their sections are at the cluster level
+  s.section_level.assign(m.sections.size(), Level::Cluster);
+  run(m, s, c, 5);
+  EXPECT_NE(s.level(Level::Cluster).px, clusters.px);
+  EXPECT_EQ(s.stats.active_skeletons, m.clusterCount());
+}
+
+TEST(Dynamics, WindBlowsHairDownwind) {
+  SceneDesc sc;
+  sc.hair.strands = 300;
+  sc.hair.strips = 20;
+  sc.wind.direction = Vec3(1, 0, 0);
+  sc.wind.speed = 5;
+  sc.wind.gust_strength = 0;
+  const Model m = style::buildModel(sc);
+  auto meanTipX = [&](const Controls& c) {
+    State s = sim::makeState(m, c, sim::LodMode::Strands);
+    run(m, s, c, 60);
+    const SkeletonPool& p = m.pool(Level::Strand);
+    double x = 0;
+    for (int k = 0; k < p.skeleton_count; ++k) x += s.level(Level::Strand).px[p.node_offset[k + 1] - 1];
+    return x / p.skeleton_count;
+  };
+  Controls calm = Controls::fromScene(sc);
+  calm.wind_enabled = false;
+  EXPECT_GT(meanTipX(Controls::fromScene(sc)), meanTipX(calm) + 0.02);
+}
+
+TEST(Dynamics, StableUnderStrongWindAndShaking) {
+  SceneDesc sc;
+  sc.hair.strands = 300;
+  sc.hair.strips = 20;
+  sc.wind.speed = 8;
+  sc.wind.gust_strength = 4;
+  sc.motion.kind = MotionKind::Shake;
+  sc.motion.amplitude_deg = 30;
+  sc.motion.frequency = 1;
+  const Model m = style::buildModel(sc);
+  const Controls c = Controls::fromScene(sc);
+  State s = sim::makeState(m, c, sim::LodMode::Strands);
+  sim::Stepper st;
+  for (int f = 0; f < 150; ++f) {
+    sim::step(m, s, c, 1.0 / 30, st);
+    for (float v : s.level(Level::Strand).vx) ASSERT_TRUE(std::isfinite(v));
+    ASSERT_EQ(s.stats.resets, 0) << "frame " << f;
+    ASSERT_LT(s.stats.max_length_error, 1e-4f);
+    ASSERT_LT(s.stats.max_penetration_mm, 0.5f);
+  }
+  // nothing flies away: every node stays within its hair length of the head
+  for (float y : s.level(Level::Strand).py) EXPECT_GT(y, -0.6f);
+}
+
+}  // namespace
+}  // namespace hairlod

@@ -1,0 +1,102 @@
+// step() and makeState() (src/sim/step.*).
+
+#include "sim/step.h"
+
+#include <gtest/gtest.h>
+
+#include "style/model_builder.h"
+
+namespace hairlod {
+namespace {
+
+SceneDesc smallScene() {
+  SceneDesc sc;
+  sc.hair.strands = 300;
+  sc.hair.strips = 20;
+  return sc;
+}
+
+TEST(Step, MakeStateStartsAtRestCarriedByTheHead) {
+  SceneDesc sc = smallScene();
+  sc.motion.kind = MotionKind::Keyframes;
+  sc.motion.keyframes = {{0.0f, {10, 20, 0}, {0.01f, 0.02f, 0}}, {1.0f, {0, 0, 0}, {0, 0, 0}}};
+  const Model m = style::buildModel(sc);
+  const Controls c = Controls::fromScene(sc);
+  const State s = sim::makeState(m, c, sim::LodMode::Strands);
+  const sim::HeadPose pose = sim::headPose(sc.motion, 0.0);
+  for (int li = 0; li < kLevelCount; ++li) {
+    const SkeletonPool& p = m.pools[li];
+    ASSERT_EQ(static_cast<int>(s.nodes[li].px.size()), p.node_total);
+    for (int i = 0; i < p.node_total; i += 7) {
+      const Vec3 want =
+          (pose.rotation * p.rest_position[i].cast<double>() + pose.translation).cast<float>();
+      EXPECT_LT((s.nodes[li].position(i) - want).norm(), 1e-6f);
+    }
+  }
+  EXPECT_EQ(s.time, 0.0);
+  EXPECT_EQ(s.frame, 0);
+}
+
+TEST(Step, LodModeSetsTheStartingLevel) {
+  const Model m = style::buildModel(smallScene());
+  const Controls c = Controls::fromScene(m.scene);
+  const State strands = sim::makeState(m, c, sim::LodMode::Strands);
+  const State strips = sim::makeState(m, c, sim::LodMode::Strips);
+  for (Level l : strands.section_level) EXPECT_EQ(l, Level::Strand);
+  for (Level l : strips.section_level) EXPECT_EQ(l, Level::Strip);
+  EXPECT_EQ(strips.stats.sections_at[levelIndex(Level::Strip)], 20);
+}
+
+TEST(Step, AdvancesTimeAndFillsStatistics) {
+  const Model m = style::buildModel(smallScene());
+  const Controls c = Controls::fromScene(m.scene);
+  State s = sim::makeState(m, c, sim::LodMode::Strands);
+  sim::Stepper st;
+  sim::step(m, s, c, 1.0 / 30, st);
+  sim::step(m, s, c, 1.0 / 30, st);
+  EXPECT_EQ(s.frame, 2);
+  EXPECT_NEAR(s.time, 2.0 / 30, 1e-12);
+  EXPECT_EQ(s.stats.active_skeletons, m.strandCount());
+  EXPECT_EQ(s.stats.sections_at[levelIndex(Level::Strand)], 20);
+  EXPECT_EQ(s.stats.sections_at[levelIndex(Level::Strip)], 0);
+  EXPECT_GT(s.stats.dyn_ms, 0.0);
+  EXPECT_GE(s.stats.hair_contacts, 0);
+  EXPECT_LT(s.stats.max_length_error, 1e-4f);
+}
+
+TEST(Step, SteppingWithAndWithoutAScratchAgree) {
+  const Model m = style::buildModel(smallScene());
+  const Controls c = Controls::fromScene(m.scene);
+  State a = sim::makeState(m, c, sim::LodMode::Strands), b = a;
+  sim::Stepper st;
+  for (int f = 0; f < 5; ++f) {
+    sim::step(m, a, c, 1.0 / 30, st);
+    sim::step(m, b, c, 1.0 / 30);
+  }
+  EXPECT_EQ(a.level(Level::Strand).px, b.level(Level::Strand).px);
+}
+
+TEST(Step, HairRestsOnTheHeadWithoutPenetratingIt) {
+  // the default benchmark head with the head shaking: no node ends a frame inside the
+  // collision ellipsoid by more than 4 mm (this simple ellipsoid response restores lengths
+  // last; the swept-sphere collision layer aims at 0.5 mm against the true mesh)
+  SceneDesc sc;
+  sc.motion.kind = MotionKind::Shake;
+  sc.motion.amplitude_deg = 30;
+  sc.motion.frequency = 1.0f;
+  const Model m = style::buildModel(sc);
+  const Controls c = Controls::fromScene(sc);
+  State s = sim::makeState(m, c, sim::LodMode::Strands);
+  sim::Stepper st;
+  int contacts = 0;
+  for (int f = 0; f < 45; ++f) {
+    sim::step(m, s, c, 1.0 / 30, st);
+    EXPECT_LE(s.stats.max_penetration_mm, 4.0f) << "frame " << f;
+    EXPECT_EQ(s.stats.resets, 0) << "frame " << f;
+    contacts = std::max(contacts, s.stats.hair_contacts);
+  }
+  EXPECT_GT(contacts, 1000) << "the hair should lie on the head";
+}
+
+}  // namespace
+}  // namespace hairlod
