@@ -38,7 +38,7 @@ def main():
         ax.set_aspect("equal")
         ax.set_title(title)
     fig.tight_layout()
-    fig.savefig(sys.argv[2], dpi=80)
+    fig.savefig(sys.argv[2], dpi=64)
 
 
 if __name__ == "__main__":

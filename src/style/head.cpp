@@ -63,10 +63,11 @@ void fitInnerEllipsoid(const TriangleMesh& mesh, Vec3& center, Vec3& radii) {
   // the cranium's vertical radius: from the top down to the centre of its width
   radii.y() = std::max(radii.y(), 0.5f * (radii.x() + radii.z()));
   center.y() = chi.y() - radii.y();
-  // shrink until every cranium vertex is on or outside the ellipsoid
+  // shrink until every vertex of the upper half (the cranium's outer surface; a neck or
+  // jaw reaching up inside the head stays below the centre) is on or outside it
   float s = 1.0f;
   for (const Vec3& p : mesh.positions)
-    if (p.y() >= cut) s = std::min(s, (p - center).cwiseQuotient(radii).norm());
+    if (p.y() >= center.y()) s = std::min(s, (p - center).cwiseQuotient(radii).norm());
   radii *= 0.99f * s;
 }
 
@@ -79,8 +80,8 @@ Head buildHead(const HeadDesc& desc, const TriangleMesh* obj) {
   } else {
     head.mesh = proceduralHead();
     head.ellipsoid_center = Vec3::Zero();
-    // the facets of the mesh lie up to 0.1 mm inside the true ellipsoid
-    head.ellipsoid_radii = kCraniumRadii * 0.998f;
+    // the facets of the lat-long mesh dip up to 0.25 % inside the true ellipsoid
+    head.ellipsoid_radii = kCraniumRadii * 0.995f;
   }
   if (desc.has_ellipsoid) {
     head.ellipsoid_center = desc.ellipsoid_center;

@@ -17,8 +17,8 @@ inline const Vec3 kCraniumRadii{0.078f, 0.090f, 0.096f};
 TriangleMesh proceduralHead(int rings = 32);
 
 /// An ellipsoid just inside the cranium part of `mesh` (the vertices above the lower
-/// 40 % of its height): centred on their bounds, axis-aligned, shrunk until no such
-/// vertex lies inside it.
+/// 40 % of its height): centred on their bounds, axis-aligned, shrunk until no vertex of
+/// its upper half lies inside it.
 void fitInnerEllipsoid(const TriangleMesh& mesh, Vec3& center, Vec3& radii);
 
 /// The model's head from the scene: `obj` is the mesh read from head.mesh (already
