@@ -5,6 +5,7 @@
 
 #include <CLI/CLI.hpp>
 #include <filesystem>
+#include <unistd.h>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -54,17 +55,34 @@ void runSimulate(const SimulateOptions& o) {
   const std::string lod_name = o.lod.empty() ? model.scene.simulation.lod : o.lod;
   sim::LodMode mode = sim::LodMode::Strands;
   sim::parseLodMode(lod_name, mode);
-  if (mode != sim::LodMode::Strands)
-    throw InputError("--lod", lod_name,
-                     "not available yet: clusters, strips and auto need the level-of-detail "
-                     "layer; use --lod strands");
+  if (mode != sim::LodMode::Strands) {
+    const std::string what =
+        "'" + lod_name +
+        "' is not available yet: clusters, strips and auto need the level-of-detail layer; "
+        "use strands";
+    if (o.lod.empty())
+      throw InputError(model.scene.source.empty() ? "<built-in scene>" : model.scene.source,
+                       "simulation.lod", what);
+    throw InputError("hairlod simulate", "--lod", what);
+  }
   const int frames = o.frames > 0 ? o.frames : model.scene.simulation.frames;
 
   namespace fs = std::filesystem;
+  // frames go to a scratch folder that replaces OUT/cache only when every frame is written,
+  // so a failed run leaves no partial cache and a shorter rerun no stale frames
   const fs::path out(o.out), cache = out / "cache";
+  const fs::path scratch = out / fmt::format(".cache-{}", static_cast<long>(::getpid()));
   std::error_code ec;
-  fs::create_directories(cache, ec);
-  if (ec) throw std::runtime_error(cache.string() + ": cannot create output folder: " + ec.message());
+  fs::create_directories(scratch, ec);
+  if (ec) throw std::runtime_error(out.string() + ": cannot create output folder: " + ec.message());
+  struct RemoveOnFailure {
+    const fs::path& dir;
+    bool keep = false;
+    ~RemoveOnFailure() {
+      std::error_code ignored;
+      if (!keep) fs::remove_all(dir, ignored);
+    }
+  } cleanup{scratch};
 
   const Controls controls = Controls::fromScene(model.scene);
   State state = sim::makeState(model, controls, mode);
@@ -77,11 +95,16 @@ void runSimulate(const SimulateOptions& o) {
   for (int f = 1; f <= frames; ++f) {
     sim::step(model, state, controls, dt, stepper);
     sim::strandCurves(model, state, curves);
-    io::writeHairFile((cache / fmt::format("frame_{:04d}.hair", f)).string(), curves);
+    io::writeHairFile((scratch / fmt::format("frame_{:04d}.hair", f)).string(), curves);
     frames_json.push_back(frameStats(f, state.stats));
     dyn_total += state.stats.dyn_ms;
     progress.update(f);
   }
+  fs::remove_all(cache, ec);
+  if (ec) throw std::runtime_error(cache.string() + ": cannot replace the old cache: " + ec.message());
+  fs::rename(scratch, cache, ec);
+  if (ec) throw std::runtime_error(cache.string() + ": cannot move the new cache into place: " + ec.message());
+  cleanup.keep = true;
   progress.finish();
   const nlohmann::json stats = {{"scene", model.scene.name},
                                 {"strands", model.strandCount()},

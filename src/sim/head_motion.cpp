@@ -25,9 +25,10 @@ double ease(double t, double ramp) {
 template <class V>
 V hermite(const V& p0, const V& p1, const V& p2, const V& p3, double t0, double t1, double t2,
           double t3, double t) {
+  // the first and last keys are held, so the curve arrives at them at rest
   const double h = t2 - t1, s = (t - t1) / h, s2 = s * s, s3 = s2 * s;
-  const V m1 = t2 > t0 ? V((p2 - p0) / (t2 - t0)) : V((p2 - p1) / h);
-  const V m2 = t3 > t1 ? V((p3 - p1) / (t3 - t1)) : V((p2 - p1) / h);
+  const V m1 = t1 > t0 ? V((p2 - p0) / (t2 - t0)) : V(p1 * 0.0);
+  const V m2 = t3 > t2 ? V((p3 - p1) / (t3 - t1)) : V(p1 * 0.0);
   return (2 * s3 - 3 * s2 + 1) * p1 + (s3 - 2 * s2 + s) * h * m1 + (-2 * s3 + 3 * s2) * p2 +
          (s3 - s2) * h * m2;
 }

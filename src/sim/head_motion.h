@@ -15,8 +15,8 @@ struct HeadPose {
 
 /// The head pose at time t (s). Nod rotates about x, shake about y, both eased in over
 /// `ramp` seconds; keyframes are interpolated by cubic Hermite splines with Catmull–Rom
-/// tangents in time (C¹ also for uneven key spacing) on the Euler angles and translation,
-/// held at the ends.
+/// tangents in time (C¹ also for uneven key spacing, and at rest at the first and last
+/// keys, which are held) on the Euler angles and translation.
 HeadPose headPose(const MotionDesc& motion, double t);
 
 /// world position x = R·p + T, velocity dR·p + dT, acceleration ddR·p + ddT of a

@@ -15,6 +15,8 @@
 namespace hairlod::style {
 namespace {
 
+constexpr float kMaxHairReach = 10.0f;  // m
+
 const StyleDesc& sectionStyle(const HairDesc& hair, int strip) {
   const StyleDesc* s = &hair.style;
   for (const SectionStyle& o : hair.sections)
@@ -130,8 +132,14 @@ Model buildModel(const SceneDesc& scene, const TriangleMesh* head_obj, const Hai
     for (int c = 0; c < rest->curveCount(); ++c) {
       if (rest->curvePointCount(c) < 2) continue;
       std::vector<Vec3> pts;
-      for (std::uint32_t i = rest->point_offset[c]; i < rest->point_offset[c + 1]; ++i)
+      for (std::uint32_t i = rest->point_offset[c]; i < rest->point_offset[c + 1]; ++i) {
         pts.push_back(R * (rest->points[i] * static_cast<float>(s)) + hair.file_offset);
+        // a hairstyle lies within a few metres of its head (after hair.file_scale)
+        if (!((pts.back() - head.ellipsoid_center).norm() < kMaxHairReach))
+          throw InputError(hair.file, "point " + std::to_string(i) + " of curve " + std::to_string(c),
+                           "expected a point within 10 m of the head after hair.file_scale, "
+                           "rotation and offset");
+      }
       if (!(polylineLength(pts.data(), static_cast<int>(pts.size())) > 1e-5f)) continue;
       first.push_back(pts[0]);
       curves.push_back(std::move(pts));
