@@ -244,6 +244,8 @@ struct BlockResult {
   IntV contacts;
 };
 
+constexpr int kCollisionRounds = 6;
+
 // Restores segment lengths from the root outward, pushes nodes out of the collision
 // ellipsoid, removes stretching velocity and applies contact friction.
 // Returns the number of nodes in contact.
@@ -266,15 +268,18 @@ IntV restoreAndCollide(const Params& P, const BlockConsts& c, const HeadKinemati
       inside = f < 1.0f;
       hit = anyTrue(inside);
     }
-    // push out of the ellipsoid and restore the length from the (final) parent; a second
-    // round catches a node that the length restore pulled back inside
+    // push out of the ellipsoid and restore the length from the (final) parent; more
+    // rounds (while a lane is still inside, at most kCollisionRounds) walk a node that the
+    // length restore pulled back inside onto the surface
     V3 d;
-    for (int round = 0; round < (hit ? 2 : 1); ++round) {
-      if (hit) {
+    bool again = hit;
+    for (int round = 0; round == 0 || (again && round < kCollisionRounds); ++round) {
+      if (again) {
         const V3 q = mulT(k.R, p - T) - center;
         const V3 sq{q.x * inv_r.x, q.y * inv_r.y, q.z * inv_r.z};
         const V f = dot(sq, sq);
         const IntV in_now = f < 1.0f;
+        again = anyTrue(in_now);
         inside |= in_now;
         // radial projection onto the ellipsoid in its own parameter space
         const V scale = 1.0f / vsqrt(vmax(f, splat(1e-12f)));

@@ -11,8 +11,7 @@ namespace {
 // splits [0, n) into parts of sizes differing by at most one; returns part starts (+n)
 std::vector<int> evenSplit(int n, int parts) {
   std::vector<int> b(static_cast<std::size_t>(parts) + 1);
-  for (int i = 0; i <= parts; ++i)
-    b[i] = static_cast<int>((static_cast<long long>(n) * i) / parts);
+  for (int i = 0; i <= parts; ++i) b[i] = static_cast<int>((static_cast<long long>(n) * i) / parts);
   return b;
 }
 

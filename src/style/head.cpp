@@ -88,7 +88,8 @@ Head buildHead(const HeadDesc& desc, const TriangleMesh* obj) {
     head.ellipsoid_radii = desc.ellipsoid_radii;
   }
   const double e = degToRad(desc.part_elevation_deg);
-  head.part_direction = Vec3(0.0f, static_cast<float>(std::sin(e)), static_cast<float>(std::cos(e)));
+  head.part_direction =
+      Vec3(0.0f, static_cast<float>(std::sin(e)), static_cast<float>(std::cos(e)));
   return head;
 }
 

@@ -104,7 +104,9 @@ void buildBlocks(SkeletonPool& pool) {
   for (std::size_t i = 0; i < order.size();) {
     const int n = pool.nodeCount(order[i]);
     std::size_t j = i;
-    while (j < order.size() && j - i < static_cast<std::size_t>(kLanes) && pool.nodeCount(order[j]) == n) ++j;
+    while (j < order.size() && j - i < static_cast<std::size_t>(kLanes) &&
+           pool.nodeCount(order[j]) == n)
+      ++j;
     for (int l = 0; l < kLanes; ++l)
       pool.block_skeleton.push_back(order[i + std::min<std::size_t>(l, j - i - 1)]);
     pool.block_lanes.push_back(static_cast<int>(j - i));
@@ -126,8 +128,11 @@ Model buildModel(const SceneDesc& scene, const TriangleMesh* head_obj, const Hai
   if (rest) {
     const double s = scene.hair.file_scale;
     const Vec3d r = scene.hair.file_rotation_deg.cast<double>() * (kPi / 180.0);
-    const Mat3 R = (Eigen::AngleAxisd(r.z(), Vec3d::UnitZ()) * Eigen::AngleAxisd(r.y(), Vec3d::UnitY()) *
-                    Eigen::AngleAxisd(r.x(), Vec3d::UnitX())).toRotationMatrix().cast<float>();
+    const Mat3 R =
+        (Eigen::AngleAxisd(r.z(), Vec3d::UnitZ()) * Eigen::AngleAxisd(r.y(), Vec3d::UnitY()) *
+         Eigen::AngleAxisd(r.x(), Vec3d::UnitX()))
+            .toRotationMatrix()
+            .cast<float>();
     std::vector<Vec3> first;
     for (int c = 0; c < rest->curveCount(); ++c) {
       if (rest->curvePointCount(c) < 2) continue;
@@ -136,7 +141,8 @@ Model buildModel(const SceneDesc& scene, const TriangleMesh* head_obj, const Hai
         pts.push_back(R * (rest->points[i] * static_cast<float>(s)) + hair.file_offset);
         // a hairstyle lies within a few metres of its head (after hair.file_scale)
         if (!((pts.back() - head.ellipsoid_center).norm() < kMaxHairReach))
-          throw InputError(hair.file, "point " + std::to_string(i) + " of curve " + std::to_string(c),
+          throw InputError(hair.file,
+                           "point " + std::to_string(i) + " of curve " + std::to_string(c),
                            "expected a point within 10 m of the head after hair.file_scale, "
                            "rotation and offset");
       }
@@ -144,7 +150,9 @@ Model buildModel(const SceneDesc& scene, const TriangleMesh* head_obj, const Hai
       first.push_back(pts[0]);
       curves.push_back(std::move(pts));
     }
-    if (curves.empty()) throw InputError(hair.file, "curves", "expected at least one curve of 2 or more distinct points");
+    if (curves.empty())
+      throw InputError(hair.file, "curves",
+                       "expected at least one curve of 2 or more distinct points");
     std::vector<int> keep(curves.size());
     std::iota(keep.begin(), keep.end(), 0);
     if (static_cast<int>(curves.size()) > hair.strands) {
@@ -160,11 +168,19 @@ Model buildModel(const SceneDesc& scene, const TriangleMesh* head_obj, const Hai
       ScalpPoint sp;
       const std::vector<Vec3>& pts = curves[k];
       sp.position = pts[0];
-      const Vec3 g = (pts[0] - head.ellipsoid_center).cwiseQuotient(head.ellipsoid_radii.cwiseProduct(head.ellipsoid_radii));
+      const Vec3 g = (pts[0] - head.ellipsoid_center)
+                         .cwiseQuotient(head.ellipsoid_radii.cwiseProduct(head.ellipsoid_radii));
       sp.normal = g.squaredNorm() > 0 ? Vec3(g.normalized()) : Vec3::UnitY();
-      Vec3 t = (pts[1] - pts[0]);
-      t -= sp.normal * t.dot(sp.normal);
-      sp.tangent = t.squaredNorm() > 1e-14f ? Vec3(t.normalized()) : combDirection(head, sp.position, sp.normal);
+      const Vec3 d = pts[1] - pts[0];
+      Vec3 t = d - sp.normal * d.dot(sp.normal);
+      // a first segment within ~0.6° of the normal gives no usable direction
+      if (t.squaredNorm() > 1e-4f * d.squaredNorm()) {
+        t.normalize();
+        t -= sp.normal * t.dot(sp.normal);
+        sp.tangent = t.normalized();
+      } else {
+        sp.tangent = combDirection(head, sp.position, sp.normal);
+      }
       scalpCoordinates(head, sp.position, sp.s, sp.azimuth);
       roots.push_back(sp);
       chosen.push_back(curves[k]);
@@ -179,8 +195,9 @@ Model buildModel(const SceneDesc& scene, const TriangleMesh* head_obj, const Hai
   }
   const int nstrand = static_cast<int>(roots.size());
   if (static_cast<long long>(hair.strips) * hair.clusters_per_strip > nstrand)
-    throw InputError(file, "hair.strips",
-                     "expected strips × clusters_per_strip ≤ strands (" + std::to_string(nstrand) + ")");
+    throw InputError(
+        file, "hair.strips",
+        "expected strips × clusters_per_strip ≤ strands (" + std::to_string(nstrand) + ")");
   const Grouping g = groupStrands(roots, hair.strips, hair.clusters_per_strip);
 
   // layer: 1 at the parting, 0 at the farthest root
@@ -234,8 +251,8 @@ Model buildModel(const SceneDesc& scene, const TriangleMesh* head_obj, const Hai
           len[n - 1] = 0;
         } else {
           const float L = style.length * (1.0f + style.length_variation * (2.0f * u01(rng) - 1.0f));
-          styledShape(head, scene.physics, style, r.position, r.normal, r.tangent, n, L, layer, &rng,
-                      local.data(), len.data(), pos.data());
+          styledShape(head, scene.physics, style, r.position, r.normal, r.tangent, n, L, layer,
+                      &rng, local.data(), len.data(), pos.data());
         }
         addSkeleton(strands, sec, c, r.position, r.normal, r.tangent, n, local.data(), len.data(),
                     pos.data(), hair.strand_radius, hair.strand_radius);
@@ -243,7 +260,8 @@ Model buildModel(const SceneDesc& scene, const TriangleMesh* head_obj, const Hai
       }
     }
     // clusters, then the strip: a skeleton at the middle of its children
-    auto addParent = [&](SkeletonPool& pool, int parent, int first_strand, int end_strand, float r0, float r1) {
+    auto addParent = [&](SkeletonPool& pool, int parent, int first_strand, int end_strand, float r0,
+                         float r1) {
       const int count = end_strand - first_strand;
       const ScalpPoint m = meanRoot(roots, &g.strand_root[first_strand], count);
       if (rest) {
@@ -251,7 +269,8 @@ Model buildModel(const SceneDesc& scene, const TriangleMesh* head_obj, const Hai
         std::fill(mean.begin(), mean.begin() + n, Vec3::Zero());
         for (int s = first_strand; s < end_strand; ++s) {
           const int o = strands.node_offset[s];
-          for (int i = 0; i < n; ++i) mean[i] += strands.rest_position[o + i] - strands.root_position[s];
+          for (int i = 0; i < n; ++i)
+            mean[i] += strands.rest_position[o + i] - strands.root_position[s];
         }
         for (int i = 0; i < n; ++i) pos[i] = m.position + mean[i] / static_cast<float>(count);
         localDirections(pos.data(), n, m.normal, m.tangent, local.data());

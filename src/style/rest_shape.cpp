@@ -59,7 +59,15 @@ void styledShape(const Head& head, const PhysicsDesc& physics, const StyleDesc& 
   // the drape: leave the scalp at the lift angle, turn down, stay outside the head
   const float lift = static_cast<float>(degToRad(style.lift_deg));
   const Vec3 down(0.0f, -1.0f, 0.0f);
-  const float clearance = physics.collision_offset + 0.002f + 0.008f * std::clamp(layer, 0.0f, 1.0f);
+  float amplitude = 0.0f;
+  if (style.kind != StyleKind::Straight) {
+    const float seg_max = *std::max_element(seg_len, seg_len + ns);
+    const float a_max =
+        static_cast<float>(degToRad(style.angle_deg)) * (1.0f + std::max(0.0f, style.variation));
+    amplitude = seg_max * std::sin(std::min(a_max, 1.5f));
+  }
+  const float clearance =
+      physics.collision_offset + 0.002f + amplitude + 0.008f * std::clamp(layer, 0.0f, 1.0f);
   const Vec3 radii = head.ellipsoid_radii + Vec3::Constant(clearance);
   constexpr float kTurnRadius = 0.12f;  // m: droop 1 turns 90° in about 19 cm
   std::vector<Vec3> base(static_cast<std::size_t>(n));
@@ -78,7 +86,7 @@ void styledShape(const Head& head, const PhysicsDesc& physics, const StyleDesc& 
     Vec3 q = base[i] + dir * seg_len[i];
     const Vec3 e = (q - head.ellipsoid_center).cwiseQuotient(radii);
     const float f = e.norm();
-    if (f < 1.0f && i > 0) {
+    if (f < 1.0f) {
       q = head.ellipsoid_center + (q - head.ellipsoid_center) / f;
       dir = (q - base[i]).normalized();
       q = base[i] + dir * seg_len[i];
@@ -87,30 +95,53 @@ void styledShape(const Head& head, const PhysicsDesc& physics, const StyleDesc& 
   }
   localDirections(base.data(), n, normal, tangent, local);
 
-  // the style laid on the drape's local directions
+  // the style laid on the drape: each styled direction is a fixed pattern relative to the
+  // drape's own transported frame, so the style follows the drape wherever it turns
   if (style.kind != StyleKind::Straight || (rng && style.jitter_deg > 0)) {
     std::normal_distribution<float> gauss(0.0f, 1.0f);
     const float jitter = static_cast<float>(degToRad(style.jitter_deg));
+    std::vector<Vec3> p(static_cast<std::size_t>(n));
+    p[0] = root;
+    Vec3 u = tangent, z = normal;  // drape frame before segment i
+    Mat3 helix = Mat3::Identity();
     for (int i = 0; i < ns; ++i) {
+      const Vec3 D = (base[i + 1] - base[i]).normalized();
+      u = transportAxis(u, z, D);
+      z = D;
+      const Vec3 y = D.cross(u);
       const float t = ns > 1 ? static_cast<float>(i) / (ns - 1) : 0.0f;
-      float alpha = static_cast<float>(degToRad(style.angle_deg)) * (1.0f + style.variation * t);
-      float phi = 0.0f, theta = 0.0f;
+      const float alpha =
+          static_cast<float>(degToRad(style.angle_deg)) * (1.0f + style.variation * t);
+      Vec3 s = Vec3::UnitZ();
       if (style.kind == StyleKind::Wavy) {
-        // the first segment takes half the bend so the zig-zag's mean follows the drape
-        phi = i == 0 ? 0.5f * alpha : alpha;
-        theta = (i % 2 == 0) ? 0.0f : static_cast<float>(kPi);
+        const float h = 0.5f * alpha * ((i % 2 == 0) ? 1.0f : -1.0f);
+        s = Vec3(std::sin(h), 0.0f, std::cos(h));
       } else if (style.kind == StyleKind::Curly) {
-        // the first segment leans by the helix's pitch angle ψ, cos ψ = sqrt(cos α)
-        phi = i == 0 ? std::acos(std::sqrt(std::cos(alpha))) : alpha;
-        theta = static_cast<float>(kPi / 2) * static_cast<float>(i);
+        // the helix of bend alpha and theta += 90 deg per node, its axis on the drape
+        const Mat3 T = (Eigen::AngleAxisf(alpha, Vec3::UnitY()) *
+                        Eigen::AngleAxisf(static_cast<float>(kPi / 2), Vec3::UnitZ()))
+                           .toRotationMatrix();
+        if (i == 0) {
+          Vec3 w = Eigen::AngleAxisf(T).axis();
+          if (w.z() < 0) w = -w;
+          const float phi0 = std::acos(std::clamp(w.z(), -1.0f, 1.0f));
+          const float th0 = std::atan2(w.y(), w.x()) - static_cast<float>(kPi / 2);
+          helix = (Eigen::AngleAxisf(th0, Vec3::UnitZ()) * Eigen::AngleAxisf(phi0, Vec3::UnitY()) *
+                   Eigen::AngleAxisf(static_cast<float>(kPi / 2) - th0, Vec3::UnitZ()))
+                      .toRotationMatrix();
+        }
+        s = helix.col(2);
+        helix = helix * T;
       }
       if (rng && jitter > 0) {
-        phi += jitter * gauss(*rng);
-        theta += 3.0f * jitter * gauss(*rng);
+        const Vec3 k(jitter * gauss(*rng), jitter * gauss(*rng), 0.0f);
+        s = (Eigen::AngleAxisf(k.norm(), k.norm() > 0 ? Vec3(k.normalized()) : Vec3::UnitX()) * s)
+                .normalized();
       }
-      const Vec3 s(std::sin(phi) * std::cos(theta), std::sin(phi) * std::sin(theta), std::cos(phi));
-      local[i] = (Eigen::Quaternionf::FromTwoVectors(Vec3::UnitZ(), local[i]) * s).normalized();
+      const Vec3 d = (u * s.x() + y * s.y() + D * s.z()).normalized();
+      p[i + 1] = p[i] + d * seg_len[i];
     }
+    localDirections(p.data(), n, normal, tangent, local);
   }
   integrateShape(local, seg_len, n, root, normal, tangent, positions);
 }

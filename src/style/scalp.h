@@ -16,10 +16,10 @@
 namespace hairlod::style {
 
 struct ScalpPoint {
-  Vec3 position;   // head frame, on the head mesh
-  Vec3 normal;     // unit
-  Vec3 tangent;    // unit combing direction: away from the parting point along the scalp
-  float s = 0;     // rad, angle from the parting point
+  Vec3 position;      // head frame, on the head mesh
+  Vec3 normal;        // unit
+  Vec3 tangent;       // unit combing direction: away from the parting point along the scalp
+  float s = 0;        // rad, angle from the parting point
   float azimuth = 0;  // rad
 };
 
