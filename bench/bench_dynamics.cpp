@@ -6,6 +6,7 @@
 #include <tbb/global_control.h>
 
 #include "core/controls.h"
+#include "sim/dynamics_kernel.h"
 #include "sim/step.h"
 #include "style/model_builder.h"
 
@@ -27,13 +28,17 @@ void runFrames(benchmark::State& bs, const Controls& controls) {
   const double dt = 1.0 / model.scene.physics.fps;
   // settle a little so contacts and motion are typical
   for (int i = 0; i < 10; ++i) sim::step(model, state, controls, dt, stepper);
+  double substeps = 0;
   for (auto _ : bs) {
     sim::step(model, state, controls, dt, stepper);
+    substeps += state.stats.substeps;
     benchmark::DoNotOptimize(state.level(Level::Strand).px.data());
   }
   bs.counters["strands"] = model.strandCount();
   bs.counters["nodes"] = model.pool(Level::Strand).node_total;
-  bs.counters["substeps"] = model.scene.physics.substeps;
+  // sub-steps actually taken (the scene asks for 4; more where stability needs them)
+  bs.counters["substeps"] = substeps / static_cast<double>(bs.iterations());
+
 }
 
 // the default scene: wind with gusts, still head

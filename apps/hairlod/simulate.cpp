@@ -43,6 +43,7 @@ nlohmann::json frameStats(int frame, const StepStats& s) {
           {"active_skeletons", s.active_skeletons},
           {"substeps", s.substeps},
           {"resets", s.resets},
+          {"refined_substeps", s.refined_substeps},
           {"max_penetration_mm", s.max_penetration_mm},
           {"hair_contacts", s.hair_contacts},
           {"max_length_error", s.max_length_error}};

@@ -7,7 +7,7 @@
 namespace hairlod {
 
 struct Controls {
-  MotionDesc motion;   // head trajectory, evaluated at any time inside the frame
+  MotionDesc motion;  // head trajectory, evaluated at any time inside the frame
   WindDesc wind;
   bool wind_enabled = true;
   bool gravity_enabled = true;

@@ -19,7 +19,7 @@ struct HairCurves {
   float default_thickness = 1.0f;
   float default_transparency = 0.0f;
   Vec3 default_color{1.0f, 1.0f, 1.0f};
-  std::string info;                         // at most 88 bytes are stored in a file
+  std::string info;  // at most 88 bytes are stored in a file
 
   int curveCount() const {
     return point_offset.empty() ? 0 : static_cast<int>(point_offset.size()) - 1;

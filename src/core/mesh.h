@@ -8,9 +8,9 @@
 namespace hairlod {
 
 struct TriangleMesh {
-  std::vector<Vec3> positions;               // (nvert)
-  std::vector<Vec3> normals;                 // (nvert) unit vertex normals, may be empty
-  std::vector<Eigen::Vector3i> triangles;    // (ntri) vertex indices, counter-clockwise outside
+  std::vector<Vec3> positions;             // (nvert)
+  std::vector<Vec3> normals;               // (nvert) unit vertex normals, may be empty
+  std::vector<Eigen::Vector3i> triangles;  // (ntri) vertex indices, counter-clockwise outside
 
   int vertexCount() const { return static_cast<int>(positions.size()); }
   int triangleCount() const { return static_cast<int>(triangles.size()); }

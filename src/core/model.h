@@ -25,22 +25,25 @@ constexpr float kTransportMinDen = 0.05f;
 struct SkeletonPool {
   int skeleton_count = 0;
   int node_total = 0;
-  std::vector<int> node_offset;        // (nskel+1) first node of each skeleton
-  std::vector<int> section;            // (nskel) owning section
-  std::vector<int> parent;             // (nskel) skeleton one level coarser; -1 for strips
-  std::vector<Vec3> root_position;     // (nskel) root on the scalp, head frame
-  std::vector<Vec3> root_normal;       // (nskel) scalp normal at the root, head frame
-  std::vector<Vec3> root_tangent;      // (nskel) combing direction, unit, ⊥ root_normal
-  std::vector<float> segment_length;   // (nnode) length of segment i (node i → i+1); 0 at tip
-  std::vector<Vec3> rest_direction;    // (nnode) unit rest direction of segment i in the frame
-                                       //   of segment i-1 (x: carried normal, y: d×x, z: d);
-                                       //   for i = 0 the root frame (tangent, n×t, normal)
-  std::vector<Vec3> rest_position;     // (nnode) rest shape, head frame
-  std::vector<float> radius;           // (nnode) thickness radius at each node, m
-  float min_segment_length = 0.0f;     // shortest segment (sets the stable time step)
+  std::vector<int> node_offset;       // (nskel+1) first node of each skeleton
+  std::vector<int> section;           // (nskel) owning section
+  std::vector<int> parent;            // (nskel) skeleton one level coarser; -1 for strips
+  std::vector<Vec3> root_position;    // (nskel) root on the scalp, head frame
+  std::vector<Vec3> root_normal;      // (nskel) scalp normal at the root, head frame
+  std::vector<Vec3> root_tangent;     // (nskel) combing direction, unit, ⊥ root_normal
+  std::vector<float> segment_length;  // (nnode) length of segment i (node i → i+1); 0 at tip
+  std::vector<Vec3> rest_direction;   // (nnode) unit rest direction of segment i in the frame
+                                      //   of segment i-1 (x: carried normal, y: d×x, z: d);
+                                      //   for i = 0 the root frame (tangent, n×t, normal)
+  std::vector<Vec3> rest_position;    // (nnode) rest shape, head frame
+  std::vector<float> radius;          // (nnode) thickness radius at each node, m
+  float min_segment_length = 0.0f;    // shortest segment (sets the stable time step)
   // dynamics blocks
-  std::vector<int> block_skeleton;     // (nblock*kLanes) skeleton per lane; pad lanes repeat
-  std::vector<int> block_lanes;        // (nblock) live lanes in each block
+  std::vector<int> block_skeleton;       // (nblock*kLanes) skeleton per lane; pad lanes repeat
+  std::vector<int> block_lanes;          // (nblock) live lanes in each block
+  std::vector<int> block_consts_offset;  // (nblock) first float of each block in block_consts
+  std::vector<float> block_consts;       // per block, node-major: [node][rx, ry, rz, length][lane]
+                                         //   (kLanes lanes), the rest shape as the kernel reads it
 
   int nodeCount(int s) const { return node_offset[s + 1] - node_offset[s]; }
   int blockCount() const { return static_cast<int>(block_lanes.size()); }
@@ -48,31 +51,31 @@ struct SkeletonPool {
 
 /// One strip's worth of hair (paper: a section): 1 strip, k clusters and their strands.
 struct Section {
-  int strip = 0;                 // skeleton in the strip pool
-  int cluster_begin = 0;         // clusters [begin, end) in the cluster pool
+  int strip = 0;          // skeleton in the strip pool
+  int cluster_begin = 0;  // clusters [begin, end) in the cluster pool
   int cluster_end = 0;
-  int strand_begin = 0;          // strands [begin, end) in the strand pool
+  int strand_begin = 0;  // strands [begin, end) in the strand pool
   int strand_end = 0;
-  int node_count = 0;            // every skeleton of the section has this many nodes
-  int ring = 0;                  // row of strips on the scalp the section lies in
-  float root_height = 0.0f;      // 0 at the lowest root of the head, 1 at the highest
-  Vec3 width_direction{1, 0, 0}; // head frame, across the strip at its root
+  int node_count = 0;             // every skeleton of the section has this many nodes
+  int ring = 0;                   // row of strips on the scalp the section lies in
+  float root_height = 0.0f;       // 0 at the lowest root of the head, 1 at the highest
+  Vec3 width_direction{1, 0, 0};  // head frame, across the strip at its root
   StyleDesc style;
 };
 
 struct Head {
-  TriangleMesh mesh;                 // head frame, metres
-  Vec3 ellipsoid_center{0, 0, 0};    // inner collision ellipsoid, head frame
+  TriangleMesh mesh;               // head frame, metres
+  Vec3 ellipsoid_center{0, 0, 0};  // inner collision ellipsoid, head frame
   Vec3 ellipsoid_radii{0.07f, 0.08f, 0.09f};
-  Vec3 part_direction{0, 0, 1};      // from ellipsoid centre to the parting point
+  Vec3 part_direction{0, 0, 1};  // from ellipsoid centre to the parting point
 };
 
 struct Model {
-  SceneDesc scene;                            // the parameters it was built from
+  SceneDesc scene;  // the parameters it was built from
   Head head;
   std::array<SkeletonPool, kLevelCount> pools;  // indexed by levelIndex(Level)
   std::vector<Section> sections;
-  std::vector<float> strand_color_jitter;     // (nstrand) brightness factor per strand
+  std::vector<float> strand_color_jitter;  // (nstrand) brightness factor per strand
 
   const SkeletonPool& pool(Level l) const { return pools[levelIndex(l)]; }
   int strandCount() const { return pools[levelIndex(Level::Strand)].skeleton_count; }

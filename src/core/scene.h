@@ -37,9 +37,9 @@ struct SectionStyle {
 };
 
 struct KeyframeDesc {
-  float time = 0.0f;              // s
-  Vec3 rotation_deg{0, 0, 0};     // XYZ Euler angles of the head, degrees
-  Vec3 translation{0, 0, 0};      // m
+  float time = 0.0f;           // s
+  Vec3 rotation_deg{0, 0, 0};  // XYZ Euler angles of the head, degrees
+  Vec3 translation{0, 0, 0};   // m
 };
 
 enum class MotionKind : std::uint8_t { Still, Nod, Shake, Keyframes };
@@ -48,9 +48,9 @@ const char* motionKindName(MotionKind k);
 /// The head's rigid motion; the roots follow it.
 struct MotionDesc {
   MotionKind kind = MotionKind::Still;
-  float amplitude_deg = 20.0f;  // nod (about x) or shake (about y) amplitude
-  float frequency = 0.8f;       // Hz
-  float ramp = 0.5f;            // s, amplitude eases in over this time
+  float amplitude_deg = 20.0f;          // nod (about x) or shake (about y) amplitude
+  float frequency = 0.8f;               // Hz
+  float ramp = 0.5f;                    // s, amplitude eases in over this time
   std::vector<KeyframeDesc> keyframes;  // kind == Keyframes, times increasing
 };
 
@@ -74,17 +74,17 @@ struct PhysicsDesc {
   float air_drag = 2.0e-4f;          // N·s/m per node, drag toward the wind velocity
   float friction = 0.3f;             // Coulomb friction against the head
   float collision_offset = 0.002f;   // m, hair keeps this far outside the collision ellipsoid
-  int substeps = 4;                  // RK4 steps per frame (at least; more where needed for stability)
-  float fps = 30.0f;                 // frames per second
+  int substeps = 4;   // RK4 steps per frame (at least; more where needed for stability)
+  float fps = 30.0f;  // frames per second
 };
 
 struct HeadDesc {
-  std::string mesh;                  // "" = built-in procedural head, else an OBJ path
-  float scale = 1.0f;                // applied to the OBJ
-  Vec3 offset{0, 0, 0};              // m, applied to the OBJ after scale
-  bool has_ellipsoid = false;        // collision ellipsoid given explicitly
-  Vec3 ellipsoid_center{0, 0, 0};    // m, head frame
-  Vec3 ellipsoid_radii{0, 0, 0};     // m
+  std::string mesh;                // "" = built-in procedural head, else an OBJ path
+  float scale = 1.0f;              // applied to the OBJ
+  Vec3 offset{0, 0, 0};            // m, applied to the OBJ after scale
+  bool has_ellipsoid = false;      // collision ellipsoid given explicitly
+  Vec3 ellipsoid_center{0, 0, 0};  // m, head frame
+  Vec3 ellipsoid_radii{0, 0, 0};   // m
   // the scalp: angular distance from the parting point at which the hairline lies
   float hairline_front_deg = 8.0f;
   float hairline_side_deg = 95.0f;
@@ -93,16 +93,16 @@ struct HeadDesc {
 };
 
 struct HairDesc {
-  std::string file;                  // optional .hair rest shape, "" = generated
-  float file_scale = 1.0f;           // applied to the .hair points (e.g. 0.01 for cm)
-  Vec3 file_rotation_deg{0, 0, 0};   // XYZ Euler angles applied to the .hair points after scale
-  Vec3 file_offset{0, 0, 0};         // m, applied after rotation
+  std::string file;                 // optional .hair rest shape, "" = generated
+  float file_scale = 1.0f;          // applied to the .hair points (e.g. 0.01 for cm)
+  Vec3 file_rotation_deg{0, 0, 0};  // XYZ Euler angles applied to the .hair points after scale
+  Vec3 file_offset{0, 0, 0};        // m, applied after rotation
   int strands = 8045;
   int strips = 173;
   int clusters_per_strip = 3;
   StyleDesc style;
   std::vector<SectionStyle> sections;
-  float strand_radius = 4.0e-5f;     // m
+  float strand_radius = 4.0e-5f;         // m
   float cluster_radius_top = 0.004f;     // m
   float cluster_radius_bottom = 0.007f;  // m
   int min_nodes = 8;
@@ -112,12 +112,12 @@ struct HairDesc {
 
 struct SimulationDesc {
   int frames = 240;
-  std::string lod = "strands";       // strands | clusters | strips | auto
+  std::string lod = "strands";  // strands | clusters | strips | auto
 };
 
 struct SceneDesc {
   std::string name = "default";
-  std::string source;                // path it was read from, "" for built-in
+  std::string source;  // path it was read from, "" for built-in
   std::uint32_t seed = 1;
   HeadDesc head;
   HairDesc hair;

@@ -18,18 +18,27 @@ struct NodeState {
   void resize(int n);
   Vec3 position(int i) const { return {px[i], py[i], pz[i]}; }
   Vec3 velocity(int i) const { return {vx[i], vy[i], vz[i]}; }
-  void setPosition(int i, const Vec3& p) { px[i] = p.x(); py[i] = p.y(); pz[i] = p.z(); }
-  void setVelocity(int i, const Vec3& v) { vx[i] = v.x(); vy[i] = v.y(); vz[i] = v.z(); }
+  void setPosition(int i, const Vec3& p) {
+    px[i] = p.x();
+    py[i] = p.y();
+    pz[i] = p.z();
+  }
+  void setVelocity(int i, const Vec3& v) {
+    vx[i] = v.x();
+    vy[i] = v.y();
+    vz[i] = v.z();
+  }
 };
 
 /// What the last step measured (written to stats.json per frame).
 struct StepStats {
-  double dyn_ms = 0.0;              // dynamics, wall clock
-  double collide_ms = 0.0;          // collision detection and response, wall clock
-  int active_skeletons = 0;         // skeletons simulated this step
-  int resets = 0;                   // skeletons restarted from rest after a numerical breakdown
-  int substeps = 0;                 // RK4 sub-steps taken (more than asked where needed)
-  float max_tension_rate = 0.0f;    // N/m, largest segment tension / length (sets sub-steps)
+  double dyn_ms = 0.0;            // dynamics, wall clock
+  double collide_ms = 0.0;        // collision detection and response, wall clock
+  int active_skeletons = 0;       // skeletons simulated this step
+  int resets = 0;                 // skeletons restarted from rest after a numerical breakdown
+  int refined_substeps = 0;         // block sub-steps redone as two halves (taut hair)
+  int substeps = 0;               // RK4 sub-steps taken (more than asked where needed)
+  float max_tension_rate = 0.0f;  // N/m, largest segment tension / length (sets sub-steps)
   int hidden_sections = 0;
   int transitions = 0;
   float max_transition_jump_mm = 0.0f;
@@ -40,10 +49,10 @@ struct StepStats {
 };
 
 struct State {
-  double time = 0.0;                 // s
-  std::int64_t frame = 0;            // frames stepped
+  double time = 0.0;                         // s
+  std::int64_t frame = 0;                    // frames stepped
   std::array<NodeState, kLevelCount> nodes;  // indexed by levelIndex(Level)
-  std::vector<Level> section_level;  // (nsection)
+  std::vector<Level> section_level;          // (nsection)
   StepStats stats;
 
   NodeState& level(Level l) { return nodes[levelIndex(l)]; }

@@ -16,13 +16,19 @@ using Quatd = Eigen::Quaterniond;
 
 constexpr double kPi = 3.14159265358979323846;
 
-inline constexpr double degToRad(double d) { return d * kPi / 180.0; }
-inline constexpr double radToDeg(double r) { return r * 180.0 / kPi; }
+inline constexpr double degToRad(double d) {
+  return d * kPi / 180.0;
+}
+inline constexpr double radToDeg(double r) {
+  return r * 180.0 / kPi;
+}
 
 /// The three discrete levels of detail of the paper (§3.4-3.6), coarsest first.
 enum class Level : std::uint8_t { Strip = 0, Cluster = 1, Strand = 2 };
 constexpr int kLevelCount = 3;
-inline constexpr int levelIndex(Level l) { return static_cast<int>(l); }
+inline constexpr int levelIndex(Level l) {
+  return static_cast<int>(l);
+}
 const char* levelName(Level l);
 
 }  // namespace hairlod

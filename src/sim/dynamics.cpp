@@ -38,29 +38,26 @@ const char* dynamicsKernelName() {
   return name;
 }
 
-int stableSubsteps(const Model& model, double frame_dt, float tension_rate) {
+int stableSubsteps(const Model& model, double frame_dt) {
   const PhysicsDesc& ph = model.scene.physics;
   // the root joint has no parent segment to share its reaction with: about half the
   // frequency factor of an inner joint for the same stiffness
   const double k = std::max({double(ph.k_phi), double(ph.k_theta), 0.25 * ph.k_root});
   float lmin = 0.0f;
   for (const SkeletonPool& p : model.pools)
-    if (p.min_segment_length > 0 && (lmin == 0 || p.min_segment_length < lmin)) lmin = p.min_segment_length;
+    if (p.min_segment_length > 0 && (lmin == 0 || p.min_segment_length < lmin))
+      lmin = p.min_segment_length;
   int n = std::max(1, ph.substeps);
   if (k > 0 && lmin > 0) {
     const double h = 0.45 * lmin * std::sqrt(ph.node_mass / k);
     n = std::max(n, static_cast<int>(std::ceil(frame_dt / h - 1e-9)));
   }
-  if (tension_rate > 0 && ph.node_mass > 0) {
-    const double omega = 2.0 * std::sqrt(tension_rate / ph.node_mass);
-    n = std::max(n, static_cast<int>(std::ceil(frame_dt * omega / 2.0 - 1e-9)));
-  }
   return std::min(n, 256);
 }
 
 void FrameInputs::prepare(const Model& model, const Controls& controls, double start,
-                          double frame_dt, float tension_rate) {
-  substeps = stableSubsteps(model, frame_dt, tension_rate);
+                          double frame_dt) {
+  substeps = stableSubsteps(model, frame_dt);
   t0 = start;
   dt = frame_dt / substeps;
   head.resize(static_cast<std::size_t>(2 * substeps + 1));
@@ -69,6 +66,7 @@ void FrameInputs::prepare(const Model& model, const Controls& controls, double s
   wind = WindField::at(controls.wind, t0 + 0.5 * frame_dt, controls.wind_enabled);
   gravity = controls.gravity_enabled ? model.scene.physics.gravity : Vec3::Zero();
   head_collision = controls.head_collision;
+  motion = &controls.motion;
 }
 
 DynamicsStats integrateLevel(const Model& model, State& state, Level level, const FrameInputs& in) {
@@ -79,6 +77,7 @@ DynamicsStats integrateLevel(const Model& model, State& state, Level level, cons
     a.contacts += b.contacts;
     a.active_skeletons += b.active_skeletons;
     a.resets += b.resets;
+    a.refined += b.refined;
     a.max_tension_rate = std::max(a.max_tension_rate, b.max_tension_rate);
     return a;
   };

@@ -21,27 +21,27 @@ namespace hairlod::sim {
 /// Inputs shared by every skeleton during one frame.
 struct FrameInputs {
   int substeps = 1;
-  double t0 = 0.0;                   // s, frame start
-  double dt = 0.0;                   // s, one sub-step
-  std::vector<HeadKinematics> head;  // (2·substeps+1) at t0 + j·dt/2
-  WindField wind;                     // at the frame's midpoint
-  Vec3 gravity{0, 0, 0};             // m/s²
-  bool head_collision = true;        // push nodes out of the head's collision ellipsoid
+  double t0 = 0.0;                     // s, frame start
+  double dt = 0.0;                     // s, one sub-step
+  std::vector<HeadKinematics> head;    // (2·substeps+1) at t0 + j·dt/2
+  WindField wind;                      // at the frame's midpoint
+  Vec3 gravity{0, 0, 0};               // m/s²
+  bool head_collision = true;          // push nodes out of the head's collision ellipsoid
+  const MotionDesc* motion = nullptr;  // for head kinematics of refined sub-steps
 
   /// Fills the inputs for a frame of length frame_dt starting at t0. Reuses storage.
-  /// tension_rate (N/m) is the largest tension over length of the previous frame: a taut
-  /// segment is a stiff spring, and the sub-steps grow with it (stableSubsteps).
-  void prepare(const Model& model, const Controls& controls, double t0, double frame_dt,
-               float tension_rate = 0.0f);
+  /// `controls` must outlive the frame (its motion is read for refined sub-steps).
+  void prepare(const Model& model, const Controls& controls, double t0, double frame_dt);
 };
 
 struct DynamicsStats {
   float max_length_error = 0.0f;  // relative, after the frame
   float max_penetration = 0.0f;   // m, into the collision ellipsoid after the frame
   int contacts = 0;               // nodes pushed out of the head in the last sub-step
-  float max_tension_rate = 0.0f;   // N/m, largest segment tension over its length
+  float max_tension_rate = 0.0f;  // N/m, largest segment tension over its length
   int active_skeletons = 0;
-  int resets = 0;                  // skeletons restarted from rest after a breakdown
+  int resets = 0;   // skeletons restarted from rest after a breakdown
+  int refined = 0;  // sub-steps of a block redone as two half steps
 };
 
 /// Sub-steps for a frame of frame_dt: the scene's physics.substeps, or more where explicit
@@ -50,9 +50,10 @@ struct DynamicsStats {
 /// is stable for ω·h < 2.78; the step is kept below 0.45·l_min·sqrt(m/k_max), with the
 /// root spring counted at a quarter (its mode is about half as fast). RK4 is explicit:
 /// very soft hair (k near 0) whips like a falling chain and may need more sub-steps.
-/// A segment under tension T behaves like a spring of stiffness T/L, so `tension_rate`
-/// (the largest T/L, N/m) adds ω ≈ 2·sqrt(rate/m), kept below ω·h = 2. At most 256.
-int stableSubsteps(const Model& model, double frame_dt, float tension_rate = 0.0f);
+/// Taut hair is handled per block inside the kernel: a segment under tension T is a
+/// spring of T/L, and a sub-step that met a tension too high for its length is redone as
+/// two halves (DynamicsStats::refined).
+int stableSubsteps(const Model& model, double frame_dt);
 
 /// Integrates, over one frame, every skeleton of `level` whose section is at that level
 /// (section_level[s] == level). Blocks of kLanes skeletons run in parallel with oneTBB;

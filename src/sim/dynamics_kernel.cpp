@@ -3,6 +3,7 @@
 // the lanes per vector (8 for AVX2, 16 for AVX-512). dynamics.cpp picks one at run time.
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 
 #include "sim/dynamics_kernel.h"
 #include "sim/simd.h"
@@ -72,9 +73,21 @@ struct Nodes {
 // Per-block constants gathered from the model.
 struct BlockConsts {
   int n = 0;
-  V3 rest[kMaxNodes];         // rest direction of segment i in the frame of segment i-1
-  V len[kMaxNodes];           // rest length of segment i
-  V3 root_p, root_n, root_t;  // head frame
+  const float* rest_base = nullptr;  // the pack's first lane in SkeletonPool::block_consts
+  V3 root_p, root_n, root_t;         // head frame
+
+  static V load(const float* p) {
+    V v;
+    std::memcpy(&v, p, sizeof(V));
+    return v;
+  }
+  // rest direction of segment i in the frame of segment i-1
+  V3 rest(int i) const {
+    const float* p = rest_base + 4 * i * kLanes;
+    return {load(p), load(p + kLanes), load(p + 2 * kLanes)};
+  }
+  // rest length of segment i
+  V len(int i) const { return load(rest_base + (4 * i + 3) * kLanes); }
 };
 
 // Parameters shared by every block.
@@ -159,14 +172,16 @@ void accelerations(const Params& P, const BlockConsts& c, const Nodes& x, const 
   V3 omega_prev = r.omega;
   for (int i = 0; i < ns; ++i) {
     const V3 y = cross(z, u);
-    const V3 rest = u * c.rest[i].x + y * c.rest[i].y + z * c.rest[i].z;
+    const V3 ri = c.rest(i);
+    const V3 rest = u * ri.x + y * ri.y + z * ri.z;
     const V3& d = s.d[i];
+    const V zd = dot(z, d);                  // cosine of the bend from the parent
     const V3 err = rest - d * dot(rest, d);  // ⊥ d, |err| = sin(angle to rest)
     const float k = i == 0 ? P.k_root : P.k_phi;
     V3 F;
     if constexpr (kAniso) {
       // split the error into bend (away from the parent, φ) and azimuth (θ) parts
-      const V3 q = d * dot(z, d) - z;
+      const V3 q = d * zd - z;
       const V q2 = dot(q, q);
       const V alpha = i == 0 ? splat(0) : vmin(splat(1), q2 * (1.0f / P.aniso_s0_sq));
       const V3 qh = q * (1.0f / vsqrt(vmax(q2, splat(1e-20f))));
@@ -189,16 +204,20 @@ void accelerations(const Params& P, const BlockConsts& c, const Nodes& x, const 
     // turns the parent segment the other way (no net torque)
     s.f[i + 1] = s.f[i + 1] + F;
     if (i > 0) {
-      const V3 G = cross(cross(d, F), z) * (s.L[i] * s.invL[i - 1]);
+      // G = (d × F) × z · L_i / L_{i-1} = (F (d·z) − d (F·z)) · L_i / L_{i-1}
+      const V3 G = (F * zd - d * dot(F, z)) * (s.L[i] * s.invL[i - 1]);
       s.f[i - 1] = s.f[i - 1] + G;
       s.f[i] = s.f[i] - (F + G);
     }
     // carry the frame axis onto segment i (exact while the bend is below ~160°; beyond it
     // the clamp and the re-orthonormalisation keep the axis a unit vector ⊥ d)
-    const V den = vmax(1.0f + dot(z, d), splat(kTransportMinDen));
+    const V cosb = 1.0f + zd;
+    const V den = vmax(cosb, splat(kTransportMinDen));
     u = u - (z + d) * (dot(u, d) / den);
-    u = u - d * dot(u, d);
-    u = u * (1.0f / vsqrt(vmax(dot(u, u), splat(1e-20f))));
+    if (anyTrue(cosb < kTransportMinDen)) {
+      u = u - d * dot(u, d);
+      u = u * (1.0f / vsqrt(vmax(dot(u, u), splat(1e-20f))));
+    }
     z = d;
   }
 
@@ -238,13 +257,15 @@ void accelerations(const Params& P, const BlockConsts& c, const Nodes& x, const 
 
 // per-lane statistics of one block over a frame
 struct BlockResult {
+  int refined = 0;  // sub-steps redone as two halves
   V max_length_error;
   V max_penetration;
   V max_tension_rate;
   IntV contacts;
 };
 
-constexpr int kCollisionRounds = 6;
+constexpr int kCollisionRounds = 3;
+constexpr int kMaxRefine = 6;  // a sub-step is halved at most this many times
 
 // Restores segment lengths from the root outward, pushes nodes out of the collision
 // ellipsoid, removes stretching velocity and applies contact friction.
@@ -270,7 +291,7 @@ IntV restoreAndCollide(const Params& P, const BlockConsts& c, const HeadKinemati
     }
     // push out of the ellipsoid and restore the length from the (final) parent; more
     // rounds (while a lane is still inside, at most kCollisionRounds) walk a node that the
-    // length restore pulled back inside onto the surface
+    // length restore pulled back inside toward the surface
     V3 d;
     bool again = hit;
     for (int round = 0; round == 0 || (again && round < kCollisionRounds); ++round) {
@@ -284,8 +305,7 @@ IntV restoreAndCollide(const Params& P, const BlockConsts& c, const HeadKinemati
         // radial projection onto the ellipsoid in its own parameter space
         const V scale = 1.0f / vsqrt(vmax(f, splat(1e-12f)));
         const V3 qs = q * scale;
-        const V3 nh{qs.x * inv_r.x * inv_r.x, qs.y * inv_r.y * inv_r.y,
-                    qs.z * inv_r.z * inv_r.z};
+        const V3 nh{qs.x * inv_r.x * inv_r.x, qs.y * inv_r.y * inv_r.y, qs.z * inv_r.z * inv_r.z};
         const V3 nw = mul(k.R, nh);
         const V3 nrm = nw * (1.0f / vsqrt(vmax(dot(nw, nw), splat(1e-30f))));
         normal = select(in_now, nrm, normal);
@@ -295,7 +315,26 @@ IntV restoreAndCollide(const Params& P, const BlockConsts& c, const HeadKinemati
       const V3 e = p - x.a[i - 1];
       const V L = vsqrt(vmax(dot(e, e), splat(1e-30f)));
       d = e * (1.0f / L);
-      p = x.a[i - 1] + d * c.len[i - 1];
+      p = x.a[i - 1] + d * c.len(i - 1);
+    }
+    if (hit) {
+      // still inside after the rounds: turn the segment onto the tangent plane at its
+      // parent (outside a convex head whenever the parent is on or outside it)
+      const V3 q = mulT(k.R, p - T) - center;
+      const V3 sq{q.x * inv_r.x, q.y * inv_r.y, q.z * inv_r.z};
+      const IntV still = dot(sq, sq) < 1.0f;
+      if (anyTrue(still)) {
+        const V3 qp = mulT(k.R, x.a[i - 1] - T) - center;
+        const V3 gp = mul(
+            k.R, V3{qp.x * inv_r.x * inv_r.x, qp.y * inv_r.y * inv_r.y, qp.z * inv_r.z * inv_r.z});
+        const V3 np = gp * (1.0f / vsqrt(vmax(dot(gp, gp), splat(1e-30f))));
+        const V dn = dot(d, np);
+        // (the small outward part keeps a segment pointing straight in from vanishing)
+        V3 dt = d - np * (vmin(dn, splat(0)) - 0.01f);
+        dt = dt * (1.0f / vsqrt(vmax(dot(dt, dt), splat(1e-30f))));
+        d = select(still, dt, d);
+        p = select(still, x.a[i - 1] + dt * c.len(i - 1), p);
+      }
     }
     x.a[i] = p;
     // no stretching velocity relative to the parent
@@ -320,72 +359,114 @@ IntV restoreAndCollide(const Params& P, const BlockConsts& c, const HeadKinemati
   return contacts;
 }
 
+// Scratch of one block's integration.
+struct StepScratch {
+  Nodes x0, v0, xs, vs, sx, sv;
+};
+
+// One classic RK4 step of length h from the state (x, v), the root following k0 (start),
+// km (middle) and k1 (end); then lengths restored and the head ellipsoid applied.
+// Returns the contacts of the step; s.tension_rate holds the largest T/L it met.
+template <bool kAniso, bool kDamp>
+IntV rk4Step(const Params& P, const BlockConsts& c, const HeadKinematics& k0,
+             const HeadKinematics& km, const HeadKinematics& k1, float h, bool collide, Nodes& x,
+             Nodes& v, Scratch& s, StepScratch& w) {
+  const int n = c.n;
+  const Root r0 = rootAt(c, k0), rm = rootAt(c, km), r1 = rootAt(c, k1);
+  x.a[0] = r0.p;
+  v.a[0] = r0.v;
+  for (int i = 0; i < n; ++i) {
+    w.x0.a[i] = x.a[i];
+    w.v0.a[i] = v.a[i];
+  }
+  // k1 at t, k2 and k3 at t + h/2, k4 at t + h
+  const float wt[4] = {h / 6, h / 3, h / 3, h / 6};
+  const float adv[3] = {h / 2, h / 2, h};
+  const Root* roots[4] = {&r0, &rm, &rm, &r1};
+  const Nodes* cx = &w.x0;
+  const Nodes* cv = &w.v0;
+  for (int stage = 0; stage < 4; ++stage) {
+    const V wk = splat(wt[stage]);
+    const V ak = splat(stage < 3 ? adv[stage] : 0.0f);
+    // accumulate the RK4 sums and form the next stage's state node by node
+    // (cv may alias vs: node i's stage velocity is read before it is overwritten)
+    accelerations<kAniso, kDamp>(P, c, *cx, *cv, *roots[stage], s, [&](int i, const V3& a) {
+      const V3 vi = cv->a[i];
+      if (stage == 0) {
+        w.sx.a[i] = vi * wk;
+        w.sv.a[i] = a * wk;
+      } else {
+        w.sx.a[i] = w.sx.a[i] + vi * wk;
+        w.sv.a[i] = w.sv.a[i] + a * wk;
+      }
+      if (stage < 3) {
+        w.xs.a[i] = w.x0.a[i] + vi * ak;
+        w.vs.a[i] = w.v0.a[i] + a * ak;
+      }
+    });
+    if (stage < 3) {
+      const Root& next = *roots[stage + 1];
+      w.xs.a[0] = next.p;
+      w.vs.a[0] = next.v;
+      cx = &w.xs;
+      cv = &w.vs;
+    }
+  }
+  for (int i = 1; i < n; ++i) {
+    x.a[i] = w.x0.a[i] + w.sx.a[i];
+    v.a[i] = w.v0.a[i] + w.sv.a[i];
+  }
+  x.a[0] = r1.p;
+  v.a[0] = r1.v;
+  return restoreAndCollide(P, c, k1, collide, x, v);
+}
+
+// Advances (x, v) over [t, t + h]. A step whose tensions made it unstable for explicit RK4
+// (ω·h > 2.8 with ω = 2·sqrt(max T/L / m), a taut segment being a spring of T/L) is
+// undone and taken as two half steps, down to h / 2^kMaxRefine; the head kinematics of
+// the finer steps are computed on the fly. Returns the contacts of the last step taken.
+template <bool kAniso, bool kDamp>
+IntV advance(const Params& P, const BlockConsts& c, const FrameInputs& in, double t, double h,
+             const HeadKinematics& k0, const HeadKinematics& km, const HeadKinematics& k1,
+             int depth, Nodes& x, Nodes& v, Scratch& s, StepScratch& w, int& refined) {
+  const int n = c.n;
+  const V rate_before = s.tension_rate;
+  s.tension_rate = splat(0);
+  const IntV contacts = rk4Step<kAniso, kDamp>(P, c, k0, km, k1, static_cast<float>(h),
+                                               in.head_collision, x, v, s, w);
+  const float limit = static_cast<float>(P.mass * (2.8 / (2.0 * h)) * (2.8 / (2.0 * h)));
+  const bool unstable = anyTrue(s.tension_rate > limit);
+  s.tension_rate = vmax(s.tension_rate, rate_before);
+  if (!unstable || depth >= kMaxRefine) return contacts;
+  // redo as two half steps from the state the step started from (kept in w.x0, w.v0)
+  ++refined;
+  for (int i = 0; i < n; ++i) x.a[i] = w.x0.a[i], v.a[i] = w.v0.a[i];
+  const HeadKinematics kq1 = headKinematics(*in.motion, t + 0.25 * h);
+  const HeadKinematics kq3 = headKinematics(*in.motion, t + 0.75 * h);
+  advance<kAniso, kDamp>(P, c, in, t, 0.5 * h, k0, kq1, km, depth + 1, x, v, s, w, refined);
+  return advance<kAniso, kDamp>(P, c, in, t + 0.5 * h, 0.5 * h, km, kq3, k1, depth + 1, x, v, s, w,
+                                refined);
+}
+
 template <bool kAniso, bool kDamp>
 BlockResult integrateBlock(const Params& P, const BlockConsts& c, const FrameInputs& in, Nodes& x,
                            Nodes& v, Scratch& s) {
   BlockResult res;
-  Nodes x0, v0, xs, vs, sx, sv;
+  StepScratch w;
   const int n = c.n;
-  const float h = static_cast<float>(in.dt);
   IntV contacts{};
+  int refined = 0;
   s.tension_rate = splat(0);
   // air velocity at the nodes: gusts vary over metres and seconds, so the field is
   // sampled once per frame, at the frame's midpoint and the nodes' start positions
   for (int i = 0; i < n; ++i) s.wind[i] = windAt(in.wind, x.a[i]);
   for (int step = 0; step < in.substeps; ++step) {
-    const HeadKinematics& k0 = in.head[2 * step];
-    const HeadKinematics& km = in.head[2 * step + 1];
-    const HeadKinematics& k1 = in.head[2 * step + 2];
-    const Root r0 = rootAt(c, k0), rm = rootAt(c, km), r1 = rootAt(c, k1);
-    // air velocity at the nodes, at the sub-step's midpoint
-    x.a[0] = r0.p;
-    v.a[0] = r0.v;
-    for (int i = 0; i < n; ++i) {
-      x0.a[i] = x.a[i];
-      v0.a[i] = v.a[i];
-    }
-    // classic RK4: k1 at t, k2 and k3 at t + h/2, k4 at t + h
-    const float w[4] = {h / 6, h / 3, h / 3, h / 6};
-    const float adv[3] = {h / 2, h / 2, h};
-    const Root* roots[4] = {&r0, &rm, &rm, &r1};
-    const Nodes* cx = &x0;
-    const Nodes* cv = &v0;
-    for (int stage = 0; stage < 4; ++stage) {
-      const V wk = splat(w[stage]);
-      const V ak = splat(stage < 3 ? adv[stage] : 0.0f);
-      // accumulate the RK4 sums and form the next stage's state node by node
-      // (cv may alias vs: node i's stage velocity is read before it is overwritten)
-      accelerations<kAniso, kDamp>(P, c, *cx, *cv, *roots[stage], s, [&](int i, const V3& a) {
-        const V3 vi = cv->a[i];
-        if (stage == 0) {
-          sx.a[i] = vi * wk;
-          sv.a[i] = a * wk;
-        } else {
-          sx.a[i] = sx.a[i] + vi * wk;
-          sv.a[i] = sv.a[i] + a * wk;
-        }
-        if (stage < 3) {
-          xs.a[i] = x0.a[i] + vi * ak;
-          vs.a[i] = v0.a[i] + a * ak;
-        }
-      });
-      if (stage < 3) {
-        const Root& next = *roots[stage + 1];
-        xs.a[0] = next.p;
-        vs.a[0] = next.v;
-        cx = &xs;
-        cv = &vs;
-      }
-    }
-    for (int i = 1; i < n; ++i) {
-      x.a[i] = x0.a[i] + sx.a[i];
-      v.a[i] = v0.a[i] + sv.a[i];
-    }
-    x.a[0] = r1.p;
-    v.a[0] = r1.v;
-    const IntV cnt = restoreAndCollide(P, c, k1, in.head_collision, x, v);
+    const IntV cnt = advance<kAniso, kDamp>(P, c, in, in.t0 + step * in.dt, in.dt,
+                                            in.head[2 * step], in.head[2 * step + 1],
+                                            in.head[2 * step + 2], 0, x, v, s, w, refined);
     if (step == in.substeps - 1) contacts = cnt;
   }
+  res.refined = refined;
 
   // what the frame left: length error and penetration into the true ellipsoid
   const HeadKinematics& kend = in.head[2 * in.substeps];
@@ -393,7 +474,7 @@ BlockResult integrateBlock(const Params& P, const BlockConsts& c, const FrameInp
   V maxerr = splat(0), maxpen = splat(0);
   for (int i = 1; i < n; ++i) {
     const V3 e = x.a[i] - x.a[i - 1];
-    const V rel = vabs(vsqrt(dot(e, e)) / c.len[i - 1] - 1.0f);
+    const V rel = vabs(vsqrt(dot(e, e)) / c.len(i - 1) - 1.0f);
     maxerr = vmax(maxerr, rel);
     if (in.head_collision) {
       const V3 q = mulT(kend.R, x.a[i] - T) - center;
@@ -459,6 +540,8 @@ DynamicsStats integrateBlocks(const Model& model, State& state, Level level, con
       if (live == 0) continue;
       const int n = pool.nodeCount(lanes[0]);
       c.n = n;
+      c.rest_base =
+          &pool.block_consts[static_cast<std::size_t>(pool.block_consts_offset[b]) + first];
       // gather
       for (int l = 0; l < kW; ++l) {
         const int sk = lanes[l];
@@ -470,9 +553,6 @@ DynamicsStats integrateBlocks(const Model& model, State& state, Level level, con
         c.root_n.x[l] = rn.x(), c.root_n.y[l] = rn.y(), c.root_n.z[l] = rn.z();
         c.root_t.x[l] = rt.x(), c.root_t.y[l] = rt.y(), c.root_t.z[l] = rt.z();
         for (int i = 0; i < n; ++i) {
-          const Vec3& rd = pool.rest_direction[o + i];
-          c.rest[i].x[l] = rd.x(), c.rest[i].y[l] = rd.y(), c.rest[i].z[l] = rd.z();
-          c.len[i][l] = pool.segment_length[o + i];
           x.a[i].x[l] = ns.px[o + i], x.a[i].y[l] = ns.py[o + i], x.a[i].z[l] = ns.pz[o + i];
           v.a[i].x[l] = ns.vx[o + i], v.a[i].y[l] = ns.vy[o + i], v.a[i].z[l] = ns.vz[o + i];
         }
@@ -516,6 +596,7 @@ DynamicsStats integrateBlocks(const Model& model, State& state, Level level, con
         out.max_tension_rate = std::max(out.max_tension_rate, r.max_tension_rate[l]);
       }
       out.active_skeletons += live;
+      out.refined += r.refined;
     }
   }
   return out;

@@ -61,8 +61,8 @@ HeadPose keyframePose(const std::vector<KeyframeDesc>& keys, double t) {
   // the end keys are held: their neighbours outside the list repeat them
   auto time = [&](int j) { return static_cast<double>(keys[std::clamp(j, 0, n - 1)].time); };
   const double t0 = i > 0 ? time(i - 1) : time(i), t3 = i + 2 < n ? time(i + 2) : time(i + 1);
-  pose.rotation = eulerXYZ(hermite(rot(i - 1), rot(i), rot(i + 1), rot(i + 2), t0, time(i),
-                                   time(i + 1), t3, t));
+  pose.rotation = eulerXYZ(
+      hermite(rot(i - 1), rot(i), rot(i + 1), rot(i + 2), t0, time(i), time(i + 1), t3, t));
   pose.translation =
       hermite(tra(i - 1), tra(i), tra(i + 1), tra(i + 2), t0, time(i), time(i + 1), t3, t);
   return pose;

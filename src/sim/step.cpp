@@ -47,7 +47,7 @@ void step(const Model& model, State& state, const Controls& controls, double dt,
   const auto t_start = Clock::now();
   StepStats st;
   // inputs shared by every skeleton: head kinematics and wind at the stage times
-  scratch.inputs.prepare(model, controls, state.time, dt, state.stats.max_tension_rate);
+  scratch.inputs.prepare(model, controls, state.time, dt);
   st.substeps = scratch.inputs.substeps;
   // dynamics of every level some section is at
   for (int li = 0; li < kLevelCount; ++li) {
@@ -62,6 +62,7 @@ void step(const Model& model, State& state, const Controls& controls, double dt,
     st.max_penetration_mm = std::max(st.max_penetration_mm, d.max_penetration * 1000.0f);
     st.hair_contacts += d.contacts;
     st.resets += d.resets;
+    st.refined_substeps += d.refined;
     st.max_tension_rate = std::max(st.max_tension_rate, d.max_tension_rate);
   }
   // the head collision runs inside the dynamics sub-steps, so its time is included there

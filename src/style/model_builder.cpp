@@ -96,6 +96,8 @@ void buildBlocks(SkeletonPool& pool) {
                    [&](int a, int b) { return pool.nodeCount(a) < pool.nodeCount(b); });
   pool.block_skeleton.clear();
   pool.block_lanes.clear();
+  pool.block_consts.clear();
+  pool.block_consts_offset.clear();
   pool.min_segment_length = 0.0f;
   for (int s = 0; s < pool.skeleton_count; ++s)
     for (int i = pool.node_offset[s]; i + 1 < pool.node_offset[s + 1]; ++i)
@@ -110,6 +112,16 @@ void buildBlocks(SkeletonPool& pool) {
     for (int l = 0; l < kLanes; ++l)
       pool.block_skeleton.push_back(order[i + std::min<std::size_t>(l, j - i - 1)]);
     pool.block_lanes.push_back(static_cast<int>(j - i));
+    // the block's rest directions and lengths, laid out as the dynamics kernel loads them
+    pool.block_consts_offset.push_back(static_cast<int>(pool.block_consts.size()));
+    const int* lanes = &pool.block_skeleton[pool.block_skeleton.size() - kLanes];
+    for (int node = 0; node < n; ++node)
+      for (int comp = 0; comp < 4; ++comp)
+        for (int l = 0; l < kLanes; ++l) {
+          const int k = pool.node_offset[lanes[l]] + node;
+          pool.block_consts.push_back(comp < 3 ? pool.rest_direction[k][comp]
+                                               : pool.segment_length[k]);
+        }
     i = j;
   }
 }

@@ -37,10 +37,13 @@ void segmentLengths(const StyleDesc& style, float length, int n, float* out);
 /// exact while the bend is below about 160°; beyond it the clamp and the
 /// re-orthonormalisation keep the axis a unit vector ⊥ d. The dynamics kernel does the same.
 inline Vec3 transportAxis(const Vec3& u, const Vec3& z, const Vec3& d) {
-  const float den = std::max(1.0f + z.dot(d), kTransportMinDen);
-  Vec3 v = u - (z + d) * (u.dot(d) / den);
-  v -= d * v.dot(d);
-  return v / std::sqrt(std::max(v.dot(v), 1e-20f));
+  const float cosb = 1.0f + z.dot(d);
+  Vec3 v = u - (z + d) * (u.dot(d) / std::max(cosb, kTransportMinDen));
+  if (cosb < kTransportMinDen) {
+    v -= d * v.dot(d);
+    v /= std::sqrt(std::max(v.dot(v), 1e-20f));
+  }
+  return v;
 }
 
 /// Local rest directions (n entries; the last is unused and set to +z) of a polyline.

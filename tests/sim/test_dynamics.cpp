@@ -96,7 +96,8 @@ double maxLengthError(const Model& m, const State& s, Level level) {
   double e = 0;
   for (int k = 0; k < p.skeleton_count; ++k)
     for (int i = p.node_offset[k]; i + 1 < p.node_offset[k + 1]; ++i)
-      e = std::max(e, std::abs((ns.position(i + 1) - ns.position(i)).norm() / p.segment_length[i] - 1.0));
+      e = std::max(
+          e, std::abs((ns.position(i + 1) - ns.position(i)).norm() / p.segment_length[i] - 1.0));
   return e;
 }
 
@@ -104,7 +105,8 @@ double maxLengthError(const Model& m, const State& s, Level level) {
 double periodOf(const std::vector<double>& y, double dt) {
   std::vector<double> crossings;
   for (std::size_t i = 1; i < y.size(); ++i)
-    if (y[i - 1] < 0 && y[i] >= 0) crossings.push_back((i - 1 + (-y[i - 1]) / (y[i] - y[i - 1])) * dt);
+    if (y[i - 1] < 0 && y[i] >= 0)
+      crossings.push_back((i - 1 + (-y[i - 1]) / (y[i] - y[i - 1])) * dt);
   if (crossings.size() < 2) return 0;
   return (crossings.back() - crossings.front()) / static_cast<double>(crossings.size() - 1);
 }
@@ -212,7 +214,8 @@ TEST_P(RestEquilibrium, RestShapeDoesNotMoveWithoutGravity) {
   const NodeState& end = s.level(Level::Strand);
   double moved = 0;
   for (std::size_t i = 0; i < end.px.size(); ++i)
-    moved = std::max<double>(moved, (end.position(static_cast<int>(i)) - start.position(static_cast<int>(i))).norm());
+    moved = std::max<double>(
+        moved, (end.position(static_cast<int>(i)) - start.position(static_cast<int>(i))).norm());
   EXPECT_LT(moved, 2e-5) << styleKindName(GetParam());
 }
 
@@ -305,9 +308,12 @@ TEST(Dynamics, Avx2AndAvx512KernelsAgree) {
   sc.hair.strands = 500;
   sc.hair.strips = 20;
   const Model m = style::buildModel(sc);
-  // without contacts (whose on/off switching would amplify rounding differences)
+  // without contacts (whose on/off switching would amplify rounding differences) and
+  // without gravity (so that no sub-step is refined: refinement is decided per pack of
+  // lanes, and the packs of the two kernels differ in width)
   Controls c = Controls::fromScene(sc);
   c.head_collision = false;
+  c.gravity_enabled = false;
   State a = sim::makeState(m, c, sim::LodMode::Strands), b = a;
   sim::FrameInputs in;
   const int nb = m.pool(Level::Strand).blockCount();
@@ -319,7 +325,8 @@ TEST(Dynamics, Avx2AndAvx512KernelsAgree) {
   double d = 0;
   for (std::size_t i = 0; i < a.nodes[2].px.size(); ++i)
     d = std::max<double>(d, (a.level(Level::Strand).position(static_cast<int>(i)) -
-                             b.level(Level::Strand).position(static_cast<int>(i))).norm());
+                             b.level(Level::Strand).position(static_cast<int>(i)))
+                                .norm());
   EXPECT_LT(d, 1e-5);
 }
 
@@ -335,7 +342,8 @@ TEST(Dynamics, RootsFollowTheHead) {
   const sim::HeadPose pose = sim::headPose(sc.motion, s.time);
   const SkeletonPool& p = m.pool(Level::Strand);
   for (int k = 0; k < p.skeleton_count; ++k) {
-    const Vec3 want = (pose.rotation * p.root_position[k].cast<double>() + pose.translation).cast<float>();
+    const Vec3 want =
+        (pose.rotation * p.root_position[k].cast<double>() + pose.translation).cast<float>();
     EXPECT_LT((s.level(Level::Strand).position(p.node_offset[k]) - want).norm(), 1e-5f);
   }
 }
@@ -371,7 +379,8 @@ TEST(Dynamics, WindBlowsHairDownwind) {
     run(m, s, c, 60);
     const SkeletonPool& p = m.pool(Level::Strand);
     double x = 0;
-    for (int k = 0; k < p.skeleton_count; ++k) x += s.level(Level::Strand).px[p.node_offset[k + 1] - 1];
+    for (int k = 0; k < p.skeleton_count; ++k)
+      x += s.level(Level::Strand).px[p.node_offset[k + 1] - 1];
     return x / p.skeleton_count;
   };
   Controls calm = Controls::fromScene(sc);

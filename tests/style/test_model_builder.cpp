@@ -540,6 +540,7 @@ TEST(BuildBlocks, GroupsByNodeCount) {
   // segment lengths (tips 0); the shortest is in skeleton 7
   p.segment_length.assign(static_cast<std::size_t>(p.node_total), 0.02f);
   for (int s = 0; s < p.skeleton_count; ++s) p.segment_length[p.node_offset[s + 1] - 1] = 0.0f;
+  p.rest_direction.assign(static_cast<std::size_t>(p.node_total), Vec3::UnitZ());
   p.segment_length[p.node_offset[7] + 1] = 0.004f;
   buildBlocks(p);
   EXPECT_EQ(p.min_segment_length, 0.004f);
