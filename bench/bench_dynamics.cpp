@@ -28,16 +28,19 @@ void runFrames(benchmark::State& bs, const Controls& controls) {
   const double dt = 1.0 / model.scene.physics.fps;
   // settle a little so contacts and motion are typical
   for (int i = 0; i < 10; ++i) sim::step(model, state, controls, dt, stepper);
-  double substeps = 0;
+  double substeps = 0, refined = 0;
   for (auto _ : bs) {
     sim::step(model, state, controls, dt, stepper);
     substeps += state.stats.substeps;
+    refined += state.stats.refined_substeps;
     benchmark::DoNotOptimize(state.level(Level::Strand).px.data());
   }
   bs.counters["strands"] = model.strandCount();
   bs.counters["nodes"] = model.pool(Level::Strand).node_total;
   // sub-steps actually taken (the scene asks for 4; more where stability needs them)
   bs.counters["substeps"] = substeps / static_cast<double>(bs.iterations());
+  // block sub-steps redone as two halves, per frame
+  bs.counters["refined"] = refined / static_cast<double>(bs.iterations());
 
 }
 

@@ -70,8 +70,8 @@ struct PhysicsDesc {
   float k_phi = 1.2e-4f;             // N·m/rad, angular spring on the bend φ
   float k_theta = 1.2e-4f;           // N·m/rad, angular spring on the azimuth θ (as arc)
   float k_root = 4.0e-4f;            // N·m/rad, spring holding the first segment to the scalp
-  float bend_damping = 2.0e-7f;      // N·m·s/rad, damping of relative segment rotation
-  float air_drag = 2.0e-4f;          // N·s/m per node, drag toward the wind velocity
+  float bend_damping = 0.0f;         // N·m·s/rad, damping of relative segment rotation (0: off)
+  float air_drag = 5.0e-4f;          // N·s/m per node, drag toward the wind velocity (air damping)
   float friction = 0.3f;             // Coulomb friction against the head
   float collision_offset = 0.002f;   // m, hair keeps this far outside the collision ellipsoid
   int substeps = 4;   // RK4 steps per frame (at least; more where needed for stability)

@@ -157,8 +157,9 @@ void accelerations(const Params& P, const BlockConsts& c, const Nodes& x, const 
              splat(P.gravity.z() * P.mass)};
   for (int i = 0; i < ns; ++i) {
     const V3 e = x.a[i + 1] - x.a[i];
-    const V L = vmax(vsqrt(dot(e, e)), splat(1e-9f));
-    const V inv = 1.0f / L;
+    const V e2 = vmax(dot(e, e), splat(1e-18f));
+    const V inv = vrsqrt(e2);
+    const V L = e2 * inv;
     s.d[i] = e * inv;
     s.L[i] = L;
     s.invL[i] = inv;
@@ -213,7 +214,7 @@ void accelerations(const Params& P, const BlockConsts& c, const Nodes& x, const 
     // the clamp and the re-orthonormalisation keep the axis a unit vector ⊥ d)
     const V cosb = 1.0f + zd;
     const V den = vmax(cosb, splat(kTransportMinDen));
-    u = u - (z + d) * (dot(u, d) / den);
+    u = u - (z + d) * (dot(u, d) * vrcp(den));
     if (anyTrue(cosb < kTransportMinDen)) {
       u = u - d * dot(u, d);
       u = u * (1.0f / vsqrt(vmax(dot(u, u), splat(1e-20f))));
@@ -236,7 +237,7 @@ void accelerations(const Params& P, const BlockConsts& c, const Nodes& x, const 
       s.rp[0] = rhs;
     } else {
       rhs = rhs - dot(s.d[j], s.f[j]);
-      const V inv = 1.0f / (2.0f - cprev * s.cp[j - 1]);
+      const V inv = vrcp(2.0f - cprev * s.cp[j - 1]);
       s.cp[j] = cj * inv;
       s.rp[j] = (rhs + cprev * s.rp[j - 1]) * inv;
     }
@@ -303,18 +304,17 @@ IntV restoreAndCollide(const Params& P, const BlockConsts& c, const HeadKinemati
         again = anyTrue(in_now);
         inside |= in_now;
         // radial projection onto the ellipsoid in its own parameter space
-        const V scale = 1.0f / vsqrt(vmax(f, splat(1e-12f)));
+        const V scale = vrsqrt(vmax(f, splat(1e-12f)));
         const V3 qs = q * scale;
         const V3 nh{qs.x * inv_r.x * inv_r.x, qs.y * inv_r.y * inv_r.y, qs.z * inv_r.z * inv_r.z};
         const V3 nw = mul(k.R, nh);
-        const V3 nrm = nw * (1.0f / vsqrt(vmax(dot(nw, nw), splat(1e-30f))));
+        const V3 nrm = nw * vrsqrt(vmax(dot(nw, nw), splat(1e-30f)));
         normal = select(in_now, nrm, normal);
         surface = select(in_now, qs + center, surface);
         p = select(in_now, mul(k.R, qs + center) + T, p);
       }
       const V3 e = p - x.a[i - 1];
-      const V L = vsqrt(vmax(dot(e, e), splat(1e-30f)));
-      d = e * (1.0f / L);
+      d = e * vrsqrt(vmax(dot(e, e), splat(1e-30f)));
       p = x.a[i - 1] + d * c.len(i - 1);
     }
     if (hit) {

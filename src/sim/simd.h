@@ -5,6 +5,8 @@
 
 #include <cmath>
 
+#include <immintrin.h>
+
 #include "core/model.h"
 
 #ifndef HAIRLOD_SIMD_WIDTH
@@ -30,6 +32,34 @@ inline FloatV vsqrt(FloatV x) {
   FloatV r;
   for (int l = 0; l < kW; ++l) r[l] = std::sqrt(x[l]);
   return r;
+}
+
+/// 1/sqrt(x) for x > 0: the hardware estimate refined by one Newton step (relative error
+/// about 1e-7, like a float division), much cheaper than a square root and a division.
+inline FloatV vrsqrt(FloatV x) {
+  FloatV y;
+#if HAIRLOD_SIMD_WIDTH == 16
+  y = (FloatV)_mm512_maskz_rsqrt14_ps(0xFFFF, (__m512)x);
+#elif HAIRLOD_SIMD_WIDTH == 8
+  y = (FloatV)_mm256_rsqrt_ps((__m256)x);
+#else
+  for (int l = 0; l < kW; ++l) y[l] = 1.0f / std::sqrt(x[l]);
+  return y;
+#endif
+  return y * (1.5f - 0.5f * x * y * y);
+}
+
+/// 1/x: the hardware estimate refined by one Newton step (relative error about 1e-7).
+inline FloatV vrcp(FloatV x) {
+  FloatV y;
+#if HAIRLOD_SIMD_WIDTH == 16
+  y = (FloatV)_mm512_maskz_rcp14_ps(0xFFFF, (__m512)x);
+#elif HAIRLOD_SIMD_WIDTH == 8
+  y = (FloatV)_mm256_rcp_ps((__m256)x);
+#else
+  return 1.0f / x;
+#endif
+  return y * (2.0f - x * y);
 }
 
 inline bool anyTrue(IntV m) {
