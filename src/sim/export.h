@@ -7,9 +7,12 @@
 
 namespace hairlod::sim {
 
-/// Every strand skeleton's nodes as one curve (world frame), with the strand radius as
-/// thickness and the hair colour (varied per strand) as colour. `out` is reused: after the
-/// first call with the same model it allocates nothing.
-void strandCurves(const Model& model, const State& state, HairCurves& out);
+/// Every strand skeleton's nodes as one curve (world frame). With `attributes`, per-point
+/// thickness (twice the strand radius) and colour (the hair colour varied per strand);
+/// without, only points, the header defaults carrying the nominal thickness and colour
+/// (a cache frame is then 12 bytes a node). `out` is reused: after the first call with
+/// the same model it allocates nothing.
+void strandCurves(const Model& model, const State& state, HairCurves& out,
+                  bool attributes = true);
 
 }  // namespace hairlod::sim
