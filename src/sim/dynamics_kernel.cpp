@@ -259,6 +259,7 @@ void accelerations(const Params& P, const BlockConsts& c, const Nodes& x, const 
 // per-lane statistics of one block over a frame
 struct BlockResult {
   int refined = 0;  // sub-steps redone as two halves
+  IntV finite;      // lanes whose positions and velocities are all finite
   V max_length_error;
   V max_penetration;
   V max_tension_rate;
@@ -472,6 +473,10 @@ BlockResult integrateBlock(const Params& P, const BlockConsts& c, const FrameInp
   const HeadKinematics& kend = in.head[2 * in.substeps];
   const V3 T = splat3(kend.T), center = splat3(P.center.cast<double>());
   V maxerr = splat(0), maxpen = splat(0);
+  IntV ok = ~IntV{};
+  for (int i = 0; i < n; ++i)
+    ok &= finite(x.a[i].x + x.a[i].y + x.a[i].z + v.a[i].x + v.a[i].y + v.a[i].z);
+  res.finite = ok;
   for (int i = 1; i < n; ++i) {
     const V3 e = x.a[i] - x.a[i - 1];
     const V rel = vabs(vsqrt(dot(e, e)) / c.len(i - 1) - 1.0f);
@@ -543,19 +548,21 @@ DynamicsStats integrateBlocks(const Model& model, State& state, Level level, con
       c.rest_base =
           &pool.block_consts[static_cast<std::size_t>(pool.block_consts_offset[b]) + first];
       // gather
+      IntV offset;
+      for (int l = 0; l < kW; ++l) offset[l] = pool.node_offset[lanes[l]];
+      for (int i = 0; i < n; ++i) {
+        const IntV idx = offset + i;
+        x.a[i] = {gather(ns.px.data(), idx), gather(ns.py.data(), idx), gather(ns.pz.data(), idx)};
+        v.a[i] = {gather(ns.vx.data(), idx), gather(ns.vy.data(), idx), gather(ns.vz.data(), idx)};
+      }
       for (int l = 0; l < kW; ++l) {
         const int sk = lanes[l];
-        const int o = pool.node_offset[sk];
         const Vec3& rp = pool.root_position[sk];
         const Vec3& rn = pool.root_normal[sk];
         const Vec3& rt = pool.root_tangent[sk];
         c.root_p.x[l] = rp.x(), c.root_p.y[l] = rp.y(), c.root_p.z[l] = rp.z();
         c.root_n.x[l] = rn.x(), c.root_n.y[l] = rn.y(), c.root_n.z[l] = rn.z();
         c.root_t.x[l] = rt.x(), c.root_t.y[l] = rt.y(), c.root_t.z[l] = rt.z();
-        for (int i = 0; i < n; ++i) {
-          x.a[i].x[l] = ns.px[o + i], x.a[i].y[l] = ns.py[o + i], x.a[i].z[l] = ns.pz[o + i];
-          v.a[i].x[l] = ns.vx[o + i], v.a[i].y[l] = ns.vy[o + i], v.a[i].z[l] = ns.vz[o + i];
-        }
       }
       BlockResult r;
       if (aniso && damp)
@@ -570,11 +577,7 @@ DynamicsStats integrateBlocks(const Model& model, State& state, Level level, con
       for (int l = 0; l < kW; ++l) {
         if (!active[l]) continue;
         const int o = pool.node_offset[lanes[l]];
-        bool finite = true;
-        for (int i = 0; i < n; ++i)
-          finite = finite && std::isfinite(x.a[i].x[l] + x.a[i].y[l] + x.a[i].z[l] + v.a[i].x[l] +
-                                           v.a[i].y[l] + v.a[i].z[l]);
-        if (!finite) {
+        if (!r.finite[l]) {
           // last resort: a skeleton whose integration broke down restarts from its rest
           // shape carried by the head (counted in the statistics)
           const HeadKinematics& ke = in.head[2 * in.substeps];

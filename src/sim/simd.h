@@ -63,10 +63,32 @@ inline FloatV vrcp(FloatV x) {
 }
 
 inline bool anyTrue(IntV m) {
+#if HAIRLOD_SIMD_WIDTH == 16
+  return _mm512_test_epi32_mask((__m512i)m, (__m512i)m) != 0;
+#elif HAIRLOD_SIMD_WIDTH == 8
+  return _mm256_testz_si256((__m256i)m, (__m256i)m) == 0;
+#else
   int any = 0;
   for (int l = 0; l < kW; ++l) any |= m[l];
   return any != 0;
+#endif
 }
+
+/// base[idx[l]] for every lane (hardware gather where there is one).
+inline FloatV gather(const float* base, IntV idx) {
+#if HAIRLOD_SIMD_WIDTH == 16
+  return (FloatV)_mm512_mask_i32gather_ps(_mm512_setzero_ps(), 0xFFFF, (__m512i)idx, base, 4);
+#elif HAIRLOD_SIMD_WIDTH == 8
+  return (FloatV)_mm256_i32gather_ps(base, (__m256i)idx, 4);
+#else
+  FloatV r;
+  for (int l = 0; l < kW; ++l) r[l] = base[idx[l]];
+  return r;
+#endif
+}
+
+/// Lanes whose value is finite (x − x is 0 for a finite x and NaN otherwise).
+inline IntV finite(FloatV x) { return (x - x) == 0.0f; }
 
 inline FloatV vmax(FloatV a, FloatV b) {
   return a > b ? a : b;
