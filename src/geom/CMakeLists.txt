@@ -1,4 +1,3 @@
-file(GLOB HAIRLOD_GEOM_SOURCES CONFIGURE_DEPENDS ${
-  CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+file(GLOB HAIRLOD_GEOM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_library(hairlod_geom ${HAIRLOD_GEOM_SOURCES})
 target_link_libraries(hairlod_geom PUBLIC hairlod_core PRIVATE hairlod_options)
