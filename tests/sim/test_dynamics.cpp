@@ -412,5 +412,31 @@ TEST(Dynamics, StableUnderStrongWindAndShaking) {
   for (float y : s.level(Level::Strand).py) EXPECT_GT(y, -0.6f);
 }
 
+TEST(Dynamics, SurvivesViolentShakingAndStormWind) {
+  // 60° at 3 Hz and 15 m/s wind with 10 m/s gusts: taut hair makes blocks refine their
+  // sub-steps; no skeleton may break down (resets) and lengths stay held
+  SceneDesc sc;
+  sc.hair.strands = 300;
+  sc.hair.strips = 20;
+  sc.wind.speed = 15;
+  sc.wind.gust_strength = 10;
+  sc.motion.kind = MotionKind::Shake;
+  sc.motion.amplitude_deg = 60;
+  sc.motion.frequency = 3;
+  sc.motion.ramp = 0.3f;
+  const Model m = style::buildModel(sc);
+  const Controls c = Controls::fromScene(sc);
+  State s = sim::makeState(m, c, sim::LodMode::Strands);
+  sim::Stepper st;
+  int refined = 0;
+  for (int f = 0; f < 150; ++f) {
+    sim::step(m, s, c, 1.0 / 30, st);
+    ASSERT_EQ(s.stats.resets, 0) << "frame " << f;
+    ASSERT_LT(s.stats.max_length_error, 1e-4f) << "frame " << f;
+    refined += s.stats.refined_substeps;
+  }
+  EXPECT_GT(refined, 0) << "this motion should make some blocks refine";
+}
+
 }  // namespace
 }  // namespace hairlod
