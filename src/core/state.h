@@ -38,7 +38,6 @@ struct StepStats {
   int resets = 0;                 // skeletons restarted from rest after a numerical breakdown
   int refined_substeps = 0;         // block sub-steps redone as two halves (taut hair)
   int substeps = 0;               // RK4 sub-steps taken (more than asked where needed)
-  float max_tension_rate = 0.0f;  // N/m, largest segment tension / length (sets sub-steps)
   int hidden_sections = 0;
   int transitions = 0;
   float max_transition_jump_mm = 0.0f;

@@ -78,7 +78,6 @@ DynamicsStats integrateLevel(const Model& model, State& state, Level level, cons
     a.active_skeletons += b.active_skeletons;
     a.resets += b.resets;
     a.refined += b.refined;
-    a.max_tension_rate = std::max(a.max_tension_rate, b.max_tension_rate);
     return a;
   };
   // blocks are independent: any split over threads gives the same result

@@ -38,7 +38,6 @@ struct DynamicsStats {
   float max_length_error = 0.0f;  // relative, after the frame
   float max_penetration = 0.0f;   // m, into the collision ellipsoid after the frame
   int contacts = 0;               // nodes pushed out of the head in the last sub-step
-  float max_tension_rate = 0.0f;  // N/m, largest segment tension over its length
   int active_skeletons = 0;
   int resets = 0;   // skeletons restarted from rest after a breakdown
   int refined = 0;  // sub-steps of a block redone as two half steps

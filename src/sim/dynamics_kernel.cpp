@@ -262,7 +262,6 @@ struct BlockResult {
   IntV finite;      // lanes whose positions and velocities are all finite
   V max_length_error;
   V max_penetration;
-  V max_tension_rate;
   IntV contacts;
 };
 
@@ -282,42 +281,37 @@ IntV restoreAndCollide(const Params& P, const BlockConsts& c, const HeadKinemati
     V3 p = x.a[i];
     IntV inside{};
     V3 normal{}, surface{};
-    bool hit = false;
-    if (collide) {
-      // head frame, relative to the ellipsoid centre
-      const V3 q = mulT(k.R, p - T) - center;
-      const V3 sq{q.x * inv_r.x, q.y * inv_r.y, q.z * inv_r.z};
-      const V f = dot(sq, sq);
-      inside = f < 1.0f;
-      hit = anyTrue(inside);
-    }
     // push out of the ellipsoid and restore the length from the (final) parent; more
     // rounds (while a lane is still inside, at most kCollisionRounds) walk a node that the
     // length restore pulled back inside toward the surface
     V3 d;
-    bool again = hit;
+    bool again = collide;
     for (int round = 0; round == 0 || (again && round < kCollisionRounds); ++round) {
       if (again) {
+        // head frame, relative to the ellipsoid centre
         const V3 q = mulT(k.R, p - T) - center;
         const V3 sq{q.x * inv_r.x, q.y * inv_r.y, q.z * inv_r.z};
         const V f = dot(sq, sq);
         const IntV in_now = f < 1.0f;
         again = anyTrue(in_now);
         inside |= in_now;
-        // radial projection onto the ellipsoid in its own parameter space
-        const V scale = vrsqrt(vmax(f, splat(1e-12f)));
-        const V3 qs = q * scale;
-        const V3 nh{qs.x * inv_r.x * inv_r.x, qs.y * inv_r.y * inv_r.y, qs.z * inv_r.z * inv_r.z};
-        const V3 nw = mul(k.R, nh);
-        const V3 nrm = nw * vrsqrt(vmax(dot(nw, nw), splat(1e-30f)));
-        normal = select(in_now, nrm, normal);
-        surface = select(in_now, qs + center, surface);
-        p = select(in_now, mul(k.R, qs + center) + T, p);
+        if (again) {
+          // radial projection onto the ellipsoid in its own parameter space
+          const V scale = vrsqrt(vmax(f, splat(1e-12f)));
+          const V3 qs = q * scale;
+          const V3 nh{qs.x * inv_r.x * inv_r.x, qs.y * inv_r.y * inv_r.y, qs.z * inv_r.z * inv_r.z};
+          const V3 nw = mul(k.R, nh);
+          const V3 nrm = nw * vrsqrt(vmax(dot(nw, nw), splat(1e-30f)));
+          normal = select(in_now, nrm, normal);
+          surface = select(in_now, qs + center, surface);
+          p = select(in_now, mul(k.R, qs + center) + T, p);
+        }
       }
       const V3 e = p - x.a[i - 1];
       d = e * vrsqrt(vmax(dot(e, e), splat(1e-30f)));
       p = x.a[i - 1] + d * c.len(i - 1);
     }
+    const bool hit = anyTrue(inside);
     if (hit) {
       // still inside after the rounds: turn the segment onto the tangent plane at its
       // parent (outside a convex head whenever the parent is on or outside it)
@@ -431,13 +425,11 @@ IntV advance(const Params& P, const BlockConsts& c, const FrameInputs& in, doubl
              const HeadKinematics& k0, const HeadKinematics& km, const HeadKinematics& k1,
              int depth, Nodes& x, Nodes& v, Scratch& s, StepScratch& w, int& refined) {
   const int n = c.n;
-  const V rate_before = s.tension_rate;
   s.tension_rate = splat(0);
   const IntV contacts = rk4Step<kAniso, kDamp>(P, c, k0, km, k1, static_cast<float>(h),
                                                in.head_collision, x, v, s, w);
   const float limit = static_cast<float>(P.mass * (2.8 / (2.0 * h)) * (2.8 / (2.0 * h)));
   const bool unstable = anyTrue(s.tension_rate > limit);
-  s.tension_rate = vmax(s.tension_rate, rate_before);
   if (!unstable || depth >= kMaxRefine) return contacts;
   // redo as two half steps from the state the step started from (kept in w.x0, w.v0)
   ++refined;
@@ -457,7 +449,6 @@ BlockResult integrateBlock(const Params& P, const BlockConsts& c, const FrameInp
   const int n = c.n;
   IntV contacts{};
   int refined = 0;
-  s.tension_rate = splat(0);
   // air velocity at the nodes: gusts vary over metres and seconds, so the field is
   // sampled once per frame, at the frame's midpoint and the nodes' start positions
   for (int i = 0; i < n; ++i) s.wind[i] = windAt(in.wind, x.a[i]);
@@ -491,7 +482,6 @@ BlockResult integrateBlock(const Params& P, const BlockConsts& c, const FrameInp
     }
   }
   res.max_length_error = maxerr;
-  res.max_tension_rate = s.tension_rate;
   res.max_penetration = maxpen;
   res.contacts = contacts;
   return res;
@@ -596,7 +586,6 @@ DynamicsStats integrateBlocks(const Model& model, State& state, Level level, con
         out.max_length_error = std::max(out.max_length_error, r.max_length_error[l]);
         out.max_penetration = std::max(out.max_penetration, r.max_penetration[l]);
         out.contacts += r.contacts[l];
-        out.max_tension_rate = std::max(out.max_tension_rate, r.max_tension_rate[l]);
       }
       out.active_skeletons += live;
       out.refined += r.refined;

@@ -63,7 +63,6 @@ void step(const Model& model, State& state, const Controls& controls, double dt,
     st.hair_contacts += d.contacts;
     st.resets += d.resets;
     st.refined_substeps += d.refined;
-    st.max_tension_rate = std::max(st.max_tension_rate, d.max_tension_rate);
   }
   // the head collision runs inside the dynamics sub-steps, so its time is included there
   st.dyn_ms = std::chrono::duration<double, std::milli>(Clock::now() - t_start).count();
