@@ -19,7 +19,8 @@ const Model& defaultModel() {
   return model;
 }
 
-void runFrames(benchmark::State& bs, const Controls& controls) {
+void runFrames(benchmark::State& bs, Controls controls) {
+  controls.lod_mode = LodMode::Strands;  // every section at strands: the dynamics alone
   tbb::global_control threads(tbb::global_control::max_allowed_parallelism,
                               static_cast<std::size_t>(bs.range(0)));
   const Model& model = defaultModel();
@@ -41,14 +42,17 @@ void runFrames(benchmark::State& bs, const Controls& controls) {
   bs.counters["substeps"] = substeps / static_cast<double>(bs.iterations());
   // block sub-steps redone as two halves, per frame
   bs.counters["refined"] = refined / static_cast<double>(bs.iterations());
-
 }
 
 // the default scene: wind with gusts, still head
 void BM_DynamicsDefaultHead(benchmark::State& bs) {
   runFrames(bs, Controls::fromScene(defaultModel().scene));
 }
-BENCHMARK(BM_DynamicsDefaultHead)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()
+BENCHMARK(BM_DynamicsDefaultHead)
+    ->Arg(1)
+    ->Arg(2)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
     ->MinTime(2.0);
 
 // the same with the head shaking
@@ -57,7 +61,11 @@ void BM_DynamicsShakingHead(benchmark::State& bs) {
   c.motion.kind = MotionKind::Shake;
   runFrames(bs, c);
 }
-BENCHMARK(BM_DynamicsShakingHead)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
+BENCHMARK(BM_DynamicsShakingHead)
+    ->Arg(2)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->MinTime(2.0);
 
 }  // namespace
 

@@ -32,8 +32,11 @@ Model loadModel(const std::string& path) {
 }
 
 Progress::Progress(std::string label, int total)
-    : label_(std::move(label)), total_(total), tty_(isatty(STDERR_FILENO) != 0),
-      start_(std::chrono::steady_clock::now()), last_(start_) {}
+    : label_(std::move(label)),
+      total_(total),
+      tty_(isatty(STDERR_FILENO) != 0),
+      start_(std::chrono::steady_clock::now()),
+      last_(start_) {}
 
 void Progress::update(int done) {
   if (!tty_) return;

@@ -17,11 +17,14 @@ namespace {
 void runInfo(const std::string& scene_path) {
   const Model model = loadModel(scene_path);
   const SceneDesc& sc = model.scene;
-  fmt::print("scene        {}{}\n", sc.name, sc.source.empty() ? " (built-in)" : " (" + sc.source + ")");
-  fmt::print("head         {} ({} vertices, {} triangles); collision ellipsoid radii {:.1f} {:.1f} {:.1f} mm\n",
-             sc.head.mesh.empty() ? "built-in procedural" : sc.head.mesh, model.head.mesh.vertexCount(),
-             model.head.mesh.triangleCount(), model.head.ellipsoid_radii.x() * 1e3,
-             model.head.ellipsoid_radii.y() * 1e3, model.head.ellipsoid_radii.z() * 1e3);
+  fmt::print("scene        {}{}\n", sc.name,
+             sc.source.empty() ? " (built-in)" : " (" + sc.source + ")");
+  fmt::print(
+      "head         {} ({} vertices, {} triangles); collision ellipsoid radii {:.1f} {:.1f} {:.1f} "
+      "mm\n",
+      sc.head.mesh.empty() ? "built-in procedural" : sc.head.mesh, model.head.mesh.vertexCount(),
+      model.head.mesh.triangleCount(), model.head.ellipsoid_radii.x() * 1e3,
+      model.head.ellipsoid_radii.y() * 1e3, model.head.ellipsoid_radii.z() * 1e3);
   fmt::print("hair         {} strands = {} clusters = {} strips (sections)\n", model.strandCount(),
              model.clusterCount(), model.stripCount());
   int nmin = kMaxNodes, nmax = 0, rings = 0;
@@ -37,14 +40,18 @@ void runInfo(const std::string& scene_path) {
                levelName(static_cast<Level>(l)), p.skeleton_count, p.node_total, p.blockCount());
   }
   std::vector<Vec3> roots = model.pool(Level::Strand).root_position;
-  fmt::print("roots        blue noise, minimum spacing {:.2f} mm\n", style::minimumSpacing(roots) * 1e3);
+  fmt::print("roots        blue noise, minimum spacing {:.2f} mm\n",
+             style::minimumSpacing(roots) * 1e3);
   const State state = sim::makeState(model, Controls::fromScene(sc), sim::LodMode::Strands);
   std::size_t state_bytes = 0;
   for (const NodeState& n : state.nodes) state_bytes += 6 * n.px.size() * sizeof(float);
   fmt::print("memory       model {:.1f} MiB, state {:.1f} MiB\n", model.memoryBytes() / 1048576.0,
              state_bytes / 1048576.0);
-  fmt::print("physics      {} RK4 sub-steps per frame at {} fps; node mass {} kg; k_phi {} k_theta {} N·m/rad\n",
-             sc.physics.substeps, sc.physics.fps, sc.physics.node_mass, sc.physics.k_phi, sc.physics.k_theta);
+  fmt::print(
+      "physics      {} RK4 sub-steps per frame at {} fps; node mass {} kg; k_phi {} k_theta {} "
+      "N·m/rad\n",
+      sc.physics.substeps, sc.physics.fps, sc.physics.node_mass, sc.physics.k_phi,
+      sc.physics.k_theta);
 }
 
 }  // namespace

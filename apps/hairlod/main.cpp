@@ -19,7 +19,10 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;
+    // help and version print through CLI11; a usage error is one line like every other
+    if (e.get_exit_code() == 0) return app.exit(e);
+    std::fprintf(stderr, "hairlod: %s (see --help)\n", e.what());
+    return 2;
   } catch (const hairlod::InputError& e) {
     std::fprintf(stderr, "hairlod: %s\n", e.what());
     return 2;

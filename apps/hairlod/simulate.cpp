@@ -3,9 +3,9 @@
 #include <fmt/format.h>
 #include <tbb/global_control.h>
 
+#include <unistd.h>
 #include <CLI/CLI.hpp>
 #include <filesystem>
-#include <unistd.h>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -32,21 +32,23 @@ struct SimulateOptions {
 };
 
 nlohmann::json frameStats(int frame, const StepStats& s) {
-  return {{"frame", frame},
-          {"dyn_ms", s.dyn_ms},
-          {"collide_ms", s.collide_ms},
-          {"sections_at",
-           {{"strip", s.sections_at[0]}, {"cluster", s.sections_at[1]}, {"strand", s.sections_at[2]}}},
-          {"hidden_sections", s.hidden_sections},
-          {"transitions", s.transitions},
-          {"max_transition_jump_mm", s.max_transition_jump_mm},
-          {"active_skeletons", s.active_skeletons},
-          {"substeps", s.substeps},
-          {"resets", s.resets},
-          {"refined_substeps", s.refined_substeps},
-          {"max_penetration_mm", s.max_penetration_mm},
-          {"hair_contacts", s.hair_contacts},
-          {"max_length_error", s.max_length_error}};
+  return {
+      {"frame", frame},
+      {"dyn_ms", s.dyn_ms},
+      {"collide_ms", s.collide_ms},
+      {"lod_ms", s.lod_ms},
+      {"sections_at",
+       {{"strip", s.sections_at[0]}, {"cluster", s.sections_at[1]}, {"strand", s.sections_at[2]}}},
+      {"hidden_sections", s.hidden_sections},
+      {"transitions", s.transitions},
+      {"max_transition_jump_mm", s.max_transition_jump_mm},
+      {"active_skeletons", s.active_skeletons},
+      {"substeps", s.substeps},
+      {"resets", s.resets},
+      {"refined_substeps", s.refined_substeps},
+      {"max_penetration_mm", s.max_penetration_mm},
+      {"hair_contacts", s.hair_contacts},
+      {"max_length_error", s.max_length_error}};
 }
 
 void runSimulate(const SimulateOptions& o) {
@@ -54,18 +56,8 @@ void runSimulate(const SimulateOptions& o) {
   if (o.threads > 0) threads.emplace(tbb::global_control::max_allowed_parallelism, o.threads);
   const Model model = loadModel(o.scene);
   const std::string lod_name = o.lod.empty() ? model.scene.simulation.lod : o.lod;
-  sim::LodMode mode = sim::LodMode::Strands;
-  sim::parseLodMode(lod_name, mode);
-  if (mode != sim::LodMode::Strands) {
-    const std::string what =
-        "'" + lod_name +
-        "' is not available yet: clusters, strips and auto need the level-of-detail layer; "
-        "use strands";
-    if (o.lod.empty())
-      throw InputError(model.scene.source.empty() ? "<built-in scene>" : model.scene.source,
-                       "simulation.lod", what);
-    throw InputError("hairlod simulate", "--lod", what);
-  }
+  LodMode mode = LodMode::Auto;
+  parseLodMode(lod_name, mode);  // CLI11 and the scene reader checked the name
   const int frames = o.frames > 0 ? o.frames : model.scene.simulation.frames;
 
   namespace fs = std::filesystem;
@@ -85,8 +77,9 @@ void runSimulate(const SimulateOptions& o) {
     }
   } cleanup{scratch};
 
-  const Controls controls = Controls::fromScene(model.scene);
-  State state = sim::makeState(model, controls, mode);
+  Controls controls = Controls::fromScene(model.scene);
+  controls.lod_mode = mode;
+  State state = sim::makeState(model, controls);
   sim::Stepper stepper;
   HairCurves curves;
   const double dt = 1.0 / model.scene.physics.fps;
@@ -102,37 +95,45 @@ void runSimulate(const SimulateOptions& o) {
     progress.update(f);
   }
   fs::remove_all(cache, ec);
-  if (ec) throw std::runtime_error(cache.string() + ": cannot replace the old cache: " + ec.message());
+  if (ec)
+    throw std::runtime_error(cache.string() + ": cannot replace the old cache: " + ec.message());
   fs::rename(scratch, cache, ec);
-  if (ec) throw std::runtime_error(cache.string() + ": cannot move the new cache into place: " + ec.message());
+  if (ec)
+    throw std::runtime_error(cache.string() +
+                             ": cannot move the new cache into place: " + ec.message());
   cleanup.keep = true;
   progress.finish();
   const nlohmann::json stats = {{"scene", model.scene.name},
                                 {"strands", model.strandCount()},
                                 {"clusters", model.clusterCount()},
                                 {"strips", model.stripCount()},
+                                {"rendered_strands", model.renderedStrandCount()},
                                 {"lod", lod_name},
                                 {"fps", model.scene.physics.fps},
                                 {"substeps", model.scene.physics.substeps},
                                 {"frames", frames_json}};
   io::writeFileAtomic((out / "stats.json").string(), stats.dump(1));
-  fmt::print("simulated {} frames of '{}' ({} strands, {} clusters, {} strips): "
-             "dynamics {:.2f} ms/frame; wrote {}\n",
-             frames, model.scene.name, model.strandCount(), model.clusterCount(), model.stripCount(),
-             dyn_total / frames, out.string());
+  fmt::print(
+      "simulated {} frames of '{}' ({} strands, {} clusters, {} strips): "
+      "dynamics {:.2f} ms/frame; wrote {}\n",
+      frames, model.scene.name, model.strandCount(), model.clusterCount(), model.stripCount(),
+      dyn_total / frames, out.string());
 }
 
 }  // namespace
 
 void addSimulateCommand(CLI::App& app) {
   auto o = std::make_shared<SimulateOptions>();
-  CLI::App* cmd = app.add_subcommand(
-      "simulate", "Simulate a scene; write OUT/cache/frame_NNNN.hair (every strand's curve) and OUT/stats.json");
+  CLI::App* cmd = app.add_subcommand("simulate",
+                                     "Simulate a scene; write OUT/cache/frame_NNNN.hair (every "
+                                     "strand's curve) and OUT/stats.json");
   cmd->add_option("scene", o->scene, "scene JSON file (default: the built-in benchmark head)");
-  cmd->add_option("--frames,-n", o->frames, "frames to simulate (default: the scene's simulation.frames)")
+  cmd->add_option("--frames,-n", o->frames,
+                  "frames to simulate (default: the scene's simulation.frames)")
       ->check(CLI::Range(1, 1000000));
   cmd->add_option("--out,-o", o->out, "output folder")->capture_default_str();
-  cmd->add_option("--lod", o->lod, "level of detail: strands|clusters|strips|auto (default: the scene's)")
+  cmd->add_option("--lod", o->lod,
+                  "level of detail: strands|clusters|strips|auto (default: the scene's)")
       ->check(CLI::IsMember({"strands", "clusters", "strips", "auto"}));
   cmd->add_option("--threads,-t", o->threads, "worker threads (default: all cores)")
       ->check(CLI::Range(1, 1024));

@@ -11,28 +11,38 @@ namespace hairlod {
 
 const char* levelName(Level l) {
   switch (l) {
-    case Level::Strip: return "strip";
-    case Level::Cluster: return "cluster";
-    case Level::Strand: return "strand";
+    case Level::Strip:
+      return "strip";
+    case Level::Cluster:
+      return "cluster";
+    case Level::Strand:
+      return "strand";
   }
   return "?";
 }
 
 const char* styleKindName(StyleKind k) {
   switch (k) {
-    case StyleKind::Straight: return "straight";
-    case StyleKind::Wavy: return "wavy";
-    case StyleKind::Curly: return "curly";
+    case StyleKind::Straight:
+      return "straight";
+    case StyleKind::Wavy:
+      return "wavy";
+    case StyleKind::Curly:
+      return "curly";
   }
   return "?";
 }
 
 const char* motionKindName(MotionKind k) {
   switch (k) {
-    case MotionKind::Still: return "still";
-    case MotionKind::Nod: return "nod";
-    case MotionKind::Shake: return "shake";
-    case MotionKind::Keyframes: return "keyframes";
+    case MotionKind::Still:
+      return "still";
+    case MotionKind::Nod:
+      return "nod";
+    case MotionKind::Shake:
+      return "shake";
+    case MotionKind::Keyframes:
+      return "keyframes";
   }
   return "?";
 }
@@ -74,13 +84,40 @@ std::size_t Model::memoryBytes() const {
                   head.mesh.triangles.size() * sizeof(Eigen::Vector3i);
   for (const auto& p : pools) {
     b += (p.node_offset.size() + p.section.size() + p.parent.size() + p.block_skeleton.size() +
-          p.block_lanes.size()) * sizeof(int);
+          p.block_lanes.size()) *
+         sizeof(int);
     b += (p.root_position.size() + p.root_normal.size() + p.root_tangent.size() +
-          p.rest_direction.size() + p.rest_position.size()) * sizeof(Vec3);
+          p.rest_direction.size() + p.rest_position.size() + p.parent_offset.size() +
+          p.child_mean_offset.size() + p.half_width.size()) *
+         sizeof(Vec3);
+    b += p.child_begin.size() * sizeof(int);
     b += (p.segment_length.size() + p.radius.size()) * sizeof(float);
   }
   b += sections.size() * sizeof(Section) + strand_color_jitter.size() * sizeof(float);
+  b += hybrid_offset.size() * sizeof(Vec2) + hybrid_color_jitter.size() * sizeof(float);
   return b;
+}
+
+}  // namespace hairlod
+
+namespace hairlod {
+
+std::vector<CameraKeyDesc> CameraDesc::defaultCameraPath() {
+  // from the target, up and behind the head on its +x side (the face looks along +z)
+  const Vec3 target(0.0f, -0.10f, 0.0f);
+  const Vec3 dir = Vec3(0.45f, 0.15f, -0.80f).normalized();
+  std::vector<CameraKeyDesc> keys;
+  const float times[] = {0.0f, 2.5f, 5.0f, 8.0f};
+  const float dist[] = {0.5f, 1.2f, 3.0f, 10.0f};
+  for (int k = 0; k < 4; ++k) {
+    CameraKeyDesc key;
+    key.time = times[k];
+    key.position = target + dist[k] * dir;
+    key.target = target;
+    key.fov_deg = 40.0f;
+    keys.push_back(key);
+  }
+  return keys;
 }
 
 }  // namespace hairlod

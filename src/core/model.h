@@ -38,6 +38,15 @@ struct SkeletonPool {
   std::vector<Vec3> rest_position;    // (nnode) rest shape, head frame
   std::vector<float> radius;          // (nnode) thickness radius at each node, m
   float min_segment_length = 0.0f;    // shortest segment (sets the stable time step)
+  // level of detail (frames: core/frames.h, on the rest shape with the unturned root frame)
+  std::vector<int> child_begin;         // (nskel+1) strips, clusters: children are skeletons
+                                        //   [child_begin[s], child_begin[s+1]) one level finer
+  std::vector<Vec3> parent_offset;      // (nnode) clusters, strands: rest position minus the
+                                        //   parent's node, in the parent's rest node frame
+  std::vector<Vec3> child_mean_offset;  // (nnode) strips, clusters: mean parent_offset of the
+                                        //   children at each node
+  std::vector<Vec3> half_width;         // (nnode) strips: half the strip across (to the edge of
+                                        //   its last cluster), in the strip's rest node frame
   // dynamics blocks
   std::vector<int> block_skeleton;       // (nblock*kLanes) skeleton per lane; pad lanes repeat
   std::vector<int> block_lanes;          // (nblock) live lanes in each block
@@ -76,11 +85,18 @@ struct Model {
   std::array<SkeletonPool, kLevelCount> pools;  // indexed by levelIndex(Level)
   std::vector<Section> sections;
   std::vector<float> strand_color_jitter;  // (nstrand) brightness factor per strand
+  // hybrid (paper §3.7): each strand skeleton drives `hybrid` rendered strands; rendered
+  // strand r follows skeleton r / hybrid, offset in its node frames' x, y by hybrid_offset[r]
+  // (zero for the skeleton's own strand, r % hybrid == 0)
+  int hybrid = 1;
+  std::vector<Vec2> hybrid_offset;         // (nstrand·hybrid)
+  std::vector<float> hybrid_color_jitter;  // (nstrand·hybrid) brightness factor
 
   const SkeletonPool& pool(Level l) const { return pools[levelIndex(l)]; }
   int strandCount() const { return pools[levelIndex(Level::Strand)].skeleton_count; }
   int clusterCount() const { return pools[levelIndex(Level::Cluster)].skeleton_count; }
   int stripCount() const { return pools[levelIndex(Level::Strip)].skeleton_count; }
+  int renderedStrandCount() const { return strandCount() * hybrid; }
   /// Bytes held by the model's arrays (for `hairlod info`).
   std::size_t memoryBytes() const;
 };

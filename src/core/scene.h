@@ -110,9 +110,61 @@ struct HairDesc {
   float color[3] = {0.35f, 0.22f, 0.12f};  // linear RGB
 };
 
+/// One camera keyframe (times increasing); between keys position, target and field of
+/// view follow a C¹ cubic Hermite curve (Catmull–Rom tangents), like the head keyframes.
+struct CameraKeyDesc {
+  float time = 0.0f;                // s
+  Vec3 position{0.0f, 0.0f, 1.0f};  // m, world frame
+  Vec3 target{0.0f, 0.0f, 0.0f};    // m, world frame
+  float fov_deg = 40.0f;            // vertical field of view
+};
+
+/// The camera that level-of-detail selection (and later rendering) looks through.
+struct CameraDesc {
+  int width = 1280;  // image size, pixels
+  int height = 720;
+  Vec3 up{0.0f, 1.0f, 0.0f};
+  float near = 0.01f;  // m, clip planes
+  float far = 100.0f;
+  // a fixed camera, used when there are no keyframes
+  Vec3 position{0.35f, 0.10f, -0.55f};
+  Vec3 target{0.0f, -0.10f, 0.0f};
+  float fov_deg = 40.0f;
+  // if non-empty, they drive the camera; the default zooms out from a close-up of the
+  // back of the head (0.5 m) to far away (10 m) over 8 s (the paper's Table 1 scenario)
+  std::vector<CameraKeyDesc> keyframes = defaultCameraPath();
+
+  static std::vector<CameraKeyDesc> defaultCameraPath();
+};
+
+/// Level-of-detail selection, transitions and geometry (paper §3.4–3.7, §4.2, §7).
+struct LodDesc {
+  // distance test: screen length in pixels of the line from a section's first to its last
+  // node, weighted by root height; at most strip_max_px → strip, at most cluster_max_px →
+  // clusters, above → strands
+  float strip_max_px = 90.0f;
+  float cluster_max_px = 260.0f;
+  float height_weight = 0.6f;  // screen length × (1 + height_weight·(root_height − 0.5))
+  // motion test: the largest net force on any node of the section (N); at most
+  // strip_max_force → strip, at most cluster_max_force → clusters, above → strands
+  float strip_max_force = 6.0e-3f;
+  float cluster_max_force = 1.5e-2f;
+  float hysteresis = 0.15f;      // a switch needs the measure this far (relative) past a threshold
+  int min_frames = 10;           // frames a section stays at a level before it may switch again
+  int fade_frames = 6;           // frames over which the old level is cross-faded out
+  float occluder_scale = 0.9f;   // occluding sphere radius / smallest collision ellipsoid radius
+  float frustum_margin = 0.02f;  // m, a section this close outside the frustum still counts
+  // geometry
+  int ring_points = 4;            // control points around each cluster node (the paper's m)
+  int max_depth = 3;              // most subdivision levels of a curve or surface
+  float pixels_per_edge = 6.0f;   // subdivide until an edge along the hair is about this long
+  int hybrid = 1;                 // rendered strands per simulated strand (1: no hybrid)
+  float hybrid_spread = 0.0015f;  // m, radius around its skeleton a rendered strand's root lies
+};
+
 struct SimulationDesc {
   int frames = 240;
-  std::string lod = "strands";  // strands | clusters | strips | auto
+  std::string lod = "auto";  // strands | clusters | strips | auto
 };
 
 struct SceneDesc {
@@ -124,6 +176,8 @@ struct SceneDesc {
   PhysicsDesc physics;
   WindDesc wind;
   MotionDesc motion;
+  CameraDesc camera;
+  LodDesc lod;
   SimulationDesc simulation;
 };
 

@@ -32,12 +32,13 @@ struct NodeState {
 
 /// What the last step measured (written to stats.json per frame).
 struct StepStats {
-  double dyn_ms = 0.0;            // dynamics, wall clock
-  double collide_ms = 0.0;        // collision detection and response, wall clock
-  int active_skeletons = 0;       // skeletons simulated this step
-  int resets = 0;                 // skeletons restarted from rest after a numerical breakdown
-  int refined_substeps = 0;         // block sub-steps redone as two halves (taut hair)
-  int substeps = 0;               // RK4 sub-steps taken (more than asked where needed)
+  double dyn_ms = 0.0;       // dynamics, wall clock
+  double collide_ms = 0.0;   // collision detection and response, wall clock
+  double lod_ms = 0.0;       // level-of-detail selection and transitions, wall clock
+  int active_skeletons = 0;  // skeletons simulated this step
+  int resets = 0;            // skeletons restarted from rest after a numerical breakdown
+  int refined_substeps = 0;  // block sub-steps redone as two halves (taut hair)
+  int substeps = 0;          // RK4 sub-steps taken (more than asked where needed)
   int hidden_sections = 0;
   int transitions = 0;
   float max_transition_jump_mm = 0.0f;
@@ -47,15 +48,46 @@ struct StepStats {
   std::array<int, kLevelCount> sections_at{0, 0, 0};
 };
 
+/// Per-section level-of-detail bookkeeping (paper §4.2, §7).
+struct SectionLod {
+  Level fade_from = Level::Strip;  // the level being cross-faded out while fading
+  bool fading = false;             // the old level is still simulated and drawn
+  bool hidden = false;             // outside the view or behind the head: not drawn
+  float blend = 1.0f;              // weight of the current level (1 when not fading)
+  int frames_at_level = 0;         // frames since the last switch
+  // geomorph after coarsening: the drawn nodes are the simulated ones plus morph times
+  // State::morph_offset, easing from the children's mean (morph = 1) to the parent's own
+  // inextensible nodes (0) by morph_rate per frame
+  float morph = 0.0f;
+  float morph_rate = 0.0f;
+  float morph_size = 0.0f;  // m, the largest morph offset of the section
+};
+
 struct State {
   double time = 0.0;                         // s
   std::int64_t frame = 0;                    // frames stepped
+  Mat3 head_rotation = Mat3::Identity();     // head pose at `time` (head frame → world)
+  Vec3 head_translation = Vec3::Zero();      // m
+  Vec3 head_omega = Vec3::Zero();            // rad/s, the head's angular velocity
   std::array<NodeState, kLevelCount> nodes;  // indexed by levelIndex(Level)
   std::vector<Level> section_level;          // (nsection)
+  std::vector<SectionLod> section_lod;       // (nsection)
+  /// (nsection) per level: 1 where the section's skeletons of that level are integrated
+  /// this frame (its current level, and the level it is fading from)
+  std::array<std::vector<std::uint8_t>, kLevelCount> simulated;
+  /// (nnode) per level, for strips and clusters: where a coarsening left the drawn nodes
+  /// relative to the simulated ones (see SectionLod::morph); empty for strands
+  std::array<std::vector<Vec3>, kLevelCount> morph_offset;
   StepStats stats;
 
   NodeState& level(Level l) { return nodes[levelIndex(l)]; }
   const NodeState& level(Level l) const { return nodes[levelIndex(l)]; }
+  /// Where node i of `l` in section `sec` is drawn: simulated, plus a coarsening's geomorph.
+  Vec3 drawnPosition(Level l, int i, int sec) const {
+    const Vec3 p = level(l).position(i);
+    const float w = sec < static_cast<int>(section_lod.size()) ? section_lod[sec].morph : 0.0f;
+    return w > 0.0f ? Vec3(p + w * morph_offset[levelIndex(l)][i]) : p;
+  }
 };
 
 }  // namespace hairlod

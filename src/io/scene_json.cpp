@@ -32,6 +32,11 @@ using Json = nlohmann::ordered_json;
 std::string numberText(double v) {
   return fmt::format("{}", v);
 }
+/// A float (a value already read into a SceneDesc) as its shortest decimal: 0.003, not
+/// 0.003000000026077032.
+std::string numberText(float v) {
+  return fmt::format("{}", v);
+}
 
 /// A short description of a JSON value for "got ..." in a message.
 std::string describe(const Json& v) {
@@ -61,18 +66,21 @@ std::string describe(const Json& v) {
   }
 }
 
-/// A closed (or left-open) interval with its unit, as written in messages and the docs.
+/// A closed (or open at either end) interval with its unit, as written in messages and the
+/// docs.
 struct Range {
   double lo;
   double hi;
   const char* unit = "";
   bool lo_open = false;
+  bool hi_open = false;
 
   bool contains(double v) const {
-    return std::isfinite(v) && (lo_open ? v > lo : v >= lo) && v <= hi;
+    return std::isfinite(v) && (lo_open ? v > lo : v >= lo) && (hi_open ? v < hi : v <= hi);
   }
   std::string text() const {
-    std::string s = fmt::format("{}{}, {}]", lo_open ? '(' : '[', numberText(lo), numberText(hi));
+    std::string s = fmt::format("{}{}, {}{}", lo_open ? '(' : '[', numberText(lo), numberText(hi),
+                                hi_open ? ')' : ']');
     if (*unit) s += fmt::format(" {}", unit);
     return s;
   }
@@ -250,9 +258,11 @@ class Reader {
     return d;
   }
 
-  long long integer(const Json& v, const std::string& path, long long lo, long long hi) const {
+  /// `what` names the kind of integer in the message ("an integer", "an even integer").
+  long long integer(const Json& v, const std::string& path, long long lo, long long hi,
+                    const char* what = "an integer") const {
     const auto bad = [&] {
-      fail(path, fmt::format("expected an integer in [{}, {}], got {}", lo, hi, describe(v)));
+      fail(path, fmt::format("expected {} in [{}, {}], got {}", what, lo, hi, describe(v)));
     };
     if (v.is_number_unsigned()) {
       const std::uint64_t u = v.get<std::uint64_t>();
@@ -334,6 +344,18 @@ class Obj {
     return v != nullptr;
   }
 
+  /// An even integer in [lo, hi] (lo and hi even), e.g. an image size for ffmpeg.
+  bool evenInteger(const char* key, int& out, int lo, int hi) {
+    const Json* v = get(key);
+    if (!v) return false;
+    constexpr const char* kWhat = "an even integer";
+    const long long i = reader_->integer(*v, pathOf(key), lo, hi, kWhat);
+    if (i % 2 != 0)
+      fail(key, fmt::format("expected {} in [{}, {}], got {}", kWhat, lo, hi, describe(*v)));
+    out = static_cast<int>(i);
+    return true;
+  }
+
   bool u32(const char* key, std::uint32_t& out) {
     const Json* v = get(key);
     if (v) out = static_cast<std::uint32_t>(reader_->integer(*v, pathOf(key), 0, 4294967295LL));
@@ -406,6 +428,10 @@ class Obj {
 
 const char* defaultNote(bool given) {
   return given ? "" : " (the default)";
+}
+
+std::string vec3Text(const Vec3& v) {
+  return fmt::format("[{}, {}, {}]", numberText(v.x()), numberText(v.y()), numberText(v.z()));
 }
 
 // ---------------------------------------------------------------------------------------
@@ -571,6 +597,87 @@ void readMotion(Obj o, MotionDesc& m) {
     o.fail("keyframes", "expected at least one keyframe when motion.kind is \"keyframes\"");
 }
 
+// a camera's position and target must differ (else it has no view direction); named at
+// `target`, the second of the two
+void checkViewDirection(const Obj& o, const Vec3& position, const Vec3& target) {
+  if (!((position.cast<double>() - target.cast<double>()).norm() > 1e-6))
+    o.fail("target", fmt::format("expected a point other than position ({}), got {}",
+                                 vec3Text(position), vec3Text(target)));
+}
+
+void readCamera(Obj o, CameraDesc& c) {
+  const Range fov{1, 170, kDeg, true, true};
+  const Range point{-10000, 10000, kM};
+  o.evenInteger("width", c.width, 16, 16384);
+  o.evenInteger("height", c.height, 16, 16384);
+  if (o.vec3("up", c.up, {-1000, 1000}) && !(c.up.cast<double>().norm() > 1e-6))
+    o.fail("up", fmt::format("expected a nonzero vector, got {}", vec3Text(c.up)));
+  o.number("near", c.near, {0, 1000, kM, true});
+  const bool far_given = o.number("far", c.far, {0, 1000000, kM, true});
+  o.vec3("position", c.position, point);
+  o.vec3("target", c.target, point);
+  o.number("fov_deg", c.fov_deg, fov);
+  // given keyframes replace the default path; [] gives the fixed camera above
+  if (const Json* keys = o.array("keyframes")) {
+    constexpr std::size_t kMaxKeys = 10000;
+    if (keys->size() > kMaxKeys)
+      o.fail("keyframes",
+             fmt::format("expected at most {} keyframes, got {}", kMaxKeys, describe(*keys)));
+    c.keyframes.clear();
+    for (std::size_t i = 0; i < keys->size(); ++i) {
+      Obj e(o.reader(), &(*keys)[i], fmt::format("{}[{}]", o.pathOf("keyframes"), i));
+      CameraKeyDesc k;
+      e.number("time", k.time, {0, 1e6, "s"});
+      e.vec3("position", k.position, point);
+      e.vec3("target", k.target, point);
+      e.number("fov_deg", k.fov_deg, fov);
+      e.finish();
+      if (i > 0 && !(k.time > c.keyframes.back().time))
+        e.fail("time", fmt::format("expected a time after the previous keyframe's ({} s): times "
+                                   "must strictly increase, got {}",
+                                   numberText(c.keyframes.back().time), numberText(k.time)));
+      checkViewDirection(e, k.position, k.target);
+      c.keyframes.push_back(k);
+    }
+  }
+  o.finish();
+  if (!(c.near < c.far))
+    o.fail("far", fmt::format("expected more than camera.near ({} m), got {}{}", numberText(c.near),
+                              numberText(c.far), defaultNote(far_given)));
+  checkViewDirection(o, c.position, c.target);
+}
+
+void readLod(Obj o, LodDesc& l) {
+  constexpr const char* kPx = "pixels";
+  const Range px{0, 1e6, kPx, true};
+  const Range force{0, 1000, "N"};
+  o.number("strip_max_px", l.strip_max_px, px);
+  const bool cluster_px_given = o.number("cluster_max_px", l.cluster_max_px, px);
+  if (!(l.strip_max_px < l.cluster_max_px))
+    o.fail("cluster_max_px", fmt::format("expected more than lod.strip_max_px ({}), got {}{}",
+                                         numberText(l.strip_max_px), numberText(l.cluster_max_px),
+                                         defaultNote(cluster_px_given)));
+  o.number("height_weight", l.height_weight, {0, 1.9});
+  o.number("strip_max_force", l.strip_max_force, force);
+  const bool cluster_force_given = o.number("cluster_max_force", l.cluster_max_force, force);
+  if (!(l.strip_max_force <= l.cluster_max_force))
+    o.fail("cluster_max_force",
+           fmt::format("expected at least lod.strip_max_force ({} N), got {}{}",
+                       numberText(l.strip_max_force), numberText(l.cluster_max_force),
+                       defaultNote(cluster_force_given)));
+  o.number("hysteresis", l.hysteresis, {0, 0.9});
+  o.integer("min_frames", l.min_frames, 0, 10000);
+  o.integer("fade_frames", l.fade_frames, 0, 1000);
+  o.number("occluder_scale", l.occluder_scale, {0, 1});
+  o.number("frustum_margin", l.frustum_margin, {0, 10, kM});
+  o.integer("ring_points", l.ring_points, 3, 16);
+  o.integer("max_depth", l.max_depth, 0, 4);
+  o.number("pixels_per_edge", l.pixels_per_edge, {0, 1000, kPx, true});
+  o.integer("hybrid", l.hybrid, 1, 64);
+  o.number("hybrid_spread", l.hybrid_spread, {0, 0.05, kM});
+  o.finish();
+}
+
 void readSimulation(Obj o, SimulationDesc& s) {
   o.integer("frames", s.frames, 1, 1000000);
   constexpr std::array<const char*, 4> kLods = {"strands", "clusters", "strips", "auto"};
@@ -592,6 +699,8 @@ SceneDesc parseSceneImpl(const std::string& text, const std::string& file, bool&
   readPhysics(top.child("physics"), s.physics);
   readWind(top.child("wind"), s.wind);
   readMotion(top.child("motion"), s.motion);
+  readCamera(top.child("camera"), s.camera);
+  readLod(top.child("lod"), s.lod);
   readSimulation(top.child("simulation"), s.simulation);
   top.finish();
   return s;
@@ -703,6 +812,49 @@ Json motionJson(const MotionDesc& m) {
   return j;
 }
 
+Json cameraJson(const CameraDesc& c) {
+  Json j = Json::object();
+  j["width"] = c.width;
+  j["height"] = c.height;
+  j["up"] = vec3Json(c.up);
+  j["near"] = floatJson(c.near);
+  j["far"] = floatJson(c.far);
+  j["position"] = vec3Json(c.position);
+  j["target"] = vec3Json(c.target);
+  j["fov_deg"] = floatJson(c.fov_deg);
+  Json keys = Json::array();
+  for (const CameraKeyDesc& k : c.keyframes) {
+    Json e = Json::object();
+    e["time"] = floatJson(k.time);
+    e["position"] = vec3Json(k.position);
+    e["target"] = vec3Json(k.target);
+    e["fov_deg"] = floatJson(k.fov_deg);
+    keys.push_back(std::move(e));
+  }
+  j["keyframes"] = std::move(keys);
+  return j;
+}
+
+Json lodJson(const LodDesc& l) {
+  Json j = Json::object();
+  j["strip_max_px"] = floatJson(l.strip_max_px);
+  j["cluster_max_px"] = floatJson(l.cluster_max_px);
+  j["height_weight"] = floatJson(l.height_weight);
+  j["strip_max_force"] = floatJson(l.strip_max_force);
+  j["cluster_max_force"] = floatJson(l.cluster_max_force);
+  j["hysteresis"] = floatJson(l.hysteresis);
+  j["min_frames"] = l.min_frames;
+  j["fade_frames"] = l.fade_frames;
+  j["occluder_scale"] = floatJson(l.occluder_scale);
+  j["frustum_margin"] = floatJson(l.frustum_margin);
+  j["ring_points"] = l.ring_points;
+  j["max_depth"] = l.max_depth;
+  j["pixels_per_edge"] = floatJson(l.pixels_per_edge);
+  j["hybrid"] = l.hybrid;
+  j["hybrid_spread"] = floatJson(l.hybrid_spread);
+  return j;
+}
+
 /// Pretty JSON with a 2-space indent; arrays of plain values (vectors, colours) stay on
 /// one line.
 void writePretty(const Json& j, int indent, std::string& out) {
@@ -767,6 +919,8 @@ std::string sceneToJson(const SceneDesc& scene) {
   j["physics"] = physicsJson(scene.physics);
   j["wind"] = windJson(scene.wind);
   j["motion"] = motionJson(scene.motion);
+  j["camera"] = cameraJson(scene.camera);
+  j["lod"] = lodJson(scene.lod);
   j["simulation"] = Json{{"frames", scene.simulation.frames}, {"lod", scene.simulation.lod}};
   std::string out;
   writePretty(j, 0, out);

@@ -519,6 +519,9 @@ DynamicsStats integrateBlocks(const Model& model, State& state, Level level, con
   BlockConsts c;
   Nodes x, v;
   Scratch scratch;
+  // the sections simulated at this level (without a mask: those at the level)
+  const std::vector<std::uint8_t>& mask = state.simulated[levelIndex(level)];
+  const bool use_mask = !mask.empty();
   for (int b = block_begin; b != block_end; ++b) {
     for (int pack = 0; pack < kLanes / kW; ++pack) {
       const int first = pack * kW;
@@ -528,8 +531,9 @@ DynamicsStats integrateBlocks(const Model& model, State& state, Level level, con
       bool active[kW];
       int live = 0;
       for (int l = 0; l < kW; ++l) {
-        active[l] =
-            first + l < pool.block_lanes[b] && state.section_level[pool.section[lanes[l]]] == level;
+        const int sec = pool.section[lanes[l]];
+        active[l] = first + l < pool.block_lanes[b] &&
+                    (use_mask ? mask[sec] != 0 : state.section_level[sec] == level);
         live += active[l] ? 1 : 0;
       }
       if (live == 0) continue;

@@ -1,24 +1,28 @@
 #include "sim/export.h"
 
+#include "lod/strands.h"
+
 namespace hairlod::sim {
 
 void strandCurves(const Model& model, const State& state, HairCurves& out, bool attributes) {
   const SkeletonPool& pool = model.pool(Level::Strand);
-  const NodeState& ns = state.level(Level::Strand);
-  const std::size_t np = static_cast<std::size_t>(pool.node_total);
-  out.point_offset.assign(pool.node_offset.begin(), pool.node_offset.end());
-  out.points.resize(np);
+  lod::renderedStrandNodes(model, state, out.point_offset, out.points);
+  const std::size_t np = out.points.size();
   out.thickness.resize(attributes ? np : 0);
   out.colors.resize(attributes ? np : 0);
   out.transparency.clear();
   const Vec3 base(model.scene.hair.color[0], model.scene.hair.color[1], model.scene.hair.color[2]);
-  for (int s = 0; s < pool.skeleton_count; ++s) {
-    const Vec3 c = (base * model.strand_color_jitter[s]).cwiseMin(1.0f);
-    for (int i = pool.node_offset[s]; i < pool.node_offset[s + 1]; ++i) {
-      out.points[i] = ns.position(i);
-      if (!attributes) continue;
-      out.thickness[i] = 2.0f * pool.radius[i];
-      out.colors[i] = c;
+  if (attributes) {
+    const int h = model.hybrid;
+    for (int r = 0; r < model.renderedStrandCount(); ++r) {
+      const float jitter = model.hybrid_color_jitter.empty() ? model.strand_color_jitter[r / h]
+                                                             : model.hybrid_color_jitter[r];
+      const Vec3 c = (base * jitter).cwiseMin(1.0f);
+      const int o = pool.node_offset[r / h];
+      for (std::uint32_t i = out.point_offset[r]; i < out.point_offset[r + 1]; ++i) {
+        out.thickness[i] = 2.0f * pool.radius[o + static_cast<int>(i - out.point_offset[r])];
+        out.colors[i] = c;
+      }
     }
   }
   out.default_thickness = 2.0f * model.scene.hair.strand_radius;

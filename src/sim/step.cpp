@@ -6,20 +6,6 @@
 
 namespace hairlod::sim {
 
-bool parseLodMode(const std::string& s, LodMode& mode) {
-  if (s == "strands")
-    mode = LodMode::Strands;
-  else if (s == "clusters")
-    mode = LodMode::Clusters;
-  else if (s == "strips")
-    mode = LodMode::Strips;
-  else if (s == "auto")
-    mode = LodMode::Auto;
-  else
-    return false;
-  return true;
-}
-
 State makeState(const Model& model, const Controls& controls, LodMode mode) {
   State state;
   const HeadKinematics k = headKinematics(controls.motion, 0.0);
@@ -33,13 +19,20 @@ State makeState(const Model& model, const Controls& controls, LodMode mode) {
       ns.setVelocity(i, k.velocity(p).cast<float>());
     }
   }
-  Level start = Level::Strand;
+  Level start = Level::Strip;  // Auto: the first step refines what the camera needs
+  if (mode == LodMode::Strands) start = Level::Strand;
   if (mode == LodMode::Clusters) start = Level::Cluster;
-  if (mode == LodMode::Strips) start = Level::Strip;
-  state.section_level.assign(model.sections.size(), start);
+  lod::resetLevels(model, state, start);
+  state.head_rotation = k.R.cast<float>();
+  state.head_translation = k.T.cast<float>();
+  state.head_omega = k.omega.cast<float>();
   state.stats.sections_at = {0, 0, 0};
   state.stats.sections_at[levelIndex(start)] = static_cast<int>(model.sections.size());
   return state;
+}
+
+State makeState(const Model& model, const Controls& controls) {
+  return makeState(model, controls, controls.lod_mode);
 }
 
 void step(const Model& model, State& state, const Controls& controls, double dt, Stepper& scratch) {
@@ -49,13 +42,25 @@ void step(const Model& model, State& state, const Controls& controls, double dt,
   // inputs shared by every skeleton: head kinematics and wind at the stage times
   scratch.inputs.prepare(model, controls, state.time, dt);
   st.substeps = scratch.inputs.substeps;
-  // dynamics of every level some section is at
+  // level of detail: selection through the camera, switches, fades
+  const HeadKinematics& k0 = scratch.inputs.head[0];
+  const lod::HeadFrame head{k0.R.cast<float>(), k0.omega.cast<float>()};
+  const lod::CameraView camera = lod::evaluateCamera(controls.camera, state.time);
+  const lod::LodStats ls = lod::updateLevels(model, state, controls.lod_mode, camera, head,
+                                             k0.T.cast<float>(), scratch.selector);
+  st.transitions = ls.transitions;
+  st.max_transition_jump_mm = ls.max_jump * 1000.0f;
+  st.hidden_sections = ls.hidden_sections;
+  lod::captureVelocities(model, state, scratch.selector);
+  const auto t_lod = Clock::now();
+  // dynamics of every level some section is simulated at
   for (int li = 0; li < kLevelCount; ++li) {
     const Level level = static_cast<Level>(li);
-    int count = 0;
+    int count = 0, simulated = 0;
     for (const Level l : state.section_level) count += l == level ? 1 : 0;
+    for (const std::uint8_t m : state.simulated[li]) simulated += m;
     st.sections_at[li] = count;
-    if (count == 0) continue;
+    if (simulated == 0) continue;
     const DynamicsStats d = integrateLevel(model, state, level, scratch.inputs);
     st.active_skeletons += d.active_skeletons;
     st.max_length_error = std::max(st.max_length_error, d.max_length_error);
@@ -64,10 +69,18 @@ void step(const Model& model, State& state, const Controls& controls, double dt,
     st.resets += d.resets;
     st.refined_substeps += d.refined;
   }
+  const auto t_dyn = Clock::now();
+  lod::measureForces(model, state, dt, scratch.selector);
+  st.lod_ms = std::chrono::duration<double, std::milli>(t_lod - t_start).count() +
+              std::chrono::duration<double, std::milli>(Clock::now() - t_dyn).count();
   // the head collision runs inside the dynamics sub-steps, so its time is included there
-  st.dyn_ms = std::chrono::duration<double, std::milli>(Clock::now() - t_start).count();
+  st.dyn_ms = std::chrono::duration<double, std::milli>(t_dyn - t_lod).count();
   st.collide_ms = 0.0;
   state.stats = st;
+  const HeadKinematics& k1 = scratch.inputs.head.back();
+  state.head_rotation = k1.R.cast<float>();
+  state.head_translation = k1.T.cast<float>();
+  state.head_omega = k1.omega.cast<float>();
   state.time += dt;
   state.frame += 1;
 }

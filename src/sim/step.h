@@ -5,27 +5,31 @@
 #include "core/controls.h"
 #include "core/model.h"
 #include "core/state.h"
+#include "lod/selection.h"
 #include "sim/dynamics.h"
 
 namespace hairlod::sim {
 
-/// Which levels sections start at (and stay at until level-of-detail selection exists).
-enum class LodMode { Strands, Clusters, Strips, Auto };
-/// Parses "strands|clusters|strips|auto"; returns false for anything else.
-bool parseLodMode(const std::string& s, LodMode& mode);
+using hairlod::LodMode;
+using hairlod::parseLodMode;
 
 /// A state at rest: every skeleton of every level in its rest shape, carried by the head
-/// pose at time 0 with the head's velocity; sections at the level `mode` names.
+/// pose at time 0 with the head's velocity; sections at the level `mode` names (Auto:
+/// strips; the first step selects). step() then follows controls.lod_mode.
 State makeState(const Model& model, const Controls& controls, LodMode mode);
+/// The same with controls.lod_mode.
+State makeState(const Model& model, const Controls& controls);
 
 /// Scratch reused between steps so that step() allocates nothing after the first frame.
 struct Stepper {
   FrameInputs inputs;
+  lod::Selector selector;
 };
 
-/// Advances the state by one frame of length dt (s): per active level, model.scene
-/// .physics.substeps RK4 sub-steps with length restore and head collision; fills
-/// state.stats.
+/// Advances the state by one frame of length dt (s): level-of-detail selection and
+/// transitions (lod::updateLevels, through controls.camera), then per simulated level
+/// model.scene.physics.substeps (or more) RK4 sub-steps with length restore and head
+/// collision; fills state.stats.
 void step(const Model& model, State& state, const Controls& controls, double dt, Stepper& scratch);
 /// The same with a throwaway scratch (allocates; for tests and simple hosts).
 void step(const Model& model, State& state, const Controls& controls, double dt);

@@ -8,6 +8,7 @@
 #include "core/error.h"
 #include "style/grouping.h"
 #include "style/head.h"
+#include "style/lod_layout.h"
 #include "style/rest_shape.h"
 #include "style/sample_elimination.h"
 #include "style/scalp.h"
@@ -276,25 +277,19 @@ Model buildModel(const SceneDesc& scene, const TriangleMesh* head_obj, const Hai
                          float r1) {
       const int count = end_strand - first_strand;
       const ScalpPoint m = meanRoot(roots, &g.strand_root[first_strand], count);
-      if (rest) {
-        // node-wise mean of the children's rest shapes, moved onto this root
-        std::fill(mean.begin(), mean.begin() + n, Vec3::Zero());
-        for (int s = first_strand; s < end_strand; ++s) {
-          const int o = strands.node_offset[s];
-          for (int i = 0; i < n; ++i)
-            mean[i] += strands.rest_position[o + i] - strands.root_position[s];
-        }
-        for (int i = 0; i < n; ++i) pos[i] = m.position + mean[i] / static_cast<float>(count);
-        localDirections(pos.data(), n, m.normal, m.tangent, local.data());
-        for (int i = 0; i + 1 < n; ++i) len[i] = (pos[i + 1] - pos[i]).norm();
-        len[n - 1] = 0;
-      } else {
-        float smean = 0;
-        for (int s = first_strand; s < end_strand; ++s) smean += roots[g.strand_root[s]].s;
-        smean /= static_cast<float>(count);
-        styledShape(head, scene.physics, style, m.position, m.normal, m.tangent, n, style.length,
-                    1.0f - smean / smax, nullptr, local.data(), len.data(), pos.data());
+      // node-wise mean of the children's rest shapes, moved onto this root: the parent is
+      // then exactly where its children are on average, so a switch keeps the hair's mass
+      // where it was (and a strip moves like the mean of its strands)
+      std::fill(mean.begin(), mean.begin() + n, Vec3::Zero());
+      for (int s = first_strand; s < end_strand; ++s) {
+        const int o = strands.node_offset[s];
+        for (int i = 0; i < n; ++i)
+          mean[i] += strands.rest_position[o + i] - strands.root_position[s];
       }
+      for (int i = 0; i < n; ++i) pos[i] = m.position + mean[i] / static_cast<float>(count);
+      localDirections(pos.data(), n, m.normal, m.tangent, local.data());
+      for (int i = 0; i + 1 < n; ++i) len[i] = (pos[i + 1] - pos[i]).norm();
+      len[n - 1] = 0;
       addSkeleton(pool, sec, parent, m.position, m.normal, m.tangent, n, local.data(), len.data(),
                   pos.data(), r0, r1);
       return m;
@@ -310,6 +305,7 @@ Model buildModel(const SceneDesc& scene, const TriangleMesh* head_obj, const Hai
   for (Section& S : model.sections)
     S.root_height = yhi > ylo ? (strips.root_position[S.strip].y() - ylo) / (yhi - ylo) : 1.0f;
   for (SkeletonPool* p : {&strips, &clusters, &strands}) buildBlocks(*p);
+  buildLodLayout(model, scene.seed);
   return model;
 }
 

@@ -229,7 +229,7 @@ class SimulateTest(CliTestCase):
     def test_writes_frames_and_stats(self):
         scene = self.tiny_scene()
         out = os.path.join(self.tmp, "out")
-        result = self.simulate(scene, out, "--frames", "3")
+        result = self.simulate(scene, out, "--frames", "3", "--lod", "strands")
         self.assertEqual(result.returncode, 0, result.stderr)
 
         # the cache: exactly frames 1..3, each a consistent .hair of every strand
@@ -277,7 +277,7 @@ class SimulateTest(CliTestCase):
                 at = frame["sections_at"]
                 self.assertEqual(sorted(at), ["cluster", "strand", "strip"])
                 self.assertEqual(at["strip"] + at["cluster"] + at["strand"], TINY_STRIPS)
-                self.assertEqual(at["strand"], TINY_STRIPS)  # --lod strands (the default)
+                self.assertEqual(at["strand"], TINY_STRIPS)  # --lod strands
                 self.assertEqual(frame["active_skeletons"], TINY_STRANDS)
 
         # nothing temporary left behind
@@ -323,14 +323,49 @@ class SimulateTest(CliTestCase):
         result = self.simulate(scene, os.path.join(self.tmp, "out"), "--frames", "1")
         self.assertEqual(result.returncode, 0, result.stderr)
 
-    def test_lod_other_than_strands_is_refused_for_now(self):
-        # the level-of-detail layer is not built yet (this will change)
-        scene = self.tiny_scene()
+    def test_fixed_lod_modes_keep_every_section_at_their_level(self):
+        for mode, key, count in (("strands", "strand", TINY_STRANDS),
+                                 ("clusters", "cluster", TINY_CLUSTERS),
+                                 ("strips", "strip", TINY_STRIPS)):
+            with self.subTest(mode=mode):
+                out = os.path.join(self.tmp, "out-" + mode)
+                result = self.simulate(self.tiny_scene(), out, "--frames", "3", "--lod", mode)
+                self.assertEqual(result.returncode, 0, result.stderr)
+                with open(os.path.join(out, "stats.json")) as fh:
+                    stats = json.load(fh)
+                self.assertEqual(stats["lod"], mode)
+                for frame in stats["frames"]:
+                    self.assertEqual(frame["sections_at"][key], TINY_STRIPS)
+                    self.assertEqual(frame["active_skeletons"], count)
+                    self.assertEqual(frame["transitions"], 0)
+                # the cache holds every strand whatever level simulates them
+                with open(os.path.join(out, "cache", "frame_0003.hair"), "rb") as fh:
+                    self.assertEqual(parse_hair(fh.read())["hair_count"], TINY_STRANDS)
+
+    def test_auto_lod_follows_the_camera(self):
+        # a fixed camera far away: every section at strips; close up: at strands
+        for distance, key in ((20.0, "strip"), (0.45, "strand")):
+            with self.subTest(distance=distance):
+                scene = self.tiny_scene(camera={"keyframes": [], "position": [0.0, 0.0, -distance],
+                                                "target": [0.0, -0.1, 0.0]})
+                out = os.path.join(self.tmp, "out-%g" % distance)
+                result = self.simulate(scene, out, "--frames", "3", "--lod", "auto")
+                self.assertEqual(result.returncode, 0, result.stderr)
+                with open(os.path.join(out, "stats.json")) as fh:
+                    stats = json.load(fh)
+                last = stats["frames"][-1]
+                visible = TINY_STRIPS - last["hidden_sections"]
+                self.assertGreater(visible, 0)
+                self.assertEqual(last["sections_at"][key], TINY_STRIPS if key == "strip" else visible)
+                for frame in stats["frames"]:
+                    self.assertLess(frame["max_transition_jump_mm"], 2.0)
+
+    def test_unknown_lod_mode_is_refused(self):
         out = os.path.join(self.tmp, "out")
-        result = self.simulate(scene, out, "--frames", "2", "--lod", "clusters")
+        result = self.simulate(self.tiny_scene(), out, "--frames", "2", "--lod", "fine")
         self.assertNotEqual(result.returncode, 0)
         self.assertGreaterEqual(result.returncode, 0, "killed by a signal")
-        self.assert_one_line(result, "--lod clusters")
+        self.assert_one_line(result, "--lod fine")
 
     def test_unwritable_output_folder(self):
         scene = self.tiny_scene()

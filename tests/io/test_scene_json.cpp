@@ -93,6 +93,38 @@ void expectSameScene(const SceneDesc& a, const SceneDesc& b) {
     EXPECT_EQ(a.motion.keyframes[i].rotation_deg, b.motion.keyframes[i].rotation_deg);
     EXPECT_EQ(a.motion.keyframes[i].translation, b.motion.keyframes[i].translation);
   }
+  // camera
+  EXPECT_EQ(a.camera.width, b.camera.width);
+  EXPECT_EQ(a.camera.height, b.camera.height);
+  EXPECT_EQ(a.camera.up, b.camera.up);
+  EXPECT_EQ(a.camera.near, b.camera.near);
+  EXPECT_EQ(a.camera.far, b.camera.far);
+  EXPECT_EQ(a.camera.position, b.camera.position);
+  EXPECT_EQ(a.camera.target, b.camera.target);
+  EXPECT_EQ(a.camera.fov_deg, b.camera.fov_deg);
+  ASSERT_EQ(a.camera.keyframes.size(), b.camera.keyframes.size());
+  for (std::size_t i = 0; i < a.camera.keyframes.size(); ++i) {
+    EXPECT_EQ(a.camera.keyframes[i].time, b.camera.keyframes[i].time);
+    EXPECT_EQ(a.camera.keyframes[i].position, b.camera.keyframes[i].position);
+    EXPECT_EQ(a.camera.keyframes[i].target, b.camera.keyframes[i].target);
+    EXPECT_EQ(a.camera.keyframes[i].fov_deg, b.camera.keyframes[i].fov_deg);
+  }
+  // lod
+  EXPECT_EQ(a.lod.strip_max_px, b.lod.strip_max_px);
+  EXPECT_EQ(a.lod.cluster_max_px, b.lod.cluster_max_px);
+  EXPECT_EQ(a.lod.height_weight, b.lod.height_weight);
+  EXPECT_EQ(a.lod.strip_max_force, b.lod.strip_max_force);
+  EXPECT_EQ(a.lod.cluster_max_force, b.lod.cluster_max_force);
+  EXPECT_EQ(a.lod.hysteresis, b.lod.hysteresis);
+  EXPECT_EQ(a.lod.min_frames, b.lod.min_frames);
+  EXPECT_EQ(a.lod.fade_frames, b.lod.fade_frames);
+  EXPECT_EQ(a.lod.occluder_scale, b.lod.occluder_scale);
+  EXPECT_EQ(a.lod.frustum_margin, b.lod.frustum_margin);
+  EXPECT_EQ(a.lod.ring_points, b.lod.ring_points);
+  EXPECT_EQ(a.lod.max_depth, b.lod.max_depth);
+  EXPECT_EQ(a.lod.pixels_per_edge, b.lod.pixels_per_edge);
+  EXPECT_EQ(a.lod.hybrid, b.lod.hybrid);
+  EXPECT_EQ(a.lod.hybrid_spread, b.lod.hybrid_spread);
   // simulation
   EXPECT_EQ(a.simulation.frames, b.simulation.frames);
   EXPECT_EQ(a.simulation.lod, b.simulation.lod);
@@ -203,8 +235,33 @@ SceneDesc nonDefaultScene() {
   s.motion.keyframes.push_back({0.0f, Vec3(0, 0, 0), Vec3(0, 0, 0)});
   s.motion.keyframes.push_back({0.5f, Vec3(10, -20, 30), Vec3(0.01f, 0.02f, 0.03f)});
   s.motion.keyframes.push_back({1.25f, Vec3(-5, 0, 0), Vec3(0, 0, -0.1f)});
+  s.camera.width = 1920;
+  s.camera.height = 1080;
+  s.camera.up = Vec3(0.0f, 0.0f, 1.0f);
+  s.camera.near = 0.05f;
+  s.camera.far = 250.0f;
+  s.camera.position = Vec3(1.0f, 0.2f, 0.3f);
+  s.camera.target = Vec3(0.0f, 0.05f, -0.01f);
+  s.camera.fov_deg = 35.5f;
+  s.camera.keyframes = {{0.25f, Vec3(0.1f, 0.2f, 0.3f), Vec3(0, 0, 0), 30.0f},
+                        {1.5f, Vec3(-1, 0.5f, 2), Vec3(0, -0.1f, 0), 55.25f}};
+  s.lod.strip_max_px = 70.0f;
+  s.lod.cluster_max_px = 300.5f;
+  s.lod.height_weight = 1.2f;
+  s.lod.strip_max_force = 2.0e-3f;
+  s.lod.cluster_max_force = 5.0e-3f;
+  s.lod.hysteresis = 0.3f;
+  s.lod.min_frames = 20;
+  s.lod.fade_frames = 12;
+  s.lod.occluder_scale = 0.75f;
+  s.lod.frustum_margin = 0.05f;
+  s.lod.ring_points = 6;
+  s.lod.max_depth = 2;
+  s.lod.pixels_per_edge = 3.5f;
+  s.lod.hybrid = 8;
+  s.lod.hybrid_spread = 0.002f;
   s.simulation.frames = 123;
-  s.simulation.lod = "auto";
+  s.simulation.lod = "clusters";
   return s;
 }
 
@@ -221,7 +278,7 @@ TEST(SceneJson, EmptyObjectGivesDefaults) {
 TEST(SceneJson, EmptySectionObjectsGiveDefaults) {
   const SceneDesc s = parseScene(
       R"({"head": {}, "hair": {"style": {}, "sections": []}, "physics": {}, "wind": {},
-          "motion": {"keyframes": []}, "simulation": {}})",
+          "motion": {"keyframes": []}, "camera": {}, "lod": {}, "simulation": {}})",
       "empty.json");
   expectSameScene(s, SceneDesc{});
 }
@@ -359,6 +416,101 @@ TEST(SceneJson, ParsesSimulation) {
   EXPECT_EQ(s.simulation.lod, "clusters");
 }
 
+TEST(SceneJson, DefaultsOfCameraLodAndSimulation) {
+  const SceneDesc s = parseScene("{}", "a.json");
+  EXPECT_EQ(s.simulation.lod, "auto");
+  EXPECT_EQ(s.camera.width, 1280);
+  EXPECT_EQ(s.camera.height, 720);
+  EXPECT_EQ(s.camera.fov_deg, 40.0f);
+  EXPECT_EQ(s.lod.strip_max_px, 90.0f);
+  EXPECT_EQ(s.lod.ring_points, 4);
+  EXPECT_EQ(s.lod.hybrid, 1);
+  // the default path: zooms out from 0.5 m to 10 m from the target over 8 s
+  const std::vector<CameraKeyDesc> path = CameraDesc::defaultCameraPath();
+  ASSERT_EQ(s.camera.keyframes.size(), path.size());
+  ASSERT_EQ(path.size(), 4u);
+  EXPECT_EQ(path.front().time, 0.0f);
+  EXPECT_EQ(path.back().time, 8.0f);
+  EXPECT_NEAR((path.front().position - path.front().target).norm(), 0.5f, 1e-5f);
+  EXPECT_NEAR((path.back().position - path.back().target).norm(), 10.0f, 1e-4f);
+  for (std::size_t i = 0; i < path.size(); ++i) {
+    EXPECT_EQ(s.camera.keyframes[i].time, path[i].time);
+    EXPECT_EQ(s.camera.keyframes[i].position, path[i].position);
+    EXPECT_EQ(s.camera.keyframes[i].target, path[i].target);
+    EXPECT_EQ(s.camera.keyframes[i].fov_deg, path[i].fov_deg);
+  }
+  // a camera object without keyframes keeps the default path
+  EXPECT_EQ(parseScene(R"({"camera": {"fov_deg": 50}})", "a.json").camera.keyframes.size(),
+            path.size());
+}
+
+TEST(SceneJson, ParsesCamera) {
+  const SceneDesc s = parseScene(R"({"camera": {"width": 640, "height": 480,
+      "up": [0, 0, 1], "near": 0.1, "far": 50, "position": [1, 2, 3], "target": [0, 0.5, 0],
+      "fov_deg": 60, "keyframes": [
+        {"time": 0, "position": [0, 0, 2], "target": [0, 0, 0], "fov_deg": 30},
+        {"time": 1.5, "position": [0, 1, 4]},
+        {"time": 3, "target": [0.1, 0, 0]}]}})",
+                                 "a.json");
+  const CameraDesc& c = s.camera;
+  EXPECT_EQ(c.width, 640);
+  EXPECT_EQ(c.height, 480);
+  EXPECT_EQ(c.up, Vec3(0, 0, 1));
+  EXPECT_EQ(c.near, 0.1f);
+  EXPECT_EQ(c.far, 50.0f);
+  EXPECT_EQ(c.position, Vec3(1, 2, 3));
+  EXPECT_EQ(c.target, Vec3(0, 0.5f, 0));
+  EXPECT_EQ(c.fov_deg, 60.0f);
+  ASSERT_EQ(c.keyframes.size(), 3u);  // replaces the default path entirely
+  EXPECT_EQ(c.keyframes[0].time, 0.0f);
+  EXPECT_EQ(c.keyframes[0].position, Vec3(0, 0, 2));
+  EXPECT_EQ(c.keyframes[0].target, Vec3::Zero());
+  EXPECT_EQ(c.keyframes[0].fov_deg, 30.0f);
+  EXPECT_EQ(c.keyframes[1].time, 1.5f);
+  EXPECT_EQ(c.keyframes[1].position, Vec3(0, 1, 4));
+  EXPECT_EQ(c.keyframes[1].target, CameraKeyDesc{}.target);    // a key's default
+  EXPECT_EQ(c.keyframes[1].fov_deg, CameraKeyDesc{}.fov_deg);  // a key's default
+  EXPECT_EQ(c.keyframes[2].position, CameraKeyDesc{}.position);
+  EXPECT_EQ(c.keyframes[2].target, Vec3(0.1f, 0, 0));
+}
+
+TEST(SceneJson, EmptyCameraKeyframesGiveAFixedCamera) {
+  const SceneDesc s = parseScene(
+      R"({"camera": {"position": [0, 0, -1], "target": [0, 0, 0], "keyframes": []}})", "a.json");
+  EXPECT_TRUE(s.camera.keyframes.empty());
+  EXPECT_EQ(s.camera.position, Vec3(0, 0, -1));
+  // and it is written back as an empty array, so it stays fixed
+  const SceneDesc back = parseScene(sceneToJson(s), "b.json");
+  EXPECT_TRUE(back.camera.keyframes.empty());
+  EXPECT_NE(sceneToJson(s).find("\"keyframes\": []\n  },\n  \"lod\""), std::string::npos)
+      << sceneToJson(s);
+}
+
+TEST(SceneJson, ParsesLod) {
+  const SceneDesc s = parseScene(R"({"lod": {"strip_max_px": 50, "cluster_max_px": 150.5,
+      "height_weight": 1.9, "strip_max_force": 0, "cluster_max_force": 0, "hysteresis": 0.9,
+      "min_frames": 0, "fade_frames": 1000, "occluder_scale": 0, "frustum_margin": 10,
+      "ring_points": 16, "max_depth": 0, "pixels_per_edge": 1000, "hybrid": 64,
+      "hybrid_spread": 0.05}})",
+                                 "a.json");
+  const LodDesc& l = s.lod;
+  EXPECT_EQ(l.strip_max_px, 50.0f);
+  EXPECT_EQ(l.cluster_max_px, 150.5f);
+  EXPECT_EQ(l.height_weight, 1.9f);
+  EXPECT_EQ(l.strip_max_force, 0.0f);
+  EXPECT_EQ(l.cluster_max_force, 0.0f);  // equal forces are allowed
+  EXPECT_EQ(l.hysteresis, 0.9f);
+  EXPECT_EQ(l.min_frames, 0);
+  EXPECT_EQ(l.fade_frames, 1000);
+  EXPECT_EQ(l.occluder_scale, 0.0f);
+  EXPECT_EQ(l.frustum_margin, 10.0f);
+  EXPECT_EQ(l.ring_points, 16);
+  EXPECT_EQ(l.max_depth, 0);
+  EXPECT_EQ(l.pixels_per_edge, 1000.0f);
+  EXPECT_EQ(l.hybrid, 64);
+  EXPECT_EQ(l.hybrid_spread, 0.05f);
+}
+
 TEST(SceneJson, IntegralFloatAcceptedForIntegerField) {
   EXPECT_EQ(parseScene(R"({"hair": {"strands": 2e3, "strips": 10.0}})", "a").hair.strands, 2000);
 }
@@ -410,6 +562,17 @@ TEST(SceneJson, WriterIsPrettyAndOmitsSource) {
   EXPECT_NE(text.find("\"length\": 0.38,"), std::string::npos) << "shortest float form";
   EXPECT_NE(text.find("\"gravity\": [0.0, -9.81, 0.0],"), std::string::npos) << "vectors inline";
   EXPECT_NE(text.find("\"sections\": [],"), std::string::npos);
+  // the new blocks in scene.h order, between motion and simulation
+  const auto motion = text.find("\n  \"motion\": {"), camera = text.find("\n  \"camera\": {"),
+             lod = text.find("\n  \"lod\": {"), simulation = text.find("\n  \"simulation\": {");
+  ASSERT_NE(camera, std::string::npos) << text;
+  ASSERT_NE(lod, std::string::npos) << text;
+  EXPECT_LT(motion, camera);
+  EXPECT_LT(camera, lod);
+  EXPECT_LT(lod, simulation);
+  EXPECT_NE(text.find("\"width\": 1280,"), std::string::npos) << "integers as integers";
+  EXPECT_NE(text.find("\"up\": [0.0, 1.0, 0.0],"), std::string::npos) << text;
+  EXPECT_NE(text.find("\"lod\": \"auto\""), std::string::npos) << text;
 }
 
 // ---------------------------------------------------------------------------------------
@@ -427,7 +590,8 @@ TEST(SceneJsonErrors, TopLevelNotObject) {
 
 TEST(SceneJsonErrors, UnknownFieldAtTopLevel) {
   const std::string m = expectError(R"({"hiar": {}})", "hiar", "unknown field");
-  EXPECT_NE(m.find("name, seed, head, hair, physics, wind, motion, simulation"), std::string::npos)
+  EXPECT_NE(m.find("name, seed, head, hair, physics, wind, motion, camera, lod, simulation"),
+            std::string::npos)
       << m;
 }
 
@@ -552,6 +716,112 @@ TEST(SceneJsonErrors, SectionStripsOutOfRange) {
               "hair.sections[0].last_strip", "expected an integer in [0, 9], got 10");
   expectError(R"({"hair": {"sections": [{"first_strip": 5, "last_strip": 4}]}})",
               "hair.sections[0].last_strip", "expected at least first_strip (5)");
+}
+
+TEST(SceneJsonErrors, CameraSizeMustBeEven) {
+  expectError(R"({"camera": {"width": 1281}})", "camera.width",
+              "expected an even integer in [16, 16384], got 1281");
+  expectError(R"({"camera": {"height": 8}})", "camera.height",
+              "expected an even integer in [16, 16384], got 8");
+  expectError(R"({"camera": {"height": 720.5}})", "camera.height", "expected an even integer");
+  expectError(R"({"camera": {"width": 20000}})", "camera.width", "in [16, 16384], got 20000");
+}
+
+TEST(SceneJsonErrors, CameraFieldRanges) {
+  expectError(R"({"camera": {"fov_deg": 170}})", "camera.fov_deg",
+              "expected a number in (1, 170) degrees, got 170");
+  expectError(R"({"camera": {"fov_deg": 1}})", "camera.fov_deg", "(1, 170)");
+  expectError(R"({"camera": {"near": 0}})", "camera.near", "expected a number in (0, ");
+  expectError(R"({"camera": {"up": [0, 0, 0]}})", "camera.up", "expected a nonzero vector");
+  expectError(R"({"camera": {"position": [0, 1e5, 0]}})", "camera.position[1]",
+              "expected a number in");
+}
+
+TEST(SceneJsonErrors, CameraNearNotBelowFar) {
+  expectError(R"({"camera": {"near": 5, "far": 5}})", "camera.far",
+              "expected more than camera.near (5 m), got 5");
+  // the order in the file does not matter
+  expectError(R"({"camera": {"far": 1, "near": 2}})", "camera.far", "camera.near (2 m), got 1");
+  expectError(R"({"camera": {"near": 200}})", "camera.far", "got 100 (the default)");
+}
+
+TEST(SceneJsonErrors, CameraPositionEqualsTarget) {
+  expectError(R"({"camera": {"position": [0, -0.1, 0]}})", "camera.target",
+              "expected a point other than position ([0, -0.1, 0])");
+  expectError(R"({"camera": {"keyframes": [{"time": 0, "position": [1, 2, 3]},
+      {"time": 1, "position": [1, 2, 3], "target": [1, 2, 3]}]}})",
+              "camera.keyframes[1].target", "expected a point other than position ([1, 2, 3])");
+  // a key's defaults: position [0, 0, 1], target [0, 0, 0]
+  expectError(R"({"camera": {"keyframes": [{"position": [0, 0, 0]}]}})",
+              "camera.keyframes[0].target", "other than position");
+}
+
+TEST(SceneJsonErrors, CameraKeyframesNotIncreasing) {
+  expectError(R"({"camera": {"keyframes": [{"time": 0}, {"time": 1}, {"time": 1}]}})",
+              "camera.keyframes[2].time", "strictly increase, got 1");
+  expectError(R"({"camera": {"keyframes": [{"time": 2}, {"time": 1}]}})",
+              "camera.keyframes[1].time", "after the previous keyframe's (2 s)");
+}
+
+TEST(SceneJsonErrors, CameraKeyframesWrongType) {
+  expectError(R"({"camera": {"keyframes": [{"time": 0}, 5]}})", "camera.keyframes[1]",
+              "expected an object, got 5");
+  expectError(R"({"camera": {"keyframes": [{"time": 0, "fov_deg": "wide"}]}})",
+              "camera.keyframes[0].fov_deg", "expected a number in (1, 170) degrees, got \"wide\"");
+  expectError(R"({"camera": {"keyframes": [{"time": 0}, {"time": 1}, {"time": 2, "fov_deg": 0}]}})",
+              "camera.keyframes[2].fov_deg", "(1, 170)");
+  expectError(R"({"camera": {"keyframes": {"time": 0}}})", "camera.keyframes",
+              "expected an array of objects");
+  expectError(R"({"camera": {"keyframes": [{"time": 0, "position": [0, 1]}]}})",
+              "camera.keyframes[0].position", "expected an array of 3 numbers");
+  expectError(R"({"camera": {"keyframes": [{"tme": 0}]}})", "camera.keyframes[0].tme",
+              "unknown field; expected one of: time, position, target, fov_deg");
+}
+
+TEST(SceneJsonErrors, CameraKeyframesAtMost10000) {
+  std::string keys;
+  for (int i = 0; i <= 10000; ++i)
+    keys += (i ? ", {\"time\": " : "{\"time\": ") + std::to_string(i) + "}";
+  expectError(R"({"camera": {"keyframes": [)" + keys + "]}}", "camera.keyframes",
+              "expected at most 10000 keyframes, got an array of 10001 values");
+}
+
+TEST(SceneJsonErrors, UnknownFieldInCameraAndLod) {
+  expectError(R"({"camera": {"fov": 40}})", "camera.fov",
+              "unknown field; expected one of: width, height, up, near, far, position, target, "
+              "fov_deg, keyframes");
+  expectError(R"({"lod": {"strip_max_pixels": 40}})", "lod.strip_max_pixels",
+              "unknown field; expected one of: strip_max_px, cluster_max_px, height_weight");
+  expectError(R"({"lod": 3})", "lod", "expected an object, got 3");
+}
+
+TEST(SceneJsonErrors, LodThresholdsOrdered) {
+  expectError(R"({"lod": {"strip_max_px": 300, "cluster_max_px": 300}})", "lod.cluster_max_px",
+              "expected more than lod.strip_max_px (300), got 300");
+  expectError(R"({"lod": {"strip_max_px": 400}})", "lod.cluster_max_px", "got 260 (the default)");
+  expectError(R"({"lod": {"strip_max_px": 0}})", "lod.strip_max_px",
+              "expected a number in (0, 1000000] pixels, got 0");
+  expectError(R"({"lod": {"strip_max_force": 0.02}})", "lod.cluster_max_force",
+              "expected at least lod.strip_max_force (0.02 N), got 0.015 (the default)");
+  expectError(R"({"lod": {"strip_max_force": -1}})", "lod.strip_max_force",
+              "expected a number in [0, 1000] N, got -1");
+}
+
+TEST(SceneJsonErrors, LodFieldRanges) {
+  expectError(R"({"lod": {"ring_points": 2}})", "lod.ring_points",
+              "expected an integer in [3, 16], got 2");
+  expectError(R"({"lod": {"ring_points": 4.5}})", "lod.ring_points", "expected an integer");
+  expectError(R"({"lod": {"max_depth": 5}})", "lod.max_depth", "in [0, 4], got 5");
+  expectError(R"({"lod": {"hybrid": 0}})", "lod.hybrid", "in [1, 64], got 0");
+  expectError(R"({"lod": {"height_weight": 2}})", "lod.height_weight", "in [0, 1.9], got 2");
+  expectError(R"({"lod": {"hysteresis": 0.95}})", "lod.hysteresis", "in [0, 0.9]");
+  expectError(R"({"lod": {"min_frames": -1}})", "lod.min_frames", "in [0, 10000]");
+  expectError(R"({"lod": {"fade_frames": 1001}})", "lod.fade_frames", "in [0, 1000]");
+  expectError(R"({"lod": {"occluder_scale": 1.5}})", "lod.occluder_scale", "in [0, 1]");
+  expectError(R"({"lod": {"frustum_margin": 11}})", "lod.frustum_margin", "in [0, 10] m");
+  expectError(R"({"lod": {"pixels_per_edge": 0}})", "lod.pixels_per_edge",
+              "in (0, 1000] pixels, got 0");
+  expectError(R"({"lod": {"hybrid_spread": 0.1}})", "lod.hybrid_spread", "in [0, 0.05] m");
 }
 
 // ---------------------------------------------------------------------------------------

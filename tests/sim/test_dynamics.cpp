@@ -71,6 +71,7 @@ Controls quietControls() {
   Controls c;
   c.wind_enabled = false;
   c.head_collision = false;
+  c.lod_mode = LodMode::Strands;  // these hand-made models have no level-of-detail layout
   return c;
 }
 
@@ -179,6 +180,7 @@ TEST(Dynamics, PendulumKeepsItsEnergyWithoutDamping) {
 
 TEST(Dynamics, SegmentLengthsHeldOver1000Steps) {
   SceneDesc sc;
+  sc.simulation.lod = "strands";  // dynamics only, no level-of-detail switches
   sc.hair.strands = 400;
   sc.hair.strips = 20;
   sc.wind.speed = 4.0f;
@@ -202,6 +204,7 @@ class RestEquilibrium : public ::testing::TestWithParam<StyleKind> {};
 
 TEST_P(RestEquilibrium, RestShapeDoesNotMoveWithoutGravity) {
   SceneDesc sc;
+  sc.simulation.lod = "strands";  // dynamics only, no level-of-detail switches
   sc.hair.strands = 300;
   sc.hair.strips = 20;
   sc.hair.style.kind = GetParam();
@@ -287,6 +290,7 @@ State defaultRun(const Model& m, int threads, int frames) {
 
 TEST(Dynamics, IdenticalResultsWithOneAndTwoThreads) {
   SceneDesc sc;
+  sc.simulation.lod = "strands";  // dynamics only, no level-of-detail switches
   sc.hair.strands = 3000;
   sc.hair.strips = 60;
   const Model m = style::buildModel(sc);
@@ -305,6 +309,7 @@ TEST(Dynamics, Avx2AndAvx512KernelsAgree) {
       !__builtin_cpu_supports("avx512dq") || !__builtin_cpu_supports("avx512vl"))
     GTEST_SKIP() << "this CPU has no AVX-512";
   SceneDesc sc;
+  sc.simulation.lod = "strands";  // dynamics only, no level-of-detail switches
   sc.hair.strands = 500;
   sc.hair.strips = 20;
   const Model m = style::buildModel(sc);
@@ -332,6 +337,7 @@ TEST(Dynamics, Avx2AndAvx512KernelsAgree) {
 
 TEST(Dynamics, RootsFollowTheHead) {
   SceneDesc sc;
+  sc.simulation.lod = "strands";  // dynamics only, no level-of-detail switches
   sc.hair.strands = 200;
   sc.hair.strips = 10;
   sc.motion.kind = MotionKind::Nod;
@@ -350,17 +356,19 @@ TEST(Dynamics, RootsFollowTheHead) {
 
 TEST(Dynamics, OnlyTheActiveLevelMoves) {
   SceneDesc sc;
+  sc.simulation.lod = "strands";  // dynamics only, no level-of-detail switches
   sc.hair.strands = 200;
   sc.hair.strips = 10;
   const Model m = style::buildModel(sc);
-  const Controls c = Controls::fromScene(sc);
+  Controls c = Controls::fromScene(sc);
   State s = sim::makeState(m, c, sim::LodMode::Strands);
   const NodeState clusters = s.level(Level::Cluster);
   run(m, s, c, 5);
   EXPECT_EQ(s.level(Level::Cluster).px, clusters.px);
   EXPECT_EQ(s.stats.active_skeletons, m.strandCount());
   // the clusters move when their sections are at the cluster level
-  s.section_level.assign(m.sections.size(), Level::Cluster);
+  lod::resetLevels(m, s, Level::Cluster);
+  c.lod_mode = LodMode::Clusters;
   run(m, s, c, 5);
   EXPECT_NE(s.level(Level::Cluster).px, clusters.px);
   EXPECT_EQ(s.stats.active_skeletons, m.clusterCount());
@@ -368,6 +376,7 @@ TEST(Dynamics, OnlyTheActiveLevelMoves) {
 
 TEST(Dynamics, WindBlowsHairDownwind) {
   SceneDesc sc;
+  sc.simulation.lod = "strands";  // dynamics only, no level-of-detail switches
   sc.hair.strands = 300;
   sc.hair.strips = 20;
   sc.wind.direction = Vec3(1, 0, 0);
@@ -390,6 +399,7 @@ TEST(Dynamics, WindBlowsHairDownwind) {
 
 TEST(Dynamics, StableUnderStrongWindAndShaking) {
   SceneDesc sc;
+  sc.simulation.lod = "strands";  // dynamics only, no level-of-detail switches
   sc.hair.strands = 300;
   sc.hair.strips = 20;
   sc.wind.speed = 8;
@@ -416,6 +426,7 @@ TEST(Dynamics, SurvivesViolentShakingAndStormWind) {
   // 60° at 3 Hz and 15 m/s wind with 10 m/s gusts: taut hair makes blocks refine their
   // sub-steps; no skeleton may break down (resets) and lengths stay held
   SceneDesc sc;
+  sc.simulation.lod = "strands";  // dynamics only, no level-of-detail switches
   sc.hair.strands = 300;
   sc.hair.strips = 20;
   sc.wind.speed = 15;

@@ -18,6 +18,7 @@ namespace {
 const Model& smallModel() {
   static const Model model = [] {
     SceneDesc scene;
+    scene.simulation.lod = "strands";
     scene.name = "small";
     scene.hair.strands = 300;
     scene.hair.strips = 20;
@@ -66,6 +67,7 @@ TEST(Export, OneCurvePerStrandWithTheStatePositions) {
 
 TEST(Export, ColoursVaryPerStrandAndAreClampedToOne) {
   SceneDesc scene;
+  scene.simulation.lod = "strands";
   scene.hair.strands = 300;
   scene.hair.strips = 20;
   scene.hair.color[0] = 0.95f;  // brightened by the per-strand jitter beyond 1

@@ -11,6 +11,7 @@ namespace {
 
 SceneDesc smallScene() {
   SceneDesc sc;
+  sc.simulation.lod = "strands";  // dynamics only, no level-of-detail switches
   sc.hair.strands = 300;
   sc.hair.strips = 20;
   return sc;
@@ -81,6 +82,7 @@ TEST(Step, HairRestsOnTheHeadWithoutPenetratingIt) {
   // collision ellipsoid by more than 4 mm (this simple ellipsoid response restores lengths
   // last; the swept-sphere collision layer aims at 0.5 mm against the true mesh)
   SceneDesc sc;
+  sc.simulation.lod = "strands";  // dynamics only, no level-of-detail switches
   sc.motion.kind = MotionKind::Shake;
   sc.motion.amplitude_deg = 30;
   sc.motion.frequency = 1.0f;

@@ -1,0 +1,273 @@
+#include "lod/selection.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace hairlod::lod {
+namespace {
+
+// whether the sphere (p, r) is hidden from the eye e behind the sphere (c, rho)
+bool behindSphere(const Vec3& e, const Vec3& c, float rho, const Vec3& p, float r) {
+  const Vec3 vc = c - e;
+  const float dc = vc.norm();
+  if (dc <= rho) return false;  // the eye is inside the occluder
+  const Vec3 vp = p - e;
+  const float dp = vp.norm();
+  if (dp <= r) return false;
+  // farther than where the occluder's silhouette touches, and inside its cone
+  const float tangent = std::sqrt(dc * dc - rho * rho);
+  if (dp - r < tangent) return false;
+  const float cos_theta = std::clamp(vp.dot(vc) / (dp * dc), -1.0f, 1.0f);
+  const float theta = std::acos(cos_theta);
+  const float alpha = std::asin(rho / dc);
+  const float beta = std::asin(std::min(1.0f, r / dp));
+  return theta + beta <= alpha;
+}
+
+Level step(Level l, int by) {
+  return static_cast<Level>(std::clamp(levelIndex(l) + by, 0, kLevelCount - 1));
+}
+
+}  // namespace
+
+Level thresholdLevel(float x, float t1, float t2, Level current, float h) {
+  auto level = [&](float scale) { return x > t2 * scale ? 2 : x > t1 * scale ? 1 : 0; };
+  const int c = levelIndex(current);
+  int l = level(1.0f);
+  if (l > c) l = std::max(level(1.0f + h), c);  // finer only past the band
+  if (l < c) l = std::min(level(1.0f - h), c);  // coarser only below it
+  return static_cast<Level>(l);
+}
+
+int representative(const Section& sec, Level level) {
+  switch (level) {
+    case Level::Strip:
+      return sec.strip;
+    case Level::Cluster:
+      return (sec.cluster_begin + sec.cluster_end - 1) / 2;
+    case Level::Strand:
+      return (sec.strand_begin + sec.strand_end - 1) / 2;
+  }
+  return sec.strip;
+}
+
+void Selector::prepare(const Model& model) {
+  const int ns = static_cast<int>(model.sections.size());
+  const SkeletonPool& strips = model.pool(Level::Strip);
+  const SkeletonPool& strands = model.pool(Level::Strand);
+  section_radius.assign(ns, 0.0f);
+  node_base.assign(ns + 1, 0);
+  for (int s = 0; s < ns; ++s) {
+    const Section& S = model.sections[s];
+    const int so = strips.node_offset[S.strip];
+    float r = 0.0f;
+    for (int k = S.strand_begin; k < S.strand_end; ++k) {
+      const int ko = strands.node_offset[k];
+      for (int i = 0; i < std::min(S.node_count, strands.nodeCount(k)); ++i)
+        r = std::max(r, (strands.rest_position[ko + i] - strips.rest_position[so + i]).norm());
+    }
+    section_radius[s] = r + model.scene.hair.cluster_radius_bottom;
+    node_base[s + 1] = node_base[s] + S.node_count;
+  }
+  const Vec3 radii = model.head.ellipsoid_radii;
+  occluder_center = model.head.ellipsoid_center;
+  occluder_radius = model.scene.lod.occluder_scale * radii.minCoeff();
+  measures.assign(ns, SectionMeasure{});
+  velocity_before.assign(3 * static_cast<std::size_t>(node_base[ns]), 0.0f);
+}
+
+void measureSections(const Model& model, const State& state, const LodDesc& lod,
+                     const CameraView& camera, const HeadFrame& head, Vec3 head_translation,
+                     Selector& sel) {
+  const Vec3 occ = head.rotation * sel.occluder_center + head_translation;
+  for (int s = 0; s < static_cast<int>(model.sections.size()); ++s) {
+    const Section& S = model.sections[s];
+    const Level cur = state.section_level[s];
+    const SkeletonPool& pool = model.pool(cur);
+    const NodeState& ns = state.level(cur);
+    const int k = representative(S, cur);
+    const int o = pool.node_offset[k], n = pool.nodeCount(k);
+    SectionMeasure& m = sel.measures[s];
+    // culling: every node, grown by the section's reach, outside the view or behind the head
+    const float r = sel.section_radius[s];
+    bool outside = true, behind = true;
+    for (int i = 0; i < n && (outside || behind); ++i) {
+      const Vec3 p = ns.position(o + i);
+      if (outside && !camera.sphereOutside(camera.toCamera(p), r + lod.frustum_margin))
+        outside = false;
+      if (behind && !behindSphere(camera.position, occ, sel.occluder_radius, p, r)) behind = false;
+    }
+    m.occluded = outside || behind;
+    // distance: the first-to-last-node line on screen (a node behind the camera: close)
+    const Vec3 a = camera.toCamera(ns.position(o)), b = camera.toCamera(ns.position(o + n - 1));
+    float px = std::numeric_limits<float>::max();
+    if (a.z() > camera.near && b.z() > camera.near)
+      px = (camera.toPixels(a) - camera.toPixels(b)).norm();
+    px *= 1.0f + lod.height_weight * (S.root_height - 0.5f);
+    m.screen_px = px;
+    m.distance_level =
+        thresholdLevel(px, lod.strip_max_px, lod.cluster_max_px, cur, lod.hysteresis);
+    m.motion_level =
+        thresholdLevel(m.force, lod.strip_max_force, lod.cluster_max_force, cur, lod.hysteresis);
+    m.wanted = m.occluded ? Level::Strip : std::max(m.distance_level, m.motion_level);
+  }
+}
+
+void resetLevels(const Model& model, State& state, Level level) {
+  const std::size_t ns = model.sections.size();
+  state.section_level.assign(ns, level);
+  state.section_lod.assign(ns, SectionLod{});
+  for (int l = 0; l < kLevelCount; ++l) {
+    state.simulated[l].assign(ns, static_cast<std::uint8_t>(l == levelIndex(level) ? 1 : 0));
+    const bool parent_level = l != levelIndex(Level::Strand);
+    state.morph_offset[l].assign(parent_level ? model.pools[l].node_total : 0, Vec3::Zero());
+  }
+}
+
+LodStats updateLevels(const Model& model, State& state, LodMode mode, const CameraView& camera,
+                      const HeadFrame& head, Vec3 head_translation, Selector& sel) {
+  const LodDesc& lod = model.scene.lod;
+  const int ns = static_cast<int>(model.sections.size());
+  if (!sel.prepared(model)) sel.prepare(model);
+  if (static_cast<int>(state.section_lod.size()) != ns) {
+    const std::vector<Level> keep = state.section_level;
+    state.section_lod.assign(ns, SectionLod{});
+    for (auto& m : state.simulated) m.assign(ns, 0);
+    state.section_level = keep;
+  }
+  const bool automatic = mode == LodMode::Auto;
+  const bool first = state.frame == 0;  // nothing drawn yet: straight to the wanted levels
+  if (automatic) measureSections(model, state, lod, camera, head, head_translation, sel);
+  const Level fixed = mode == LodMode::Strips     ? Level::Strip
+                      : mode == LodMode::Clusters ? Level::Cluster
+                                                  : Level::Strand;
+  LodStats st;
+  for (int s = 0; s < ns; ++s) {
+    SectionLod& L = state.section_lod[s];
+    const Level cur = state.section_level[s];
+    L.frames_at_level += 1;
+    if (L.fading) {
+      L.blend = std::min(1.0f, static_cast<float>(L.frames_at_level + 1) /
+                                   static_cast<float>(lod.fade_frames + 1));
+      if (L.blend >= 1.0f) L.fading = false;
+    }
+    if (L.morph > 0.0f) {  // the geomorph eases on: each frame's step is a displacement
+      const float stepped = std::min(L.morph, L.morph_rate);
+      L.morph -= stepped;
+      if (L.morph < 1e-6f) L.morph = 0.0f;
+      if (!L.hidden) st.max_jump = std::max(st.max_jump, stepped * L.morph_size);
+    }
+    const bool settling = L.fading || L.morph > 0.0f;
+    Level target = cur;
+    bool faded = false;   // a visible switch: one level, old level cross-faded out
+    bool unseen = false;  // a switch on the hidden side: not drawn before or after
+    if (!automatic) {
+      L.hidden = false;
+      if (cur != fixed && !settling) {
+        target = step(cur, fixed > cur ? 1 : -1);
+        faded = true;
+      }
+    } else {
+      const SectionMeasure& m = sel.measures[s];
+      const bool dwelt = L.frames_at_level >= lod.min_frames;
+      if (m.occluded) {
+        if (!L.hidden && (dwelt || cur == Level::Strip)) {
+          L.hidden = true;
+          L.fading = false;
+          L.morph = 0.0f;
+          target = Level::Strip;
+          unseen = true;
+        }
+      } else if (L.hidden || first) {
+        L.hidden = false;
+        target = m.wanted;
+        unseen = true;
+      } else if (!settling && dwelt && m.wanted != cur) {
+        target = step(cur, m.wanted > cur ? 1 : -1);
+        faded = true;
+      }
+    }
+    if (L.hidden) st.hidden_sections += 1;
+    if (target != cur) {
+      Level at = cur;
+      float jump = 0.0f;
+      while (at != target) {
+        if (target > at) {
+          jump = std::max(jump, refineSection(model, state, s, at, head));
+          at = step(at, 1);
+        } else {
+          jump = std::max(jump, coarsenSection(model, state, s, at, head));
+          at = step(at, -1);
+        }
+        st.transitions += 1;
+      }
+      L.morph = 0.0f;
+      if (faded && target < cur) {
+        // a visible coarsening: draw the parent where its children were, then ease it onto
+        // its own nodes at most kMorphPerFrame per frame (and over the fade at least)
+        const int frames =
+            std::max({1, lod.fade_frames, static_cast<int>(std::ceil(jump / kMorphPerFrame))});
+        L.morph = 1.0f;
+        L.morph_rate = 1.0f / static_cast<float>(frames);
+        L.morph_size = jump;
+      } else if (!unseen) {
+        st.max_jump = std::max(st.max_jump, jump);
+      }
+      state.section_level[s] = target;
+      L.frames_at_level = 0;
+      L.fading = faded && lod.fade_frames > 0;
+      L.fade_from = cur;
+      L.blend = L.fading ? 1.0f / static_cast<float>(lod.fade_frames + 1) : 1.0f;
+    }
+    for (int l = 0; l < kLevelCount; ++l) {
+      const Level lv = static_cast<Level>(l);
+      state.simulated[l][s] = static_cast<std::uint8_t>(state.section_level[s] == lv ||
+                                                        (L.fading && L.fade_from == lv));
+    }
+  }
+  return st;
+}
+
+void captureVelocities(const Model& model, const State& state, Selector& sel) {
+  if (!sel.prepared(model)) sel.prepare(model);
+  for (int s = 0; s < static_cast<int>(model.sections.size()); ++s) {
+    const Level cur = state.section_level[s];
+    const SkeletonPool& pool = model.pool(cur);
+    const NodeState& ns = state.level(cur);
+    const int o = pool.node_offset[representative(model.sections[s], cur)];
+    float* v = &sel.velocity_before[3 * static_cast<std::size_t>(sel.node_base[s])];
+    for (int i = 0; i < model.sections[s].node_count; ++i) {
+      v[3 * i + 0] = ns.vx[o + i];
+      v[3 * i + 1] = ns.vy[o + i];
+      v[3 * i + 2] = ns.vz[o + i];
+    }
+  }
+}
+
+void measureForces(const Model& model, const State& state, double dt, Selector& sel) {
+  const float m_over_dt = static_cast<float>(model.scene.physics.node_mass / dt);
+  for (int s = 0; s < static_cast<int>(model.sections.size()); ++s) {
+    SectionMeasure& m = sel.measures[s];
+    // a peak that decays by a tenth per frame, so a brief gust does not flip the level
+    // back and forth; right after a switch the new skeletons still settle (their forces
+    // are the switch's, not the hair's motion), so those frames only decay it
+    m.force *= kForceHold;
+    const SectionLod& L = state.section_lod[s];
+    if (L.fading || L.morph > 0.0f || L.frames_at_level < 2) continue;
+    const Level cur = state.section_level[s];
+    const SkeletonPool& pool = model.pool(cur);
+    const NodeState& ns = state.level(cur);
+    const int o = pool.node_offset[representative(model.sections[s], cur)];
+    const float* v = &sel.velocity_before[3 * static_cast<std::size_t>(sel.node_base[s])];
+    float f2 = 0.0f;
+    for (int i = 1; i < model.sections[s].node_count; ++i) {  // the root is driven, not pushed
+      const float dx = ns.vx[o + i] - v[3 * i], dy = ns.vy[o + i] - v[3 * i + 1],
+                  dz = ns.vz[o + i] - v[3 * i + 2];
+      f2 = std::max(f2, dx * dx + dy * dy + dz * dz);
+    }
+    m.force = std::max(m.force, m_over_dt * std::sqrt(f2));
+  }
+}
+
+}  // namespace hairlod::lod

@@ -1,0 +1,30 @@
+#pragma once
+// The rendered strands (paper §3.7, hybrid): every strand of the head, whatever level its
+// section is simulated at. At strands, each skeleton is a strand and drives model.hybrid − 1
+// more around it (offsets in its node frames). At clusters or strips, the strands are put
+// where the coarser geometry shows them: the parent's nodes plus the stored offsets in its
+// current node frames — the placement a refinement would use. So a cache or an export
+// always holds the full head of hair, and switching levels does not change its strand count.
+
+#include <cstdint>
+#include <vector>
+
+#include "core/model.h"
+#include "core/state.h"
+
+namespace hairlod::lod {
+
+/// First point of rendered strand r in renderedStrandNodes' output (strand skeleton
+/// s = r / hybrid has its hybrid strands one after another).
+inline int renderedPointOffset(const Model& model, int r) {
+  const SkeletonPool& p = model.pool(Level::Strand);
+  const int s = r / model.hybrid, j = r % model.hybrid;
+  return p.node_offset[s] * model.hybrid + j * p.nodeCount(s);
+}
+
+/// Node positions of every rendered strand (world frame), model.renderedStrandCount()
+/// strands, point_offset (size nrender+1) and points filled; reuses their storage.
+void renderedStrandNodes(const Model& model, const State& state,
+                         std::vector<std::uint32_t>& point_offset, std::vector<Vec3>& points);
+
+}  // namespace hairlod::lod

@@ -1,0 +1,46 @@
+#pragma once
+// Transitions between adjacent levels of one section (paper §4.2).
+//
+// Refine (strip → clusters, clusters → strands): each child is put where its parent's
+// geometry shows it — at the parent's node plus the child's stored offset carried by the
+// parent's current node frames (core/frames.h) — and given the parent's velocity plus the
+// offset's turning with the parent's segment; then its lengths are restored from the root
+// outward. Coarsen: the parent takes the average of its children (less their mean
+// offset, carried the same way), then its lengths are restored. At rest both are exact:
+// a child refined from a parent at rest is in its own rest shape.
+//
+// Each returns the jump, in metres: how far the new level's hair lies from where the old
+// level showed it — for a refinement, the children's mean against the middle of the
+// parent's geometry; for a coarsening, the parent's inextensible nodes against the
+// children's mean (the parent's drawn nodes start at that mean and ease onto its own over
+// a few frames: State::morph_offset, SectionLod::morph, so the drawn hair does not jump).
+
+#include "core/frames.h"
+#include "core/model.h"
+#include "core/state.h"
+
+namespace hairlod::lod {
+
+/// The head's rotation (head frame → world) and angular velocity at the switch.
+struct HeadFrame {
+  Mat3 rotation = Mat3::Identity();
+  Vec3 omega = Vec3::Zero();  // rad/s
+};
+
+/// Puts the children (one level finer than `parent_level`) of parent skeleton p from the
+/// parent's state. Returns the jump (m).
+float refineSkeleton(const Model& model, State& state, Level parent_level, int p,
+                     const HeadFrame& head);
+/// Sets parent skeleton p of `parent_level` to the average of its children. Returns the jump.
+float coarsenSkeleton(const Model& model, State& state, Level parent_level, int p,
+                      const HeadFrame& head);
+
+/// Every skeleton of section `sec` at level `from` refined (to from + 1) or coarsened
+/// (to from − 1). Returns the largest jump (m).
+float refineSection(const Model& model, State& state, int sec, Level from, const HeadFrame& head);
+float coarsenSection(const Model& model, State& state, int sec, Level from, const HeadFrame& head);
+
+/// The skeletons of `level` that belong to section `sec`: [first, end) in its pool.
+void sectionSkeletons(const Section& sec, Level level, int& first, int& end);
+
+}  // namespace hairlod::lod
