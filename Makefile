@@ -37,6 +37,7 @@ test-asan: bootstrap $(ASAN_BUILD)/CMakeCache.txt
 
 bench: build
 	$(BUILD)/bin/bench_dynamics
+	$(BUILD)/bin/bench_lod
 
 format:
 	clang-format -i $$(git ls-files '*.cpp' '*.h')

@@ -2,3 +2,8 @@ add_executable(bench_dynamics bench_dynamics.cpp)
 target_link_libraries(bench_dynamics PRIVATE hairlod_sim hairlod_style hairlod_options
   benchmark::benchmark TBB::tbb)
 set_target_properties(bench_dynamics PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+
+add_executable(bench_lod bench_lod.cpp)
+target_link_libraries(bench_lod PRIVATE hairlod_sim hairlod_lod hairlod_style hairlod_options
+  benchmark::benchmark TBB::tbb)
+set_target_properties(bench_lod PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)

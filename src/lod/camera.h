@@ -30,6 +30,13 @@ struct CameraView {
     return {0.5f * width * (1.0f + c.x() / (c.z() * tan_half_x)),
             0.5f * height * (1.0f - c.y() / (c.z() * tan_half_y))};
   }
+  /// Length in pixels of the segment between two world points; a point at or behind the
+  /// near plane counts as infinitely close (the largest float).
+  float screenLength(const Vec3& a, const Vec3& b) const {
+    const Vec3 ca = toCamera(a), cb = toCamera(b);
+    if (ca.z() <= near || cb.z() <= near) return 3.4e38f;
+    return (toPixels(ca) - toPixels(cb)).norm();
+  }
   /// Whether a sphere (centre in camera space, radius r) lies wholly outside the frustum.
   bool sphereOutside(const Vec3& c, float r) const;
 };

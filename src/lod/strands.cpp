@@ -20,8 +20,15 @@ void placeChild(const SkeletonPool& child, int c, const Vec3* x, const Frame* f,
 // the strand skeleton's nodes x and its hybrid strands, into the rendered points
 void emitStrand(const Model& model, int s, const Vec3* x, const Mat3& rotation, Vec3* points) {
   const SkeletonPool& strands = model.pool(Level::Strand);
+  hybridStrands(model, s, x, rotation,
+                points + static_cast<std::size_t>(strands.node_offset[s]) * model.hybrid);
+}
+
+}  // namespace
+
+void hybridStrands(const Model& model, int s, const Vec3* x, const Mat3& rotation, Vec3* dst) {
+  const SkeletonPool& strands = model.pool(Level::Strand);
   const int n = strands.nodeCount(s), h = model.hybrid;
-  Vec3* dst = points + static_cast<std::size_t>(strands.node_offset[s]) * h;
   for (int i = 0; i < n; ++i) dst[i] = x[i];
   if (h == 1) return;
   std::array<Frame, kMaxNodes> f;
@@ -32,8 +39,6 @@ void emitStrand(const Model& model, int s, const Vec3* x, const Mat3& rotation, 
     for (int i = 0; i < n; ++i) d[i] = x[i] + o.x() * f[i].x + o.y() * f[i].y;
   }
 }
-
-}  // namespace
 
 void renderedStrandNodes(const Model& model, const State& state,
                          std::vector<std::uint32_t>& point_offset, std::vector<Vec3>& points) {

@@ -22,6 +22,11 @@ inline int renderedPointOffset(const Model& model, int r) {
   return p.node_offset[s] * model.hybrid + j * p.nodeCount(s);
 }
 
+/// Strand skeleton s with nodes x (n = its node count) and its hybrid strands around it:
+/// model.hybrid strands of n points into out, the skeleton's own first. `rotation` turns
+/// the head frame to the world (the root frames the offsets are carried from).
+void hybridStrands(const Model& model, int s, const Vec3* x, const Mat3& rotation, Vec3* out);
+
 /// Node positions of every rendered strand (world frame), model.renderedStrandCount()
 /// strands, point_offset (size nrender+1) and points filled; reuses their storage.
 void renderedStrandNodes(const Model& model, const State& state,
