@@ -63,4 +63,12 @@ inline void nodeFrames(PointFn p, int n, const Frame& root, Frame* frames) {
   }
 }
 
+/// The rest node frames of skeleton s (head frame, unturned root frame): the frames the
+/// model's level-of-detail offsets are stored in.
+inline void restFrames(const SkeletonPool& pool, int s, Frame* frames) {
+  const int o = pool.node_offset[s];
+  nodeFrames([&](int i) { return pool.rest_position[o + i]; }, pool.nodeCount(s),
+             rootFrame(pool, s, Mat3::Identity()), frames);
+}
+
 }  // namespace hairlod

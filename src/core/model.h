@@ -2,6 +2,7 @@
 // Model: everything fixed after load (head, sections, skeleton rest shapes, parameters).
 // Built once by style::buildModel from a SceneDesc; never changed by step().
 
+#include <algorithm>
 #include <array>
 #include <vector>
 
@@ -55,6 +56,11 @@ struct SkeletonPool {
                                          //   (kLanes lanes), the rest shape as the kernel reads it
 
   int nodeCount(int s) const { return node_offset[s + 1] - node_offset[s]; }
+  /// How many strands skeleton s stands for in its parent's mean: a cluster its strands,
+  /// a strand 1. (A strip is the mean of its strands, so of its clusters weighted so.)
+  int weight(int s) const {
+    return child_begin.empty() ? 1 : std::max(child_begin[s + 1] - child_begin[s], 1);
+  }
   int blockCount() const { return static_cast<int>(block_lanes.size()); }
 };
 

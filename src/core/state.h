@@ -55,11 +55,13 @@ struct SectionLod {
   bool hidden = false;             // outside the view or behind the head: not drawn
   float blend = 1.0f;              // weight of the current level (1 when not fading)
   int frames_at_level = 0;         // frames since the last switch
+  int fade_length = 0;             // frames the current fade lasts
   // geomorph after coarsening: the drawn nodes are the simulated ones plus morph times
-  // State::morph_offset, easing from the children's mean (morph = 1) to the parent's own
-  // inextensible nodes (0) by morph_rate per frame
+  // State::morph_offset (the children's mean less the parent, refreshed every frame: the
+  // children are still simulated while the coarsening fades), easing from the children's
+  // mean (morph = 1) to the parent's own inextensible nodes (0); blend = 1 − morph then
   float morph = 0.0f;
-  float morph_rate = 0.0f;
+  float morph_rate = 0.0f;  // how much morph went down in the last frame
   float morph_size = 0.0f;  // m, the largest morph offset of the section
 };
 
@@ -83,10 +85,14 @@ struct State {
   NodeState& level(Level l) { return nodes[levelIndex(l)]; }
   const NodeState& level(Level l) const { return nodes[levelIndex(l)]; }
   /// Where node i of `l` in section `sec` is drawn: simulated, plus a coarsening's geomorph.
+  /// (The geomorph belongs to the section's current level, the parent a coarsening made.)
   Vec3 drawnPosition(Level l, int i, int sec) const {
     const Vec3 p = level(l).position(i);
-    const float w = sec < static_cast<int>(section_lod.size()) ? section_lod[sec].morph : 0.0f;
-    return w > 0.0f ? Vec3(p + w * morph_offset[levelIndex(l)][i]) : p;
+    if (sec >= static_cast<int>(section_lod.size()) || section_level[sec] != l) return p;
+    const float w = section_lod[sec].morph;
+    return w > 0.0f && !morph_offset[levelIndex(l)].empty()
+               ? Vec3(p + w * morph_offset[levelIndex(l)][i])
+               : p;
   }
 };
 

@@ -147,16 +147,23 @@ LodStats updateLevels(const Model& model, State& state, LodMode mode, const Came
     SectionLod& L = state.section_lod[s];
     const Level cur = state.section_level[s];
     L.frames_at_level += 1;
-    if (L.fading) {
-      L.blend = std::min(1.0f, static_cast<float>(L.frames_at_level + 1) /
-                                   static_cast<float>(lod.fade_frames + 1));
-      if (L.blend >= 1.0f) L.fading = false;
-    }
-    if (L.morph > 0.0f) {  // the geomorph eases on: each frame's step is a displacement
-      const float stepped = std::min(L.morph, L.morph_rate);
-      L.morph -= stepped;
+    if (L.morph > 0.0f) {
+      // the geomorph eases on by at most kMorphPerFrame of drawn displacement a frame (and
+      // at least kMinMorphStep of the way, so it ends), and the parent fades in as it goes
+      const float fastest = 1.0f / static_cast<float>(std::max(model.scene.lod.fade_frames, 1));
+      const float step_len = std::min(
+          L.morph, std::max(kMinMorphStep,
+                            std::min(fastest, kMorphPerFrame / std::max(L.morph_size, 1e-9f))));
+      L.morph_rate = step_len;
+      L.morph -= step_len;
       if (L.morph < 1e-6f) L.morph = 0.0f;
-      if (!L.hidden) st.max_jump = std::max(st.max_jump, stepped * L.morph_size);
+      if (!L.hidden) st.max_jump = std::max(st.max_jump, step_len * L.morph_size);
+      L.blend = 1.0f - L.morph;
+      if (L.morph == 0.0f) L.fading = false;
+    } else if (L.fading) {
+      L.blend = std::min(
+          1.0f, static_cast<float>(L.frames_at_level + 1) / static_cast<float>(L.fade_length + 1));
+      if (L.blend >= 1.0f) L.fading = false;
     }
     const bool settling = L.fading || L.morph > 0.0f;
     Level target = cur;
@@ -175,6 +182,7 @@ LodStats updateLevels(const Model& model, State& state, LodMode mode, const Came
         if (!L.hidden && (dwelt || cur == Level::Strip)) {
           L.hidden = true;
           L.fading = false;
+          L.blend = 1.0f;
           L.morph = 0.0f;
           target = Level::Strip;
           unseen = true;
@@ -203,22 +211,24 @@ LodStats updateLevels(const Model& model, State& state, LodMode mode, const Came
         st.transitions += 1;
       }
       L.morph = 0.0f;
+      L.fade_length = faded ? lod.fade_frames : 0;
+      state.section_level[s] = target;
+      L.frames_at_level = 0;
+      L.fading = L.fade_length > 0;
+      L.fade_from = cur;
+      L.blend = L.fading ? 1.0f / static_cast<float>(L.fade_length + 1) : 1.0f;
       if (faded && target < cur) {
-        // a visible coarsening: draw the parent where its children were, then ease it onto
-        // its own nodes at most kMorphPerFrame per frame (and over the fade at least)
-        const int frames =
-            std::max({1, lod.fade_frames, static_cast<int>(std::ceil(jump / kMorphPerFrame))});
+        // a visible coarsening: the parent is drawn where its children are (and invisible)
+        // in the switch frame, then eases onto its own nodes while it fades in and the
+        // children, still simulated, fade out (a geomorph; updateMorphs keeps its offsets)
         L.morph = 1.0f;
-        L.morph_rate = 1.0f / static_cast<float>(frames);
+        L.morph_rate = 0.0f;
         L.morph_size = jump;
+        L.fading = true;
+        L.blend = 0.0f;
       } else if (!unseen) {
         st.max_jump = std::max(st.max_jump, jump);
       }
-      state.section_level[s] = target;
-      L.frames_at_level = 0;
-      L.fading = faded && lod.fade_frames > 0;
-      L.fade_from = cur;
-      L.blend = L.fading ? 1.0f / static_cast<float>(lod.fade_frames + 1) : 1.0f;
     }
     for (int l = 0; l < kLevelCount; ++l) {
       const Level lv = static_cast<Level>(l);
@@ -227,6 +237,38 @@ LodStats updateLevels(const Model& model, State& state, LodMode mode, const Came
     }
   }
   return st;
+}
+
+void updateMorphs(const Model& model, State& state) {
+  for (int s = 0; s < static_cast<int>(model.sections.size()); ++s) {
+    SectionLod& L = state.section_lod[s];
+    if (L.morph <= 0.0f || !L.fading || L.fade_from <= state.section_level[s]) continue;
+    const Level parent = state.section_level[s];
+    const Level child = step(parent, 1);
+    const SkeletonPool& pp = model.pool(parent);
+    const SkeletonPool& cp = model.pool(child);
+    const NodeState& pn = state.level(parent);
+    const NodeState& cn = state.level(child);
+    std::vector<Vec3>& off = state.morph_offset[levelIndex(parent)];
+    int first = 0, end = 0;
+    sectionSkeletons(model.sections[s], parent, first, end);
+    float size = 0.0f;
+    for (int p = first; p < end; ++p) {
+      const int c0 = pp.child_begin[p], c1 = pp.child_begin[p + 1];
+      if (c1 <= c0) continue;
+      float total = 0.0f;
+      for (int c = c0; c < c1; ++c) total += static_cast<float>(cp.weight(c));
+      for (int i = 0; i < pp.nodeCount(p); ++i) {
+        Vec3 mean = Vec3::Zero();
+        for (int c = c0; c < c1; ++c)
+          mean += static_cast<float>(cp.weight(c)) * cn.position(cp.node_offset[c] + i);
+        const int q = pp.node_offset[p] + i;
+        off[q] = mean / total - pn.position(q);
+        size = std::max(size, off[q].norm());
+      }
+    }
+    L.morph_size = size;
+  }
 }
 
 void captureVelocities(const Model& model, const State& state, Selector& sel) {

@@ -64,8 +64,11 @@ void measureSections(const Model& model, const State& state, const LodDesc& lod,
 
 /// How much of the last frame's force measure a section keeps (a decaying peak).
 constexpr float kForceHold = 0.9f;
-/// The most a coarsening's geomorph moves the drawn hair per frame (m).
+/// The most a coarsening's geomorph moves the drawn hair per frame (m), and the least of
+/// the way it goes each frame (so that it ends within 60 frames however far it has to go);
+/// it also takes at least lod.fade_frames frames.
 constexpr float kMorphPerFrame = 0.001f;
+constexpr float kMinMorphStep = 1.0f / 60.0f;
 
 struct LodStats {
   int transitions = 0;    // level switches this frame (a multi-level switch counts each)
@@ -79,6 +82,10 @@ struct LodStats {
 /// is prepared.
 LodStats updateLevels(const Model& model, State& state, LodMode mode, const CameraView& camera,
                       const HeadFrame& head, Vec3 head_translation, Selector& sel);
+
+/// After the dynamics: a coarsened section's geomorph offsets, from its children (still
+/// simulated while it fades) to its parent, so the drawn parent follows their mean.
+void updateMorphs(const Model& model, State& state);
 
 /// Around the dynamics: remember the representative nodes' velocities, then turn their
 /// change over the frame into each section's largest net force (sel.measures[s].force,

@@ -6,16 +6,10 @@
 #include <cstdint>
 
 #include "core/frames.h"
+#include "lod/transition.h"
 
 namespace hairlod::lod {
 namespace {
-
-// where the children of parent skeleton p are shown by its geometry, given the parent's
-// nodes x (n of them) and frames f: child c's node i at x[i] + f[i]·parent_offset
-void placeChild(const SkeletonPool& child, int c, const Vec3* x, const Frame* f, int n, Vec3* out) {
-  const int co = child.node_offset[c];
-  for (int i = 0; i < n; ++i) out[i] = x[i] + f[i].toWorld(child.parent_offset[co + i]);
-}
 
 // the strand skeleton's nodes x and its hybrid strands, into the rendered points
 void emitStrand(const Model& model, int s, const Vec3* x, const Mat3& rotation, Vec3* points) {
@@ -59,23 +53,37 @@ void renderedStrandNodes(const Model& model, const State& state,
     const int n = S.node_count;
     Level level = state.section_level[sec];
     if (!layout) level = Level::Strand;
-    std::array<Vec3, kMaxNodes> xs, xc, xk;
-    std::array<Frame, kMaxNodes> fs, fc;
-    auto nodesOf = [&](Level l, int k, Vec3* x) {  // as drawn (with a geomorph)
+    // children are placed from their parent's simulated (inextensible) nodes, then moved
+    // by the parent's geomorph, so their mean is where the parent is drawn
+    std::array<Vec3, kMaxNodes> xs, xc, xk, morph;
+    std::array<Frame, kMaxNodes> rest, cur;
+    bool morphing = false;
+    auto nodesOf = [&](Level l, int k, Vec3* x) {
       const int o = model.pool(l).node_offset[k];
-      for (int i = 0; i < n; ++i) x[i] = state.drawnPosition(l, o + i, sec);
+      const float w = state.section_lod.empty() ? 0.0f : state.section_lod[sec].morph;
+      morphing = w > 0.0f && l != Level::Strand;
+      for (int i = 0; i < n; ++i) {
+        x[i] = state.level(l).position(o + i);
+        morph[i] = morphing ? Vec3(w * state.morph_offset[levelIndex(l)][o + i]) : Vec3::Zero();
+      }
+    };
+    auto emit = [&](int s) {
+      if (morphing)
+        for (int i = 0; i < n; ++i) xk[i] += morph[i];
+      emitStrand(model, s, xk.data(), R, points.data());
     };
     auto strandsOfCluster = [&](int c, const Vec3* x) {
-      nodeFrames([&](int i) { return x[i]; }, n, rootFrame(clusters, c, R), fc.data());
+      restFrames(clusters, c, rest.data());
+      nodeFrames([&](int i) { return x[i]; }, n, rootFrame(clusters, c, R), cur.data());
       for (int s = clusters.child_begin[c]; s < clusters.child_begin[c + 1]; ++s) {
-        placeChild(strands, s, x, fc.data(), n, xk.data());
-        emitStrand(model, s, xk.data(), R, points.data());
+        placeChild(strands, s, x, rest.data(), cur.data(), n, xk.data());
+        emit(s);
       }
     };
     if (level == Level::Strand) {
       for (int s = S.strand_begin; s < S.strand_end; ++s) {
         nodesOf(Level::Strand, s, xk.data());
-        emitStrand(model, s, xk.data(), R, points.data());
+        emit(s);
       }
     } else if (level == Level::Cluster) {
       for (int c = S.cluster_begin; c < S.cluster_end; ++c) {
@@ -84,9 +92,11 @@ void renderedStrandNodes(const Model& model, const State& state,
       }
     } else {
       nodesOf(Level::Strip, S.strip, xs.data());
-      nodeFrames([&](int i) { return xs[i]; }, n, rootFrame(strips, S.strip, R), fs.data());
+      std::array<Frame, kMaxNodes> srest, scur;
+      restFrames(strips, S.strip, srest.data());
+      nodeFrames([&](int i) { return xs[i]; }, n, rootFrame(strips, S.strip, R), scur.data());
       for (int c = S.cluster_begin; c < S.cluster_end; ++c) {
-        placeChild(clusters, c, xs.data(), fs.data(), n, xc.data());
+        placeChild(clusters, c, xs.data(), srest.data(), scur.data(), n, xc.data());
         strandsOfCluster(c, xc.data());
       }
     }

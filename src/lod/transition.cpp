@@ -35,24 +35,6 @@ float restoreLengths(NodeState& ns, int o, int n, const float* length) {
   return moved;
 }
 
-// current node frames of skeleton s of a level
-void currentFrames(const SkeletonPool& pool, const NodeState& ns, int s, const HeadFrame& head,
-                   Frame* frames) {
-  const int o = pool.node_offset[s];
-  nodeFrames([&](int i) { return ns.position(o + i); }, pool.nodeCount(s),
-             rootFrame(pool, s, head.rotation), frames);
-}
-
-// angular velocity of the segment ending at node i (its component ⊥ the segment; the
-// head's rotation at the root)
-Vec3 nodeOmega(const NodeState& ns, int o, int i, const HeadFrame& head) {
-  if (i == 0) return head.omega;
-  const Vec3 dp = ns.position(o + i) - ns.position(o + i - 1);
-  const float l2 = dp.squaredNorm();
-  if (l2 < 1e-18f) return Vec3::Zero();
-  return dp.cross(ns.velocity(o + i) - ns.velocity(o + i - 1)) / l2;
-}
-
 }  // namespace
 
 void sectionSkeletons(const Section& sec, Level level, int& first, int& end) {
@@ -72,6 +54,17 @@ void sectionSkeletons(const Section& sec, Level level, int& first, int& end) {
   }
 }
 
+void placeChild(const SkeletonPool& child, int c, const Vec3* x, const Frame* rest,
+                const Frame* cur, int n, Vec3* out) {
+  const int co = child.node_offset[c];
+  const int m = std::min(n, child.nodeCount(c));
+  out[0] = x[0] + cur[0].toWorld(child.parent_offset[co]);
+  for (int i = 1; i < m; ++i) {
+    const Vec3 seg = child.rest_position[co + i] - child.rest_position[co + i - 1];
+    out[i] = out[i - 1] + cur[i].toWorld(rest[i].toLocal(seg));
+  }
+}
+
 float refineSkeleton(const Model& model, State& state, Level parent_level, int p,
                      const HeadFrame& head) {
   const SkeletonPool& pp = model.pool(parent_level);
@@ -79,43 +72,55 @@ float refineSkeleton(const Model& model, State& state, Level parent_level, int p
   const NodeState& pn = state.level(parent_level);
   NodeState& cn = state.level(finer(parent_level));
   if (pp.child_begin.empty() || cp.parent_offset.empty()) return 0.0f;  // no LOD layout
-  std::array<Frame, kMaxNodes> rest, cur;
-  std::array<Vec3, kMaxNodes> omega, mean;
   const int po = pp.node_offset[p];
   const int n = pp.nodeCount(p);
-  const Frame root = rootFrame(pp, p, Mat3::Identity());
-  nodeFrames([&](int i) { return pp.rest_position[po + i]; }, n, root, rest.data());
-  currentFrames(pp, pn, p, head, cur.data());
+  // the placement at the parent's state, and a moment before and after (its nodes moved
+  // by ∓ε·velocity, the head turned back and on): the children's velocities are the
+  // placement's rate of change, so a child moves exactly as the parent's geometry shows
+  // it moving (bending, twisting with the head and all)
+  constexpr float eps = 1e-3f;  // s
+  std::array<Frame, kMaxNodes> rest, cur, cur_a, cur_b;
+  std::array<Vec3, kMaxNodes> x, xa, xb, mean, placed, pa, pb;
+  restFrames(pp, p, rest.data());
+  const Mat3 turn =
+      Eigen::AngleAxisf(eps * head.omega.norm(),
+                        head.omega.norm() > 1e-12f ? Vec3(head.omega.normalized()) : Vec3::UnitZ())
+          .toRotationMatrix();
+  const Frame root = rootFrame(pp, p, head.rotation);
+  const Frame root_a = rootFrame(pp, p, turn.transpose() * head.rotation);
+  const Frame root_b = rootFrame(pp, p, turn * head.rotation);
   for (int i = 0; i < n; ++i) {
-    omega[i] = nodeOmega(pn, po, i, head);
+    x[i] = pn.position(po + i);
+    xa[i] = x[i] - eps * pn.velocity(po + i);
+    xb[i] = x[i] + eps * pn.velocity(po + i);
     mean[i] = Vec3::Zero();
   }
+  nodeFrames([&](int i) { return x[i]; }, n, root, cur.data());
+  nodeFrames([&](int i) { return xa[i]; }, n, root_a, cur_a.data());
+  nodeFrames([&](int i) { return xb[i]; }, n, root_b, cur_b.data());
   const int first = pp.child_begin[p], end = pp.child_begin[p + 1];
+  float total = 0.0f;
   for (int c = first; c < end; ++c) {
     const int co = cp.node_offset[c];
     const int m = std::min(n, cp.nodeCount(c));
-    // the root where the parent's root frame puts it (the head carries both)
-    Vec3 x = pn.position(po) + cur[0].toWorld(cp.parent_offset[co]);
-    cn.setPosition(co, x);
-    cn.setVelocity(co, pn.velocity(po) + omega[0].cross(x - pn.position(po)));
-    mean[0] += x;
-    for (int i = 1; i < m; ++i) {
-      // the child's rest segment turned as the parent's segment i−1 turned from its rest
-      const Vec3 seg = cp.rest_position[co + i] - cp.rest_position[co + i - 1];
-      x += cur[i].toWorld(rest[i].toLocal(seg));
-      cn.setPosition(co + i, x);
-      cn.setVelocity(co + i, pn.velocity(po + i) + omega[i].cross(x - pn.position(po + i)));
-      mean[i] += x;
+    const float weight = static_cast<float>(cp.weight(c));
+    total += weight;
+    placeChild(cp, c, x.data(), rest.data(), cur.data(), n, placed.data());
+    placeChild(cp, c, xa.data(), rest.data(), cur_a.data(), n, pa.data());
+    placeChild(cp, c, xb.data(), rest.data(), cur_b.data(), n, pb.data());
+    for (int i = 0; i < m; ++i) {
+      cn.setPosition(co + i, placed[i]);
+      cn.setVelocity(co + i, (pb[i] - pa[i]) / (2.0f * eps));
+      mean[i] += weight * placed[i];
     }
     restoreLengths(cn, co, m, &cp.segment_length[co]);  // float drift only; velocities
   }
-  // the jump: the children's mean against where the parent's geometry put their middle
+  // the jump: the children's (weighted) mean against where the parent's geometry put it
   float jump = 0.0f;
   if (end > first) {
-    const float w = 1.0f / static_cast<float>(end - first);
     for (int i = 0; i < n; ++i) {
-      const Vec3 shown = pn.position(po + i) + cur[i].toWorld(pp.child_mean_offset[po + i]);
-      jump = std::max(jump, (mean[i] * w - shown).norm());
+      const Vec3 shown = x[i] + cur[i].toWorld(pp.child_mean_offset[po + i]);
+      jump = std::max(jump, (mean[i] / total - shown).norm());
     }
   }
   return jump;
@@ -133,24 +138,31 @@ float coarsenSkeleton(const Model& model, State& state, Level parent_level, int 
   const int first = pp.child_begin[p], end = pp.child_begin[p + 1];
   if (end <= first) return 0.0f;
   std::array<Vec3, kMaxNodes> target;
-  // the children's mean position and velocity at each node
+  // the children's mean position and velocity at each node (weighted by the strands
+  // each stands for, so that a strip is the mean of its strands)
+  float total = 0.0f;
+  for (int c = first; c < end; ++c) total += static_cast<float>(cp.weight(c));
   for (int i = 0; i < n; ++i) {
     Vec3 x = Vec3::Zero(), v = Vec3::Zero();
     for (int c = first; c < end; ++c) {
-      x += cn.position(cp.node_offset[c] + i);
-      v += cn.velocity(cp.node_offset[c] + i);
+      const float w = static_cast<float>(cp.weight(c));
+      x += w * cn.position(cp.node_offset[c] + i);
+      v += w * cn.velocity(cp.node_offset[c] + i);
     }
-    const float w = 1.0f / static_cast<float>(end - first);
-    pn.setPosition(po + i, x * w);
-    pn.setVelocity(po + i, v * w);
+    pn.setPosition(po + i, x / total);
+    pn.setVelocity(po + i, v / total);
   }
-  // less the children's mean offset, carried by the mean's frames
+  // less the children's mean offset, carried by the parent's frames: those of the mean
+  // first, then (a fixed point, exact at rest) of the parent this gives
   std::array<Frame, kMaxNodes> frames;
-  currentFrames(pp, pn, p, head, frames.data());
-  for (int i = 0; i < n; ++i) {
-    target[i] = pn.position(po + i) - frames[i].toWorld(pp.child_mean_offset[po + i]);
-    pn.setPosition(po + i, target[i]);
+  std::array<Vec3, kMaxNodes> mean;
+  for (int i = 0; i < n; ++i) mean[i] = target[i] = pn.position(po + i);
+  for (int pass = 0; pass < 3; ++pass) {
+    nodeFrames([&](int i) { return target[i]; }, n, rootFrame(pp, p, head.rotation), frames.data());
+    for (int i = 0; i < n; ++i)
+      target[i] = mean[i] - frames[i].toWorld(pp.child_mean_offset[po + i]);
   }
+  for (int i = 0; i < n; ++i) pn.setPosition(po + i, target[i]);
   restoreLengths(pn, po, n, &pp.segment_length[po]);
   // the average of diverging inextensible curves is shorter than each of them, so the
   // restored parent reaches past the mean: keep the difference for the geomorph

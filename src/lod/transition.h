@@ -27,6 +27,15 @@ struct HeadFrame {
   Vec3 omega = Vec3::Zero();  // rad/s
 };
 
+/// Where child skeleton c (of `child`, one level finer) lies given its parent p's nodes
+/// x, the parent's rest node frames `rest` (head frame) and current ones `cur`: its root
+/// where the parent's root frame carries its offset, then each of its rest segments
+/// turned as the parent's segment into that node turned from its rest (direction
+/// transfer: the child keeps its lengths, and at rest lands on its rest shape). The
+/// placement both refinement and the rendered strands of coarser sections use.
+void placeChild(const SkeletonPool& child, int c, const Vec3* x, const Frame* rest,
+                const Frame* cur, int n, Vec3* out);
+
 /// Puts the children (one level finer than `parent_level`) of parent skeleton p from the
 /// parent's state. Returns the jump (m).
 float refineSkeleton(const Model& model, State& state, Level parent_level, int p,

@@ -70,6 +70,7 @@ void step(const Model& model, State& state, const Controls& controls, double dt,
     st.refined_substeps += d.refined;
   }
   const auto t_dyn = Clock::now();
+  lod::updateMorphs(model, state);
   lod::measureForces(model, state, dt, scratch.selector);
   st.lod_ms = std::chrono::duration<double, std::milli>(t_lod - t_start).count() +
               std::chrono::duration<double, std::milli>(Clock::now() - t_dyn).count();

@@ -10,13 +10,6 @@
 namespace hairlod::style {
 namespace {
 
-// rest node frames of skeleton s (head frame, unturned root frame)
-void restFrames(const SkeletonPool& pool, int s, Frame* frames) {
-  const int o = pool.node_offset[s];
-  nodeFrames([&](int i) { return pool.rest_position[o + i]; }, pool.nodeCount(s),
-             rootFrame(pool, s, Mat3::Identity()), frames);
-}
-
 // children of every skeleton of `parent` in `child` (children of one parent are contiguous)
 void childRanges(SkeletonPool& parent, const SkeletonPool& child) {
   parent.child_begin.assign(parent.skeleton_count + 1, child.skeleton_count);
@@ -41,17 +34,20 @@ void offsets(const SkeletonPool& parent, SkeletonPool& child) {
   }
 }
 
+// weighted by the strands each child stands for (SkeletonPool::weight)
 void meanOffsets(SkeletonPool& parent, const SkeletonPool& child) {
   parent.child_mean_offset.assign(parent.node_total, Vec3::Zero());
   for (int p = 0; p < parent.skeleton_count; ++p) {
-    const int count = parent.child_begin[p + 1] - parent.child_begin[p];
-    if (count == 0) continue;
+    float total = 0.0f;
+    for (int c = parent.child_begin[p]; c < parent.child_begin[p + 1]; ++c)
+      total += static_cast<float>(child.weight(c));
+    if (total == 0.0f) continue;
     const int po = parent.node_offset[p];
     for (int c = parent.child_begin[p]; c < parent.child_begin[p + 1]; ++c)
       for (int i = 0; i < parent.nodeCount(p); ++i)
-        parent.child_mean_offset[po + i] += child.parent_offset[child.node_offset[c] + i];
-    for (int i = 0; i < parent.nodeCount(p); ++i)
-      parent.child_mean_offset[po + i] /= static_cast<float>(count);
+        parent.child_mean_offset[po + i] +=
+            static_cast<float>(child.weight(c)) * child.parent_offset[child.node_offset[c] + i];
+    for (int i = 0; i < parent.nodeCount(p); ++i) parent.child_mean_offset[po + i] /= total;
   }
 }
 

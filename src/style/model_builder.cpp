@@ -46,8 +46,7 @@ void addSkeleton(SkeletonPool& pool, int section, int parent, const Vec3& root, 
   pool.skeleton_count += 1;
 }
 
-// a root for a group of roots: their mean, lifted to the outermost of them, with the mean
-// frame re-orthogonalised
+// a root for a group of roots: their mean, with the mean frame re-orthogonalised
 ScalpPoint meanRoot(const std::vector<ScalpPoint>& roots, const int* idx, int count) {
   ScalpPoint m;
   Vec3 p = Vec3::Zero(), n = Vec3::Zero(), t = Vec3::Zero();
@@ -58,9 +57,9 @@ ScalpPoint meanRoot(const std::vector<ScalpPoint>& roots, const int* idx, int co
   }
   p /= static_cast<float>(count);
   n.normalize();
-  float lift = 0.0f;
-  for (int i = 0; i < count; ++i) lift = std::max(lift, (roots[idx[i]].position - p).dot(n));
-  m.position = p + n * lift;
+  // exactly the mean (a little under the curved scalp): the parent is then exactly where
+  // its children are on average, at rest and after every transition
+  m.position = p;
   m.normal = n;
   t -= n * t.dot(n);
   m.tangent = t.squaredNorm() > 1e-12f ? Vec3(t.normalized()) : roots[idx[0]].tangent;

@@ -1,0 +1,592 @@
+// Level-of-detail selection and the frame's switches (src/lod/selection.*): thresholds
+// with hysteresis, cameras placed by hand, dwell, fades, geomorphs, fixed modes,
+// continuity of the drawn hair across switches.
+
+#include "lod/selection.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <vector>
+
+#include "lod/strands.h"
+#include "sim/step.h"
+#include "style/model_builder.h"
+
+namespace hairlod {
+namespace {
+
+SceneDesc smallScene() {
+  SceneDesc sc;
+  sc.hair.strands = 480;
+  sc.hair.strips = 16;
+  return sc;
+}
+
+CameraDesc fixedCamera(const Vec3& position, const Vec3& target) {
+  CameraDesc d;
+  d.keyframes.clear();
+  d.position = position;
+  d.target = target;
+  return d;
+}
+
+Controls autoControls(const SceneDesc& sc, const CameraDesc& camera) {
+  Controls c = Controls::fromScene(sc);
+  c.lod_mode = LodMode::Auto;
+  c.camera = camera;
+  return c;
+}
+
+int countAt(const State& s, Level l) {
+  return static_cast<int>(std::count(s.section_level.begin(), s.section_level.end(), l));
+}
+
+// ---------------------------------------------------------------------------------------
+// thresholdLevel
+
+TEST(Selection, ThresholdBandsWithoutHysteresis) {
+  const float t1 = 90.0f, t2 = 260.0f;
+  for (Level cur : {Level::Strip, Level::Cluster, Level::Strand}) {
+    EXPECT_EQ(lod::thresholdLevel(0.0f, t1, t2, cur, 0.0f), Level::Strip);
+    EXPECT_EQ(lod::thresholdLevel(89.9f, t1, t2, cur, 0.0f), Level::Strip);
+    EXPECT_EQ(lod::thresholdLevel(90.0f, t1, t2, cur, 0.0f), Level::Strip);  // at most t1
+    EXPECT_EQ(lod::thresholdLevel(90.1f, t1, t2, cur, 0.0f), Level::Cluster);
+    EXPECT_EQ(lod::thresholdLevel(259.9f, t1, t2, cur, 0.0f), Level::Cluster);
+    EXPECT_EQ(lod::thresholdLevel(260.0f, t1, t2, cur, 0.0f), Level::Cluster);  // at most t2
+    EXPECT_EQ(lod::thresholdLevel(260.1f, t1, t2, cur, 0.0f), Level::Strand);
+    EXPECT_EQ(lod::thresholdLevel(1e9f, t1, t2, cur, 0.0f), Level::Strand);
+  }
+}
+
+TEST(Selection, ThresholdHysteresis) {
+  const float t1 = 90.0f, t2 = 260.0f, h = 0.15f;
+  auto at = [&](float x, Level cur) { return lod::thresholdLevel(x, t1, t2, cur, h); };
+  // from strips: finer only past t·(1 + h)
+  EXPECT_EQ(at(95.0f, Level::Strip), Level::Strip);
+  EXPECT_EQ(at(103.0f, Level::Strip), Level::Strip);
+  EXPECT_EQ(at(104.0f, Level::Strip), Level::Cluster);
+  EXPECT_EQ(at(280.0f, Level::Strip), Level::Cluster);  // past t2 but not t2·(1 + h)
+  EXPECT_EQ(at(300.0f, Level::Strip), Level::Strand);
+  // from clusters: coarser only below t1·(1 − h), finer only past t2·(1 + h)
+  EXPECT_EQ(at(85.0f, Level::Cluster), Level::Cluster);
+  EXPECT_EQ(at(77.0f, Level::Cluster), Level::Cluster);
+  EXPECT_EQ(at(76.0f, Level::Cluster), Level::Strip);
+  EXPECT_EQ(at(270.0f, Level::Cluster), Level::Cluster);
+  EXPECT_EQ(at(298.0f, Level::Cluster), Level::Cluster);
+  EXPECT_EQ(at(300.0f, Level::Cluster), Level::Strand);
+  // from strands: coarser only below t·(1 − h)
+  EXPECT_EQ(at(250.0f, Level::Strand), Level::Strand);
+  EXPECT_EQ(at(222.0f, Level::Strand), Level::Strand);
+  EXPECT_EQ(at(220.0f, Level::Strand), Level::Cluster);
+  EXPECT_EQ(at(80.0f, Level::Strand), Level::Cluster);  // below t1 but not t1·(1 − h)
+  EXPECT_EQ(at(50.0f, Level::Strand), Level::Strip);
+  // inside a band the current level stays whatever it is
+  for (Level cur : {Level::Strip, Level::Cluster, Level::Strand}) {
+    EXPECT_EQ(at(10.0f, cur), Level::Strip);
+    EXPECT_EQ(at(150.0f, cur), Level::Cluster);
+    EXPECT_EQ(at(1000.0f, cur), Level::Strand);
+  }
+}
+
+TEST(Selection, RepresentativeIsTheMiddleSkeleton) {
+  Section s;
+  s.strip = 4;
+  s.cluster_begin = 12, s.cluster_end = 15;
+  s.strand_begin = 180, s.strand_end = 227;
+  EXPECT_EQ(lod::representative(s, Level::Strip), 4);
+  EXPECT_EQ(lod::representative(s, Level::Cluster), 13);
+  EXPECT_EQ(lod::representative(s, Level::Strand), 203);
+}
+
+// ---------------------------------------------------------------------------------------
+// cameras placed by hand (the face looks along +z; the hair hangs behind, at −z)
+
+TEST(Selection, CloseCameraBehindTheHeadRefinesVisibleSectionsToStrands) {
+  const SceneDesc sc = smallScene();
+  const Model m = style::buildModel(sc);
+  const Controls c =
+      autoControls(sc, fixedCamera(Vec3(0.0f, -0.05f, -0.45f), Vec3(0.0f, -0.1f, 0.0f)));
+  State s = sim::makeState(m, c);
+  sim::step(m, s, c, 1.0 / 30);
+  int visible = 0;
+  for (int sec = 0; sec < static_cast<int>(m.sections.size()); ++sec) {
+    if (s.section_lod[sec].hidden) {
+      EXPECT_EQ(s.section_level[sec], Level::Strip);
+      continue;
+    }
+    ++visible;
+    EXPECT_EQ(s.section_level[sec], Level::Strand) << "section " << sec;
+  }
+  EXPECT_GT(visible, static_cast<int>(m.sections.size()) / 2);
+  EXPECT_EQ(s.stats.sections_at[levelIndex(Level::Strand)], visible);
+  EXPECT_GT(s.stats.transitions, 0);
+}
+
+TEST(Selection, FarCameraKeepsEverythingAtStrips) {
+  const SceneDesc sc = smallScene();
+  const Model m = style::buildModel(sc);
+  const Controls c = autoControls(sc, fixedCamera(Vec3(0.0f, 0.0f, -20.0f), Vec3::Zero()));
+  State s = sim::makeState(m, c);
+  sim::Stepper st;
+  for (int f = 0; f < 3; ++f) {
+    sim::step(m, s, c, 1.0 / 30, st);
+    EXPECT_EQ(countAt(s, Level::Strip), static_cast<int>(m.sections.size()));
+    EXPECT_EQ(s.stats.sections_at[levelIndex(Level::Strip)], static_cast<int>(m.sections.size()));
+    EXPECT_EQ(s.stats.transitions, 0);
+    EXPECT_EQ(s.stats.active_skeletons, m.stripCount());
+  }
+  // and far away nothing is occluded by much: most sections are drawn
+  EXPECT_LT(s.stats.hidden_sections, static_cast<int>(m.sections.size()) / 2);
+}
+
+TEST(Selection, SectionsBehindTheHeadSeenFromTheFaceAreHidden) {
+  // short hair in narrow sections: the occluder (a sphere 0.9 × the smallest radius of the
+  // head's ellipsoid) can hide a section only where all of its hair, grown by the
+  // section's reach, lies in the sphere's shadow, i.e. near the back of the head's centre
+  SceneDesc sc = smallScene();
+  sc.hair.strands = 600;
+  sc.hair.strips = 40;
+  sc.hair.style.length = 0.05f;
+  const Model m = style::buildModel(sc);
+  const Controls c = autoControls(sc, fixedCamera(Vec3(0.0f, 0.0f, 0.4f), Vec3::Zero()));
+  State s = sim::makeState(m, c);
+  sim::step(m, s, c, 1.0 / 30);
+  const SkeletonPool& strands = m.pool(Level::Strand);
+  int hidden = 0;
+  for (int sec = 0; sec < static_cast<int>(m.sections.size()); ++sec) {
+    const Section& S = m.sections[sec];
+    // where the section's rest hair lies relative to the head centre (the head is still)
+    float zmax = -1e9f;
+    for (int i = strands.node_offset[S.strand_begin]; i < strands.node_offset[S.strand_end]; ++i)
+      zmax = std::max(zmax, strands.rest_position[i].z());
+    if (s.section_lod[sec].hidden) {
+      ++hidden;
+      EXPECT_EQ(s.section_level[sec], Level::Strip) << "section " << sec;
+      EXPECT_LT(zmax, 0.0f) << "a hidden section's hair lies wholly behind the head centre";
+    }
+    if (zmax > 0.03f) {
+      EXPECT_FALSE(s.section_lod[sec].hidden) << "section " << sec << " faces us";
+    }
+  }
+  EXPECT_GT(hidden, 0);
+  EXPECT_EQ(s.stats.hidden_sections, hidden);
+  EXPECT_LT(hidden, static_cast<int>(m.sections.size()));
+}
+
+TEST(Selection, CameraLookingAwayHidesEverything) {
+  const SceneDesc sc = smallScene();
+  const Model m = style::buildModel(sc);
+  const Controls c = autoControls(sc, fixedCamera(Vec3(0.0f, 0.0f, 1.0f), Vec3(0.0f, 0.0f, 2.0f)));
+  State s = sim::makeState(m, c);
+  sim::Stepper st;
+  for (int f = 0; f < 3; ++f) {
+    sim::step(m, s, c, 1.0 / 30, st);
+    const int ns = static_cast<int>(m.sections.size());
+    EXPECT_EQ(s.stats.hidden_sections, ns);
+    EXPECT_EQ(countAt(s, Level::Strip), ns);
+    for (const SectionLod& L : s.section_lod) EXPECT_TRUE(L.hidden);
+    for (int sec = 0; sec < ns; ++sec) EXPECT_TRUE(st.selector.measures[sec].occluded);
+  }
+}
+
+// ---------------------------------------------------------------------------------------
+// hysteresis and dwell in the loop
+
+// the screen length of every section per frame, from a run that stays at strips
+std::vector<std::vector<float>> screenLengths(const Model& m, const Controls& c, int frames) {
+  State s = sim::makeState(m, c);
+  sim::Stepper st;
+  std::vector<std::vector<float>> px(m.sections.size());
+  for (int f = 0; f < frames; ++f) {
+    sim::step(m, s, c, 1.0 / 30, st);
+    for (std::size_t sec = 0; sec < m.sections.size(); ++sec)
+      px[sec].push_back(st.selector.measures[sec].screen_px);
+  }
+  return px;
+}
+
+TEST(Selection, HysteresisHoldsAMeasureThatWandersAroundAThreshold) {
+  SceneDesc sc = smallScene();
+  sc.wind.speed = 3.0f;  // gusty wind: the hair's screen length wanders
+  sc.motion.kind = MotionKind::Shake;
+  sc.lod.strip_max_force = sc.lod.cluster_max_force = 1e9f;  // distance only
+  sc.lod.cluster_max_px = 1e9f;
+  sc.lod.strip_max_px = 1e9f;  // the pre-run stays at strips
+  Model m = style::buildModel(sc);
+  const Controls c = autoControls(sc, fixedCamera(Vec3(1.6f, 0.0f, -0.6f), Vec3(0, -0.15f, 0)));
+  const int frames = 41;
+  const std::vector<std::vector<float>> px = screenLengths(m, c, frames);
+  // the section whose length wanders most while staying inside ±12 % of its middle
+  const float h = sc.lod.hysteresis;
+  int best = -1;
+  float best_range = 0.0f, mid = 0.0f;
+  for (std::size_t sec = 0; sec < px.size(); ++sec) {
+    if (m.scene.lod.hysteresis <= 0.0f) break;
+    const auto [lo, hi] = std::minmax_element(px[sec].begin() + 1, px[sec].end());
+    const float mm = 0.5f * (*lo + *hi), range = (*hi - *lo) / mm;
+    if (range < 1.6f * h && range > best_range && px[sec][0] < mm * (1.0f + h)) {
+      best = static_cast<int>(sec);
+      best_range = range;
+      mid = mm;
+    }
+  }
+  ASSERT_GE(best, 0);
+  ASSERT_GT(best_range, 0.01f) << "the hair should move on screen";
+  std::printf("section %d: screen length %.1f px ± %.1f %%\n", best, mid, 50.0f * best_range);
+  // the threshold in the middle of that range: the measure crosses it back and forth
+  m.scene.lod.strip_max_px = mid;
+  {
+    State s = sim::makeState(m, c);
+    sim::Stepper st;
+    sim::step(m, s, c, 1.0 / 30, st);
+    ASSERT_EQ(s.section_level[best], Level::Strip);
+    int above = 0, below = 0;
+    for (int f = 1; f < frames; ++f) {
+      sim::step(m, s, c, 1.0 / 30, st);
+      // the measure stays inside the band (this section stays at strips, as in the pre-run)
+      const float x = st.selector.measures[best].screen_px;
+      EXPECT_GT(x, mid * (1.0f - h)) << "frame " << f;
+      EXPECT_LT(x, mid * (1.0f + h)) << "frame " << f;
+      (x > mid ? above : below) += 1;
+      EXPECT_EQ(s.section_level[best], Level::Strip) << "frame " << f;
+    }
+    EXPECT_GT(above, 0);
+    EXPECT_GT(below, 0);
+  }
+  // without hysteresis the same measure switches
+  m.scene.lod.hysteresis = 0.0f;
+  {
+    State s = sim::makeState(m, c);
+    sim::Stepper st;
+    int switches = 0;
+    Level last = Level::Strip;
+    for (int f = 0; f < frames; ++f) {
+      sim::step(m, s, c, 1.0 / 30, st);
+      if (f > 0 && s.section_level[best] != last) ++switches;
+      last = s.section_level[best];
+    }
+    EXPECT_GT(switches, 0) << "the control run should switch";
+  }
+}
+
+TEST(Selection, NoSwitchesAtAHeldCameraInsideTheBand) {
+  // the distance measure only (the hair's settling and the gusts would otherwise switch by
+  // the motion measure): at a held camera no section switches after the first frame
+  SceneDesc sc = smallScene();
+  sc.lod.strip_max_force = sc.lod.cluster_max_force = 1e9f;
+  const Model m = style::buildModel(sc);
+  const Controls c = autoControls(sc, fixedCamera(Vec3(0.8f, 0.1f, -1.6f), Vec3(0, -0.1f, 0)));
+  State s = sim::makeState(m, c);
+  sim::Stepper st;
+  sim::step(m, s, c, 1.0 / 30, st);
+  const std::vector<Level> first = s.section_level;
+  for (int f = 0; f < 40; ++f) {
+    sim::step(m, s, c, 1.0 / 30, st);
+    EXPECT_EQ(s.stats.transitions, 0) << "frame " << f;
+  }
+  EXPECT_EQ(s.section_level, first);
+}
+
+TEST(Selection, ASectionDwellsAtLeastMinFramesAtALevel) {
+  const SceneDesc sc = smallScene();
+  const Model m = style::buildModel(sc);
+  Controls c = autoControls(sc, fixedCamera(Vec3(0.0f, -0.05f, -0.5f), Vec3(0, -0.1f, 0)));
+  State s = sim::makeState(m, c);
+  sim::Stepper st;
+  const int ns = static_cast<int>(m.sections.size());
+  std::vector<int> last_switch(ns, -1), switches(ns, 0);
+  std::vector<bool> hid(ns, false);
+  int shortest = 1 << 30;
+  for (int f = 0; f < 90; ++f) {
+    // the camera jumps between close (strands) and far (strips) every 4 frames
+    const bool near = (f / 4) % 2 == 0;
+    c.camera.position = near ? Vec3(0.0f, -0.05f, -0.5f) : Vec3(0.0f, -0.8f, -20.0f);
+    const std::vector<Level> before = s.section_level;
+    sim::step(m, s, c, 1.0 / 30, st);
+    for (int sec = 0; sec < ns; ++sec) {
+      hid[sec] = hid[sec] || s.section_lod[sec].hidden;
+      if (s.section_level[sec] == before[sec] || f == 0) continue;
+      if (last_switch[sec] >= 0) shortest = std::min(shortest, f - last_switch[sec]);
+      if (last_switch[sec] >= 0 && !hid[sec]) {
+        EXPECT_GE(f - last_switch[sec], sc.lod.min_frames) << "section " << sec << " frame " << f;
+      }
+      EXPECT_LE(std::abs(levelIndex(s.section_level[sec]) - levelIndex(before[sec])), 1)
+          << "a visible switch moves one level";
+      last_switch[sec] = f;
+      switches[sec] += 1;
+    }
+  }
+  EXPECT_GE(*std::max_element(switches.begin(), switches.end()), 3);
+  EXPECT_GE(shortest, sc.lod.min_frames);
+}
+
+// ---------------------------------------------------------------------------------------
+// a camera zooming out and back in: fades, geomorphs, continuity
+
+struct ZoomRun {
+  struct Switch {
+    int frame, section;
+    Level from, to;
+  };
+  std::vector<Switch> switches;
+  std::vector<float> jump_mm;                   // per frame
+  std::vector<std::vector<float>> motion;       // [frame][section]: largest rendered node move
+  std::vector<std::vector<float>> mean_motion;  // [frame][section]: move of the strands' mean
+  std::vector<float> switch_gap;     // per visible switch, at the switch (before the frame's
+                                     //   dynamics): the new level's drawn mean against the old's
+  std::vector<float> one_frame_gap;  // the same after the switch frame's dynamics
+  int transitions = 0, faded_frames = 0, morph_frames = 0;
+};
+
+ZoomRun zoomOutAndIn() {
+  SceneDesc sc = smallScene();
+  sc.motion.kind = MotionKind::Nod;
+  sc.motion.amplitude_deg = 10.0f;
+  const Model m = style::buildModel(sc);
+  CameraDesc cam;
+  cam.keyframes.clear();
+  const Vec3 target(0.0f, -0.1f, 0.0f), dir = Vec3(0.3f, 0.1f, -1.0f).normalized();
+  cam.keyframes.push_back({0.0f, target + 0.5f * dir, target, 40.0f});
+  cam.keyframes.push_back({2.0f, target + 8.0f * dir, target, 40.0f});
+  cam.keyframes.push_back({4.0f, target + 0.5f * dir, target, 40.0f});
+  const Controls c = autoControls(sc, cam);
+  State s = sim::makeState(m, c);
+  sim::Stepper st;
+  const int ns = static_cast<int>(m.sections.size());
+  const int F = sc.lod.fade_frames;
+  const SkeletonPool& strands = m.pool(Level::Strand);
+  std::vector<std::uint32_t> off;
+  std::vector<Vec3> pts, prev;
+  std::vector<Vec3> mean_prev(static_cast<std::size_t>(ns) * kMaxNodes), mean_cur = mean_prev;
+  ZoomRun run;
+  // node-wise means over a section's skeletons of two levels, as drawn: the largest gap
+  auto levelGap = [&](const State& x, int sec, Level a_level, Level b_level) {
+    const Section& S = m.sections[sec];
+    int fa = 0, ea = 0, fb = 0, eb = 0;
+    lod::sectionSkeletons(S, a_level, fa, ea);
+    lod::sectionSkeletons(S, b_level, fb, eb);
+    float gap = 0.0f;
+    // weighted by the strands each skeleton stands for: a strip is its strands' mean
+    const SkeletonPool &pa = m.pool(a_level), &pb = m.pool(b_level);
+    for (int i = 0; i < S.node_count; ++i) {
+      Vec3 a = Vec3::Zero(), b = Vec3::Zero();
+      float wa = 0.0f, wb = 0.0f;
+      for (int k = fa; k < ea; ++k) {
+        a += pa.weight(k) * x.drawnPosition(a_level, pa.node_offset[k] + i, sec);
+        wa += pa.weight(k);
+      }
+      for (int k = fb; k < eb; ++k) {
+        b += pb.weight(k) * x.drawnPosition(b_level, pb.node_offset[k] + i, sec);
+        wb += pb.weight(k);
+      }
+      gap = std::max(gap, (a / wa - b / wb).norm());
+    }
+    return gap;
+  };
+  for (int f = 0; f < 130; ++f) {
+    const State before = s;
+    if (f > 0) {
+      // the frame's switches alone, on a copy: where the new levels are put
+      State probe = s;
+      lod::Selector sel = st.selector;
+      const lod::HeadFrame head{s.head_rotation, s.head_omega};
+      lod::updateLevels(m, probe, c.lod_mode, lod::evaluateCamera(c.camera, s.time), head,
+                        s.head_translation, sel);
+      for (int sec = 0; sec < ns; ++sec)
+        if (probe.section_level[sec] != s.section_level[sec] && probe.section_lod[sec].fading)
+          run.switch_gap.push_back(
+              levelGap(probe, sec, probe.section_level[sec], probe.section_lod[sec].fade_from));
+    }
+    sim::step(m, s, c, 1.0 / 30, st);
+    run.transitions += s.stats.transitions;
+    run.jump_mm.push_back(s.stats.max_transition_jump_mm);
+    lod::renderedStrandNodes(m, s, off, pts);
+    run.motion.emplace_back(ns, 0.0f);
+    run.mean_motion.emplace_back(ns, 0.0f);
+    for (int sec = 0; sec < ns; ++sec) {
+      const Section& S = m.sections[sec];
+      const int n = S.node_count;
+      for (int i = 0; i < n; ++i) mean_cur[sec * kMaxNodes + i] = Vec3::Zero();
+      for (int k = S.strand_begin; k < S.strand_end; ++k)
+        for (int i = 0; i < n; ++i) {
+          const int q = strands.node_offset[k] + i;
+          mean_cur[sec * kMaxNodes + i] +=
+              pts[q] / static_cast<float>(S.strand_end - S.strand_begin);
+          if (f > 0) run.motion[f][sec] = std::max(run.motion[f][sec], (pts[q] - prev[q]).norm());
+        }
+      if (f > 0)
+        for (int i = 0; i < n; ++i)
+          run.mean_motion[f][sec] =
+              std::max(run.mean_motion[f][sec],
+                       (mean_cur[sec * kMaxNodes + i] - mean_prev[sec * kMaxNodes + i]).norm());
+      const SectionLod &L = s.section_lod[sec], &L0 = before.section_lod[sec];
+      if (s.section_level[sec] != before.section_level[sec] && f > 0) {
+        run.switches.push_back({f, sec, before.section_level[sec], s.section_level[sec]});
+        if (s.section_lod[sec].fading)
+          run.one_frame_gap.push_back(
+              levelGap(s, sec, s.section_level[sec], s.section_lod[sec].fade_from));
+      }
+      // during a fade the old level is simulated too; a refinement's blend rises by
+      // 1/(F+1) a frame, a coarsening's follows its geomorph (blend = 1 − morph)
+      const bool coarsening = L.fading && L.fade_from > s.section_level[sec];
+      if (L.fading) {
+        ++run.faded_frames;
+        EXPECT_EQ(s.simulated[levelIndex(L.fade_from)][sec], 1) << "frame " << f;
+        EXPECT_EQ(s.simulated[levelIndex(s.section_level[sec])][sec], 1);
+        EXPECT_NE(L.fade_from, s.section_level[sec]);
+        if (coarsening) {
+          EXPECT_NEAR(L.blend, 1.0f - L.morph, 1e-6f) << "frame " << f << " section " << sec;
+        } else {
+          const float want = L0.fading && s.section_level[sec] == before.section_level[sec]
+                                 ? L0.blend + 1.0f / static_cast<float>(F + 1)
+                                 : 1.0f / static_cast<float>(F + 1);
+          EXPECT_NEAR(L.blend, want, 1e-5f) << "frame " << f << " section " << sec;
+        }
+        EXPECT_LT(L.blend, 1.0f);
+        // the old level really is integrated: its nodes move
+        const Level old = L.fade_from;
+        const int k = lod::representative(S, old);
+        const int q = m.pool(old).node_offset[k] + n - 1;
+        if (L0.fading) {
+          EXPECT_NE(s.level(old).position(q), before.level(old).position(q));
+        }
+      } else if (L0.fading && s.section_level[sec] == before.section_level[sec]) {
+        EXPECT_EQ(L.blend, 1.0f) << "a fade ends at blend 1";
+      } else {
+        EXPECT_EQ(L.blend, 1.0f);
+        for (int l = 0; l < kLevelCount; ++l)
+          EXPECT_EQ(s.simulated[l][sec], l == levelIndex(s.section_level[sec]) ? 1 : 0);
+      }
+      // a geomorph after a coarsening eases off monotonically, moving the drawn hair at
+      // most kMorphPerFrame a frame (as measured before the frame's dynamics)
+      if (L0.morph > 0.0f && s.section_level[sec] == before.section_level[sec]) {
+        ++run.morph_frames;
+        EXPECT_LT(L.morph, L0.morph);
+        EXPECT_NEAR(L.morph, std::max(0.0f, L0.morph - L.morph_rate), 1e-5f);
+        EXPECT_LE(L.morph_rate * L0.morph_size,
+                  std::max(lod::kMorphPerFrame, lod::kMinMorphStep * L0.morph_size) * 1.0001f);
+      }
+      if (s.section_level[sec] < before.section_level[sec] && !L.hidden && !L0.hidden) {
+        EXPECT_EQ(L.morph, 1.0f) << "a visible coarsening starts a geomorph";
+        EXPECT_EQ(L.blend, 0.0f) << "and draws the parent in the switch frame invisibly";
+      }
+    }
+    prev = pts;
+    std::swap(mean_prev, mean_cur);
+  }
+  return run;
+}
+
+const ZoomRun& zoomRun() {
+  static const ZoomRun r = zoomOutAndIn();
+  return r;
+}
+
+TEST(Selection, ZoomingOutAndInSwitchesBothWays) {
+  const ZoomRun& r = zoomRun();
+  EXPECT_GT(r.transitions, 0);
+  int coarser = 0, finer = 0;
+  for (const auto& sw : r.switches) (sw.to < sw.from ? coarser : finer) += 1;
+  EXPECT_GT(coarser, 0);
+  EXPECT_GT(finer, 0);
+  EXPECT_GT(r.faded_frames, 0);
+  EXPECT_GT(r.morph_frames, 0);
+  for (std::size_t f = 0; f < r.jump_mm.size(); ++f) EXPECT_LT(r.jump_mm[f], 2.0f) << "frame " << f;
+}
+
+TEST(Selection, DrawnHairMovesContinuouslyAcrossSwitches) {
+  // At a visible switch the new level has to be drawn where the old one was (node-wise
+  // means over the section's skeletons, as drawn): a refinement puts the children's mean
+  // on the parent, a coarsening draws the parent at its children's mean (the geomorph
+  // starts at 1). After the frame's dynamics the two levels (both simulated while the
+  // switch fades) have moved apart by what their physics differ in one frame; that is
+  // reported and bounded loosely (head collision pushes a strip's wider children).
+  const ZoomRun& r = zoomRun();
+  ASSERT_FALSE(r.switch_gap.empty());
+  ASSERT_EQ(r.switch_gap.size(), r.one_frame_gap.size());
+  float worst = 0.0f, worst_frame = 0.0f;
+  for (float g : r.switch_gap) {
+    worst = std::max(worst, g);
+    EXPECT_LT(g, 2e-3f);
+  }
+  for (float g : r.one_frame_gap) {
+    worst_frame = std::max(worst_frame, g);
+    EXPECT_LT(g, 15e-3f);
+  }
+  std::printf(
+      "%zu visible switches: new level drawn at most %.3f mm from the old at the switch, "
+      "%.2f mm after the switch frame's dynamics\n",
+      r.switch_gap.size(), 1e3 * worst, 1e3 * worst_frame);
+  RecordProperty("switch_gap_mm", std::to_string(1e3 * worst));
+  RecordProperty("one_frame_gap_mm", std::to_string(1e3 * worst_frame));
+}
+
+// ---------------------------------------------------------------------------------------
+// fixed modes
+
+TEST(Selection, FixedModeMovesEverySectionOneLevelAtATime) {
+  const SceneDesc sc = smallScene();
+  const Model m = style::buildModel(sc);
+  Controls c = Controls::fromScene(sc);
+  const int ns = static_cast<int>(m.sections.size());
+  for (LodMode mode : {LodMode::Strips, LodMode::Strands}) {
+    const Level goal = mode == LodMode::Strips ? Level::Strip : Level::Strand;
+    const Level start = mode == LodMode::Strips ? Level::Strand : Level::Strip;
+    State s = sim::makeState(m, c, mode == LodMode::Strips ? LodMode::Strands : LodMode::Strips);
+    c.lod_mode = mode;
+    sim::Stepper st;
+    int f = 0;
+    std::vector<int> last(ns, -1);
+    for (; f < 80 && countAt(s, goal) < ns; ++f) {
+      const std::vector<Level> before = s.section_level;
+      const std::vector<SectionLod> lod_before = s.section_lod;
+      sim::step(m, s, c, 1.0 / 30, st);
+      for (int sec = 0; sec < ns; ++sec) {
+        const int moved = levelIndex(s.section_level[sec]) - levelIndex(before[sec]);
+        EXPECT_LE(std::abs(moved), 1) << "section " << sec << " frame " << f;
+        if (f == 0) {
+          EXPECT_EQ(std::abs(moved), 1) << "nothing settles before the first switch";
+        }
+        EXPECT_GE(moved * (goal > start ? 1 : -1), 0) << "toward the goal only";
+        if (moved != 0 && last[sec] >= 0) {  // only once the previous switch has settled
+          EXPECT_GE(f - last[sec], sc.lod.fade_frames) << "section " << sec;
+          EXPECT_LE(lod_before[sec].morph, lod_before[sec].morph_rate + 1e-6f);
+        }
+        if (moved != 0) last[sec] = f;
+        EXPECT_FALSE(s.section_lod[sec].hidden);
+      }
+      for (int l = 0; l < kLevelCount; ++l)
+        EXPECT_EQ(s.stats.sections_at[l], countAt(s, static_cast<Level>(l)));
+      if (f == 0) {
+        EXPECT_EQ(countAt(s, Level::Cluster), ns);
+      }
+    }
+    EXPECT_EQ(countAt(s, goal), ns) << "after " << f << " frames";
+    EXPECT_GE(f, 1 + sc.lod.fade_frames) << "the second switch waits for the first fade";
+    // once settled, only the goal level is simulated
+    for (int g = 0; g < 40; ++g) sim::step(m, s, c, 1.0 / 30, st);
+    EXPECT_EQ(s.stats.sections_at[levelIndex(goal)], ns);
+    EXPECT_EQ(s.stats.transitions, 0);
+    EXPECT_EQ(s.stats.active_skeletons, m.pool(goal).skeleton_count);
+  }
+}
+
+TEST(Selection, ResetLevelsPutsEverySectionAtOneLevel) {
+  const Model m = style::buildModel(smallScene());
+  State s = sim::makeState(m, Controls::fromScene(m.scene), LodMode::Strips);
+  lod::resetLevels(m, s, Level::Cluster);
+  const int ns = static_cast<int>(m.sections.size());
+  EXPECT_EQ(countAt(s, Level::Cluster), ns);
+  for (int l = 0; l < kLevelCount; ++l)
+    for (int sec = 0; sec < ns; ++sec) EXPECT_EQ(s.simulated[l][sec], l == 1 ? 1 : 0);
+  EXPECT_EQ(s.morph_offset[0].size(), static_cast<std::size_t>(m.pool(Level::Strip).node_total));
+  EXPECT_EQ(s.morph_offset[1].size(), static_cast<std::size_t>(m.pool(Level::Cluster).node_total));
+  EXPECT_TRUE(s.morph_offset[2].empty());
+}
+
+}  // namespace
+}  // namespace hairlod
