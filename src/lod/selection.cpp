@@ -54,21 +54,26 @@ int representative(const Section& sec, Level level) {
 
 void Selector::prepare(const Model& model) {
   const int ns = static_cast<int>(model.sections.size());
-  const SkeletonPool& strips = model.pool(Level::Strip);
   const SkeletonPool& strands = model.pool(Level::Strand);
-  section_radius.assign(ns, 0.0f);
   node_base.assign(ns + 1, 0);
-  for (int s = 0; s < ns; ++s) {
-    const Section& S = model.sections[s];
-    const int so = strips.node_offset[S.strip];
-    float r = 0.0f;
-    for (int k = S.strand_begin; k < S.strand_end; ++k) {
-      const int ko = strands.node_offset[k];
-      for (int i = 0; i < std::min(S.node_count, strands.nodeCount(k)); ++i)
-        r = std::max(r, (strands.rest_position[ko + i] - strips.rest_position[so + i]).norm());
+  for (int s = 0; s < ns; ++s) node_base[s + 1] = node_base[s] + model.sections[s].node_count;
+  // how far, at each node, the section's strands reach from each level's representative
+  // skeleton (at rest), plus the cluster thickness
+  for (int l = 0; l < kLevelCount; ++l) {
+    const SkeletonPool& pool = model.pools[l];
+    reach[l].assign(static_cast<std::size_t>(node_base[ns]), 0.0f);
+    for (int s = 0; s < ns; ++s) {
+      const Section& S = model.sections[s];
+      const int ro = pool.node_offset[representative(S, static_cast<Level>(l))];
+      float* r = &reach[l][static_cast<std::size_t>(node_base[s])];
+      for (int k = S.strand_begin; k < S.strand_end; ++k) {
+        const int ko = strands.node_offset[k];
+        for (int i = 0; i < std::min(S.node_count, strands.nodeCount(k)); ++i)
+          r[i] =
+              std::max(r[i], (strands.rest_position[ko + i] - pool.rest_position[ro + i]).norm());
+      }
+      for (int i = 0; i < S.node_count; ++i) r[i] += pool.radius[ro + i];
     }
-    section_radius[s] = r + model.scene.hair.cluster_radius_bottom;
-    node_base[s + 1] = node_base[s] + S.node_count;
   }
   const Vec3 radii = model.head.ellipsoid_radii;
   occluder_center = model.head.ellipsoid_center;
@@ -89,11 +94,13 @@ void measureSections(const Model& model, const State& state, const LodDesc& lod,
     const int k = representative(S, cur);
     const int o = pool.node_offset[k], n = pool.nodeCount(k);
     SectionMeasure& m = sel.measures[s];
-    // culling: every node, grown by the section's reach, outside the view or behind the head
-    const float r = sel.section_radius[s];
+    // culling: every node, grown by the section's reach there, outside the view or behind
+    // the head
+    const float* reach = &sel.reach[levelIndex(cur)][static_cast<std::size_t>(sel.node_base[s])];
     bool outside = true, behind = true;
     for (int i = 0; i < n && (outside || behind); ++i) {
       const Vec3 p = ns.position(o + i);
+      const float r = reach[i];
       if (outside && !camera.sphereOutside(camera.toCamera(p), r + lod.frustum_margin))
         outside = false;
       if (behind && !behindSphere(camera.position, occ, sel.occluder_radius, p, r)) behind = false;

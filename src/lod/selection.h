@@ -15,6 +15,7 @@
 // old level is still simulated meanwhile); a section that goes out of sight, or comes
 // back into it, moves straight to its level (it was not drawn on one side of the switch).
 
+#include <array>
 #include <vector>
 
 #include "core/controls.h"
@@ -45,16 +46,17 @@ int representative(const Section& sec, Level level);
 
 /// Selection's constants, derived from the model once; scratch kept between frames.
 struct Selector {
-  std::vector<float> section_radius;  // m, how far a section's hair reaches from its
-                                      //   representative skeletons (for culling)
-  Vec3 occluder_center{0, 0, 0};      // head frame
+  /// (per level, per section node) m, how far the section's strands reach at that node
+  /// from the level's representative skeleton, at rest, plus its thickness (for culling)
+  std::array<std::vector<float>, kLevelCount> reach;
+  Vec3 occluder_center{0, 0, 0};  // head frame
   float occluder_radius = 0.0f;
   std::vector<SectionMeasure> measures;  // (nsection), the last frame's
   std::vector<int> node_base;            // (nsection+1) first representative node of each
   std::vector<float> velocity_before;    // (3·nodes) representative velocities before dynamics
 
   void prepare(const Model& model);
-  bool prepared(const Model& model) const { return section_radius.size() == model.sections.size(); }
+  bool prepared(const Model& model) const { return node_base.size() == model.sections.size() + 1; }
 };
 
 /// Screen length, occlusion and the wanted level of every section (into sel.measures).

@@ -126,6 +126,81 @@ TEST(Selection, CloseCameraBehindTheHeadRefinesVisibleSectionsToStrands) {
   EXPECT_GT(s.stats.transitions, 0);
 }
 
+TEST(Selection, ViolentMotionRefinesSectionsTheDistanceWouldLeaveAtStrips) {
+  // far away every section is a strip by distance; a hard shake pushes the largest node
+  // force past the thresholds and refines sections, calm hair does not
+  SceneDesc sc = smallScene();
+  const Model m = style::buildModel(sc);
+  Controls calm = autoControls(sc, fixedCamera(Vec3(0.0f, 0.5f, -20.0f), Vec3(0.0f, -0.1f, 0.0f)));
+  calm.wind_enabled = false;
+  Controls shaken = calm;
+  shaken.motion.kind = MotionKind::Shake;
+  shaken.motion.amplitude_deg = 45.0f;
+  shaken.motion.frequency = 2.0f;
+  shaken.motion.ramp = 0.2f;
+  // the rest shape is not in equilibrium under gravity: let the hair fall and settle
+  // first (at strips, still head), as the falling itself is violent motion
+  Controls settle = calm;
+  settle.lod_mode = LodMode::Strips;
+  State settled = sim::makeState(m, settle);
+  for (int f = 0; f < 120; ++f) sim::step(m, settled, settle, 1.0 / 30);
+  for (const bool shake : {false, true}) {
+    const Controls& c = shake ? shaken : calm;
+    State s = settled;
+    sim::Stepper st;
+    int finer = 0;
+    float strongest = 0.0f;
+    for (int f = 0; f < 45; ++f) {
+      sim::step(m, s, c, 1.0 / 30, st);
+      for (int sec = 0; sec < static_cast<int>(m.sections.size()); ++sec) {
+        EXPECT_EQ(st.selector.measures[sec].distance_level, Level::Strip);
+        strongest = std::max(strongest, st.selector.measures[sec].force);
+      }
+      finer = std::max(finer, static_cast<int>(m.sections.size()) - countAt(s, Level::Strip));
+    }
+    if (shake) {
+      EXPECT_GT(strongest, sc.lod.strip_max_force * (1 + sc.lod.hysteresis));
+      EXPECT_GT(finer, 0) << "strongest force " << strongest << " N";
+    } else {
+      EXPECT_LT(strongest, sc.lod.strip_max_force);
+      EXPECT_EQ(finer, 0);
+    }
+  }
+}
+
+TEST(Selection, SectionsRootedHighCountAsLargerOnScreen) {
+  // the distance measure is the screen length weighted by 1 + w·(root height − 0.5)
+  SceneDesc sc = smallScene();
+  sc.lod.height_weight = 1.5f;
+  const Model m = style::buildModel(sc);
+  const Controls c =
+      autoControls(sc, fixedCamera(Vec3(0.3f, 0.1f, -1.2f), Vec3(0.0f, -0.1f, 0.0f)));
+  State s = sim::makeState(m, c);
+  sim::Stepper st;
+  sim::step(m, s, c, 1.0 / 30, st);
+  const lod::CameraView cam = lod::evaluateCamera(c.camera, s.time);
+  float low = 1.0f, high = 0.0f;
+  for (int sec = 0; sec < static_cast<int>(m.sections.size()); ++sec) {
+    const Section& S = m.sections[sec];
+    low = std::min(low, S.root_height);
+    high = std::max(high, S.root_height);
+  }
+  EXPECT_LT(low, 0.2f);
+  EXPECT_GT(high, 0.8f);
+  // recompute the measure from the state the selection saw (the makeState rest pose,
+  // at strips: the first step measured before its dynamics)
+  const State rest = sim::makeState(m, c);
+  for (int sec = 0; sec < static_cast<int>(m.sections.size()); ++sec) {
+    const Section& S = m.sections[sec];
+    const SkeletonPool& pool = m.pool(Level::Strip);
+    const int o = pool.node_offset[S.strip];
+    const float raw = cam.screenLength(rest.level(Level::Strip).position(o),
+                                       rest.level(Level::Strip).position(o + S.node_count - 1));
+    const float want = raw * (1.0f + sc.lod.height_weight * (S.root_height - 0.5f));
+    EXPECT_NEAR(st.selector.measures[sec].screen_px, want, 1e-3f * want) << "section " << sec;
+  }
+}
+
 TEST(Selection, FarCameraKeepsEverythingAtStrips) {
   const SceneDesc sc = smallScene();
   const Model m = style::buildModel(sc);
