@@ -85,6 +85,7 @@ void Selector::prepare(const Model& model) {
 void measureSections(const Model& model, const State& state, const LodDesc& lod,
                      const CameraView& camera, const HeadFrame& head, Vec3 head_translation,
                      Selector& sel) {
+  if (!sel.prepared(model)) sel.prepare(model);
   const Vec3 occ = head.rotation * sel.occluder_center + head_translation;
   for (int s = 0; s < static_cast<int>(model.sections.size()); ++s) {
     const Section& S = model.sections[s];
@@ -132,6 +133,20 @@ void resetLevels(const Model& model, State& state, Level level) {
   }
 }
 
+void initialLevels(const Model& model, State& state, const CameraView& camera,
+                   const HeadFrame& head, Vec3 head_translation) {
+  resetLevels(model, state, Level::Strip);
+  Selector sel;
+  measureSections(model, state, model.scene.lod, camera, head, head_translation, sel);
+  for (int s = 0; s < static_cast<int>(model.sections.size()); ++s) {
+    const Level l = sel.measures[s].wanted;
+    state.section_level[s] = l;
+    state.section_lod[s].hidden = sel.measures[s].occluded;
+    for (int k = 0; k < kLevelCount; ++k)
+      state.simulated[k][s] = static_cast<std::uint8_t>(k == levelIndex(l) ? 1 : 0);
+  }
+}
+
 LodStats updateLevels(const Model& model, State& state, LodMode mode, const CameraView& camera,
                       const HeadFrame& head, Vec3 head_translation, Selector& sel) {
   const LodDesc& lod = model.scene.lod;
@@ -144,7 +159,6 @@ LodStats updateLevels(const Model& model, State& state, LodMode mode, const Came
     state.section_level = keep;
   }
   const bool automatic = mode == LodMode::Auto;
-  const bool first = state.frame == 0;  // nothing drawn yet: straight to the wanted levels
   if (automatic) measureSections(model, state, lod, camera, head, head_translation, sel);
   const Level fixed = mode == LodMode::Strips     ? Level::Strip
                       : mode == LodMode::Clusters ? Level::Cluster
@@ -194,7 +208,7 @@ LodStats updateLevels(const Model& model, State& state, LodMode mode, const Came
           target = Level::Strip;
           unseen = true;
         }
-      } else if (L.hidden || first) {
+      } else if (L.hidden) {
         L.hidden = false;
         target = m.wanted;
         unseen = true;

@@ -11,9 +11,9 @@
 //    lod.cluster_max_force.
 // Hysteresis: a measure must pass a threshold by lod.hysteresis (relative) to switch,
 // and a section stays at least lod.min_frames frames at a level. A visible section moves
-// one level per switch and cross-fades the old level out over lod.fade_frames frames (the
-// old level is still simulated meanwhile); a section that goes out of sight, or comes
-// back into it, moves straight to its level (it was not drawn on one side of the switch).
+// one level per switch and cross-fades the old level out (the old level is still simulated
+// meanwhile); a section that goes out of sight, or comes back into it, moves straight to
+// its level (it was not drawn on one side of the switch).
 
 #include <array>
 #include <vector>
@@ -94,6 +94,11 @@ void updateMorphs(const Model& model, State& state);
 /// read by the next frame's selection).
 void captureVelocities(const Model& model, const State& state, Selector& sel);
 void measureForces(const Model& model, const State& state, double dt, Selector& sel);
+
+/// For a state at rest (every level in its rest shape, so the levels agree): each section
+/// straight at the level the camera asks for (hidden ones at strips), no transitions.
+void initialLevels(const Model& model, State& state, const CameraView& camera,
+                   const HeadFrame& head, Vec3 head_translation);
 
 /// Fills state.simulated and section_lod for a state whose sections were all set to one level.
 void resetLevels(const Model& model, State& state, Level level);

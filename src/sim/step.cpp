@@ -19,15 +19,19 @@ State makeState(const Model& model, const Controls& controls, LodMode mode) {
       ns.setVelocity(i, k.velocity(p).cast<float>());
     }
   }
-  Level start = Level::Strip;  // Auto: the first step refines what the camera needs
+  Level start = Level::Strip;
   if (mode == LodMode::Strands) start = Level::Strand;
   if (mode == LodMode::Clusters) start = Level::Cluster;
   lod::resetLevels(model, state, start);
+  if (mode == LodMode::Auto)  // at rest every level agrees: start where the camera asks
+    lod::initialLevels(model, state, lod::evaluateCamera(controls.camera, 0.0),
+                       lod::HeadFrame{k.R.cast<float>(), k.omega.cast<float>()},
+                       k.T.cast<float>());
   state.head_rotation = k.R.cast<float>();
   state.head_translation = k.T.cast<float>();
   state.head_omega = k.omega.cast<float>();
   state.stats.sections_at = {0, 0, 0};
-  state.stats.sections_at[levelIndex(start)] = static_cast<int>(model.sections.size());
+  for (const Level l : state.section_level) state.stats.sections_at[levelIndex(l)] += 1;
   return state;
 }
 
@@ -42,6 +46,7 @@ void step(const Model& model, State& state, const Controls& controls, double dt,
   // inputs shared by every skeleton: head kinematics and wind at the stage times
   scratch.inputs.prepare(model, controls, state.time, dt);
   st.substeps = scratch.inputs.substeps;
+  const auto t_inputs = Clock::now();
   // level of detail: selection through the camera, switches, fades
   const HeadKinematics& k0 = scratch.inputs.head[0];
   const lod::HeadFrame head{k0.R.cast<float>(), k0.omega.cast<float>()};
@@ -72,10 +77,11 @@ void step(const Model& model, State& state, const Controls& controls, double dt,
   const auto t_dyn = Clock::now();
   lod::updateMorphs(model, state);
   lod::measureForces(model, state, dt, scratch.selector);
-  st.lod_ms = std::chrono::duration<double, std::milli>(t_lod - t_start).count() +
-              std::chrono::duration<double, std::milli>(Clock::now() - t_dyn).count();
-  // the head collision runs inside the dynamics sub-steps, so its time is included there
-  st.dyn_ms = std::chrono::duration<double, std::milli>(t_dyn - t_lod).count();
+  using Ms = std::chrono::duration<double, std::milli>;
+  st.lod_ms = Ms(t_lod - t_inputs).count() + Ms(Clock::now() - t_dyn).count();
+  // the inputs (head kinematics, wind) belong to the dynamics; the head collision runs
+  // inside the dynamics sub-steps, so its time is included there too
+  st.dyn_ms = Ms(t_inputs - t_start).count() + Ms(t_dyn - t_lod).count();
   st.collide_ms = 0.0;
   state.stats = st;
   const HeadKinematics& k1 = scratch.inputs.head.back();

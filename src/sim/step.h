@@ -14,8 +14,8 @@ using hairlod::LodMode;
 using hairlod::parseLodMode;
 
 /// A state at rest: every skeleton of every level in its rest shape, carried by the head
-/// pose at time 0 with the head's velocity; sections at the level `mode` names (Auto:
-/// strips; the first step selects). step() then follows controls.lod_mode.
+/// pose at time 0 with the head's velocity; sections at the level `mode` names (Auto: the
+/// level controls.camera at time 0 asks for). step() then follows controls.lod_mode.
 State makeState(const Model& model, const Controls& controls, LodMode mode);
 /// The same with controls.lod_mode.
 State makeState(const Model& model, const Controls& controls);

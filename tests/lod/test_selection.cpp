@@ -111,7 +111,11 @@ TEST(Selection, CloseCameraBehindTheHeadRefinesVisibleSectionsToStrands) {
   const Controls c =
       autoControls(sc, fixedCamera(Vec3(0.0f, -0.05f, -0.45f), Vec3(0.0f, -0.1f, 0.0f)));
   State s = sim::makeState(m, c);
+  // at rest every level agrees, so makeState already starts each section where the camera
+  // wants it (no transitions needed)
+  const std::vector<Level> start = s.section_level;
   sim::step(m, s, c, 1.0 / 30);
+  EXPECT_EQ(s.section_level, start);
   int visible = 0;
   for (int sec = 0; sec < static_cast<int>(m.sections.size()); ++sec) {
     if (s.section_lod[sec].hidden) {
@@ -123,7 +127,7 @@ TEST(Selection, CloseCameraBehindTheHeadRefinesVisibleSectionsToStrands) {
   }
   EXPECT_GT(visible, static_cast<int>(m.sections.size()) / 2);
   EXPECT_EQ(s.stats.sections_at[levelIndex(Level::Strand)], visible);
-  EXPECT_GT(s.stats.transitions, 0);
+  EXPECT_EQ(s.stats.transitions, 0);
 }
 
 TEST(Selection, ViolentMotionRefinesSectionsTheDistanceWouldLeaveAtStrips) {
@@ -187,15 +191,16 @@ TEST(Selection, SectionsRootedHighCountAsLargerOnScreen) {
   }
   EXPECT_LT(low, 0.2f);
   EXPECT_GT(high, 0.8f);
-  // recompute the measure from the state the selection saw (the makeState rest pose,
-  // at strips: the first step measured before its dynamics)
+  // recompute the measure from the state the selection saw (the makeState rest pose: the
+  // first step measures before its dynamics), on each section's representative skeleton
   const State rest = sim::makeState(m, c);
   for (int sec = 0; sec < static_cast<int>(m.sections.size()); ++sec) {
     const Section& S = m.sections[sec];
-    const SkeletonPool& pool = m.pool(Level::Strip);
-    const int o = pool.node_offset[S.strip];
-    const float raw = cam.screenLength(rest.level(Level::Strip).position(o),
-                                       rest.level(Level::Strip).position(o + S.node_count - 1));
+    const Level l = rest.section_level[sec];
+    const SkeletonPool& pool = m.pool(l);
+    const int o = pool.node_offset[lod::representative(S, l)];
+    const float raw = cam.screenLength(rest.level(l).position(o),
+                                       rest.level(l).position(o + S.node_count - 1));
     const float want = raw * (1.0f + sc.lod.height_weight * (S.root_height - 0.5f));
     EXPECT_NEAR(st.selector.measures[sec].screen_px, want, 1e-3f * want) << "section " << sec;
   }
