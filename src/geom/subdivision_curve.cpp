@@ -91,6 +91,44 @@ void applyStencils(const CurveStencils& t, const Vec3* in, Vec3* out) {
   }
 }
 
+namespace {
+
+// one level of one coordinate: m points of a into 2m − 1 points of b
+inline void fourPointLevel(const float* a, int m, float* b) {
+  const float before = 2.0f * a[0] - a[1], after = 2.0f * a[m - 1] - a[m - 2];
+  for (int i = 0; i + 1 < m; ++i) {
+    const float p0 = i > 0 ? a[i - 1] : before;
+    const float p3 = i + 2 < m ? a[i + 2] : after;
+    b[2 * i] = a[i];
+    b[2 * i + 1] = (9.0f * (a[i] + a[i + 1]) - (p0 + p3)) * (1.0f / 16.0f);
+  }
+  b[2 * (m - 1)] = a[m - 1];
+}
+
+}  // namespace
+
+void subdivideCurve(const float* in_x, const float* in_y, const float* in_z, int n, int levels,
+                    float* out_x, float* out_y, float* out_z) {
+  constexpr int kMax = 63 * 8 + 1;  // the largest intermediate level: 64 nodes, 3 levels
+  float ping[3][kMax], pong[3][kMax];
+  const float* in[3] = {in_x, in_y, in_z};
+  float* out[3] = {out_x, out_y, out_z};
+  for (int c = 0; c < 3; ++c) {
+    if (levels == 0) {
+      for (int i = 0; i < n; ++i) out[c][i] = in[c][i];
+      continue;
+    }
+    const float* a = in[c];
+    int m = n;
+    for (int l = 0; l < levels; ++l) {
+      float* b = l + 1 == levels ? out[c] : (l % 2 == 0 ? ping[c] : pong[c]);
+      fourPointLevel(a, m, b);
+      a = b;
+      m = 2 * m - 1;
+    }
+  }
+}
+
 std::vector<Vec3> subdivideOnce(const std::vector<Vec3>& p) {
   const int n = static_cast<int>(p.size());
   auto at = [&](int j) -> Vec3 {

@@ -42,6 +42,13 @@ CurveStencils buildCurveStencils(int n, int levels);
 /// out[k] = Σ weight · in[source] over point k's stencil. `out` holds pointCount() points.
 void applyStencils(const CurveStencils& table, const Vec3* in, Vec3* out);
 
+/// The same points as the stencil table, computed level by level (four taps per new point,
+/// a quarter of the table's arithmetic at three levels): the per-frame form for strands.
+/// in_* hold n ≥ 2 points, out_* subdividedPointCount(n, levels) points (0 ≤ levels ≤ 4,
+/// n ≤ 64); they must not overlap. Allocates nothing.
+void subdivideCurve(const float* in_x, const float* in_y, const float* in_z, int n, int levels,
+                    float* out_x, float* out_y, float* out_z);
+
 /// One level of the four-point scheme applied directly (the slow reference the tables
 /// are tested against). Returns 2n − 1 points.
 std::vector<Vec3> subdivideOnce(const std::vector<Vec3>& points);

@@ -32,35 +32,32 @@ void normalizeTangents(float* x, float* y, float* z, int count) {
   }
 }
 
-// a curve's points from its nodes by the stencil table, with central-difference tangents
-void refineCurve(const geom::CurveStencils& t, const Vec3* nodes, HairGeometry& g, int first) {
-  const int np = t.pointCount();
+// a curve's points from its nodes (the four-point scheme level by level: the stencil
+// table's points with a quarter of its arithmetic), with central-difference tangents
+void refineCurve(const Vec3* nodes, int n, int depth, HairGeometry& g, int first) {
+  const int np = geom::subdividedPointCount(n, depth);
+  std::array<float, kMaxNodes> nx, ny, nz;
+  for (int i = 0; i < n; ++i) {
+    nx[i] = nodes[i].x();
+    ny[i] = nodes[i].y();
+    nz[i] = nodes[i].z();
+  }
   float* px = g.px.data() + first;
   float* py = g.py.data() + first;
   float* pz = g.pz.data() + first;
-  for (int k = 0; k < np; ++k) {
-    float x = 0, y = 0, z = 0;
-    for (int e = t.offset[k]; e < t.offset[k + 1]; ++e) {
-      const Vec3& p = nodes[t.source[e]];
-      const float w = t.weight[e];
-      x += w * p.x();
-      y += w * p.y();
-      z += w * p.z();
-    }
-    px[k] = x;
-    py[k] = y;
-    pz[k] = z;
-  }
+  geom::subdivideCurve(nx.data(), ny.data(), nz.data(), n, depth, px, py, pz);
   float* tx = g.tx.data() + first;
   float* ty = g.ty.data() + first;
   float* tz = g.tz.data() + first;
   for (int k = 0; k < np; ++k) {
     const int a = std::max(k - 1, 0), b = std::min(k + 1, np - 1);
-    tx[k] = px[b] - px[a];
-    ty[k] = py[b] - py[a];
-    tz[k] = pz[b] - pz[a];
+    const float dx = px[b] - px[a], dy = py[b] - py[a], dz = pz[b] - pz[a];
+    const float l = std::sqrt(dx * dx + dy * dy + dz * dz);
+    const float w = l > 1e-20f ? 1.0f / l : 0.0f;
+    tx[k] = dx * w;
+    ty[k] = dy * w;
+    tz[k] = dz * w;
   }
-  normalizeTangents(tx, ty, tz, np);
 }
 
 // control points (and their tangents) of a strip or cluster skeleton from its drawn nodes
@@ -234,7 +231,7 @@ void buildGeometry(const Model& model, const State& state, const CameraView& cam
           for (int r = 0; r < h; ++r) {
             g.curve_first[curve] = point;
             g.curve_strand[curve] = k * h + r;
-            refineCurve(*t, rendered.data() + r * n, g, point);
+            refineCurve(rendered.data() + r * n, n, p.depth, g, point);
             point += t->pointCount();
             curve += 1;
           }

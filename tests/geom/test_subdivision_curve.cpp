@@ -100,6 +100,28 @@ TEST(CurveStencils, TablesEqualDirectSubdivision) {
   }
 }
 
+TEST(CurveStencils, LevelByLevelFormEqualsTheTables) {
+  for (int n : {2, 3, 5, 20, 40, 64}) {
+    const auto p = randomPolyline(n, static_cast<unsigned>(n));
+    std::vector<float> x(n), y(n), z(n);
+    for (int i = 0; i < n; ++i) {
+      x[i] = p[i].x();
+      y[i] = p[i].y();
+      z[i] = p[i].z();
+    }
+    for (int levels = 0; levels <= 4; ++levels) {
+      const auto q = subdivided(buildCurveStencils(n, levels), p);
+      const int np = subdividedPointCount(n, levels);
+      ASSERT_EQ(static_cast<int>(q.size()), np);
+      std::vector<float> ox(np), oy(np), oz(np);
+      subdivideCurve(x.data(), y.data(), z.data(), n, levels, ox.data(), oy.data(), oz.data());
+      for (int k = 0; k < np; ++k)
+        EXPECT_LT((q[k] - Vec3(ox[k], oy[k], oz[k])).norm(), 1e-5f)
+            << "n " << n << " levels " << levels << " point " << k;
+    }
+  }
+}
+
 TEST(CurveStencils, Converges) {
   // the inserted points' offsets from the chord midpoints shrink level after level
   const auto p = randomPolyline(12, 7);

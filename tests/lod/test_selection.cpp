@@ -199,8 +199,8 @@ TEST(Selection, SectionsRootedHighCountAsLargerOnScreen) {
     const Level l = rest.section_level[sec];
     const SkeletonPool& pool = m.pool(l);
     const int o = pool.node_offset[lod::representative(S, l)];
-    const float raw = cam.screenLength(rest.level(l).position(o),
-                                       rest.level(l).position(o + S.node_count - 1));
+    const float raw =
+        cam.screenLength(rest.level(l).position(o), rest.level(l).position(o + S.node_count - 1));
     const float want = raw * (1.0f + sc.lod.height_weight * (S.root_height - 0.5f));
     EXPECT_NEAR(st.selector.measures[sec].screen_px, want, 1e-3f * want) << "section " << sec;
   }
