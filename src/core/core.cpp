@@ -1,4 +1,5 @@
 #include <algorithm>
+#include <iterator>
 
 #include "core/hair_curves.h"
 #include "core/mesh.h"
@@ -103,21 +104,17 @@ std::size_t Model::memoryBytes() const {
 namespace hairlod {
 
 std::vector<CameraKeyDesc> CameraDesc::defaultCameraPath() {
-  // from the target, up and behind the head on its +x side (the face looks along +z)
+  // from the target [0, -0.1, 0], up and behind the head on its +x side (the face looks
+  // along +z), along (0.45, 0.15, -0.8) normalised at 0.5, 1.2, 3 and 10 m; the positions
+  // are written rounded to the millimetre so that the scene file states them exactly
   const Vec3 target(0.0f, -0.10f, 0.0f);
-  const Vec3 dir = Vec3(0.45f, 0.15f, -0.80f).normalized();
-  std::vector<CameraKeyDesc> keys;
-  const float times[] = {0.0f, 2.5f, 5.0f, 8.0f};
-  const float dist[] = {0.5f, 1.2f, 3.0f, 10.0f};
-  for (int k = 0; k < 4; ++k) {
-    CameraKeyDesc key;
-    key.time = times[k];
-    key.position = target + dist[k] * dir;
-    key.target = target;
-    key.fov_deg = 40.0f;
-    keys.push_back(key);
-  }
-  return keys;
+  const CameraKeyDesc keys[] = {
+      {0.0f, Vec3(0.242f, -0.019f, -0.430f), target, 40.0f},
+      {2.5f, Vec3(0.581f, 0.094f, -1.032f), target, 40.0f},
+      {5.0f, Vec3(1.452f, 0.384f, -2.580f), target, 40.0f},
+      {8.0f, Vec3(4.838f, 1.513f, -8.602f), target, 40.0f},
+  };
+  return {std::begin(keys), std::end(keys)};
 }
 
 }  // namespace hairlod

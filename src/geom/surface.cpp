@@ -118,13 +118,16 @@ SurfaceTable buildSurfaceTable(SurfaceKind kind, int rows, int cols, int depth) 
       t.offset.push_back(i + 1);
     }
   } else {
-    Far::StencilTableFactory::Options opt;
-    opt.interpolationMode = Far::StencilTableFactory::INTERPOLATE_VERTEX;
+    // the templated factory itself: Far::StencilTableFactory::Create static_casts its
+    // StencilTableReal<float> to the StencilTable subclass, which UBSan reports as a bad
+    // downcast (inside OpenSubdiv's header); the base class has everything needed here
+    using Factory = Far::StencilTableFactoryReal<float>;
+    Factory::Options opt;
+    opt.interpolationMode = Factory::INTERPOLATE_VERTEX;
     opt.generateIntermediateLevels = false;
     opt.factorizeIntermediateLevels = true;
     opt.maxLevel = static_cast<unsigned>(depth);
-    const std::unique_ptr<const Far::StencilTable> st(
-        Far::StencilTableFactory::Create(*refiner, opt));
+    const std::unique_ptr<const Far::StencilTableReal<float>> st(Factory::Create(*refiner, opt));
     if (st->GetNumStencils() != t.refined_count)
       throw std::logic_error("surface: stencil count differs from the refined level");
     const std::vector<int>& sizes = st->GetSizes();
