@@ -52,6 +52,14 @@ void runInfo(const std::string& scene_path) {
       "N·m/rad\n",
       sc.physics.substeps, sc.physics.fps, sc.physics.node_mass, sc.physics.k_phi,
       sc.physics.k_theta);
+  const Controls controls = Controls::fromScene(sc);
+  const State start = sim::makeState(model, controls);
+  fmt::print(
+      "lod          {} ({} at strands, {} at clusters, {} at strips when the camera starts); "
+      "{} rendered strands ({} per skeleton)\n",
+      sc.simulation.lod, start.stats.sections_at[levelIndex(Level::Strand)],
+      start.stats.sections_at[levelIndex(Level::Cluster)],
+      start.stats.sections_at[levelIndex(Level::Strip)], model.renderedStrandCount(), model.hybrid);
 }
 
 }  // namespace

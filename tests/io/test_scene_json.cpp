@@ -431,7 +431,8 @@ TEST(SceneJson, DefaultsOfCameraLodAndSimulation) {
   ASSERT_EQ(path.size(), 4u);
   EXPECT_EQ(path.front().time, 0.0f);
   EXPECT_EQ(path.back().time, 8.0f);
-  EXPECT_NEAR((path.front().position - path.front().target).norm(), 0.5f, 1e-3f);  // positions rounded to the mm
+  EXPECT_NEAR((path.front().position - path.front().target).norm(), 0.5f,
+              1e-3f);  // positions rounded to the mm
   EXPECT_NEAR((path.back().position - path.back().target).norm(), 10.0f, 1e-3f);
   for (std::size_t i = 0; i < path.size(); ++i) {
     EXPECT_EQ(s.camera.keyframes[i].time, path[i].time);
