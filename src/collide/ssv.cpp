@@ -1,0 +1,138 @@
+#include "collide/ssv.h"
+
+#include <cmath>
+
+namespace hairlod::collide {
+namespace detail {
+namespace {
+
+// The rectangle's corners counter-clockwise in (u, v); edge k runs from corner k to k + 1.
+struct Corners {
+  Vec3d p[4];
+};
+
+Corners corners(const RectD& r) {
+  const Vec3d eu = r.hu * r.u;
+  const Vec3d ev = r.hv * r.v;
+  return {{r.c - eu - ev, r.c + eu - ev, r.c + eu + ev, r.c - eu + ev}};
+}
+
+double dist2(const ClosestPair& cp) {
+  return (cp.on_b - cp.on_a).squaredNorm();
+}
+
+// Whether segment p–q passes through the rectangle at a single point, and where. The signed
+// heights over the plane change sign (or vanish) at most once along a segment that is not in
+// the plane; the crossing is then at s = hp / (hp − hq), and it is in the rectangle when its
+// in-plane coordinates are within the extents. A segment lying in the plane (hp = hq = 0) is
+// left to the endpoint and edge candidates, which find any contact it has (see below).
+bool crossing(const Vec3d& p, const Vec3d& q, const RectD& r, ClosestPair* out) {
+  const double hp = (p - r.c).dot(r.n);
+  const double hq = (q - r.c).dot(r.n);
+  if ((hp > 0.0 && hq > 0.0) || (hp < 0.0 && hq < 0.0) || hp == hq) return false;
+  const Vec3d x = p + (hp / (hp - hq)) * (q - p);
+  const Vec3d w = x - r.c;
+  const double xu = w.dot(r.u);
+  const double xv = w.dot(r.v);
+  if (std::abs(xu) > r.hu || std::abs(xv) > r.hv) return false;
+  // x is on the segment and, to rounding, on the rectangle: report it as both closest points
+  // (distance exactly 0) rather than the two roundings of one point
+  *out = {x, x};
+  return true;
+}
+
+// Keeps the nearer of best and cand.
+void keepNearer(const ClosestPair& cand, ClosestPair* best, double* best2) {
+  const double d2 = dist2(cand);
+  if (d2 < *best2) {
+    *best = cand;
+    *best2 = d2;
+  }
+}
+
+}  // namespace
+
+// F(s, x, y) = |P(s) − R(x, y)|² is convex on the box [0, 1] × [−hu, hu] × [−hv, hv], so its
+// minimisers form a convex set. Either some minimiser has s ∈ {0, 1} (an endpoint against the
+// rectangle), or (x, y) on the rectangle's boundary (the segment against an edge), or all of
+// them are interior. In the last case the gradient vanishes there: P − R ⟂ u, v, d. If
+// P − R ≠ 0 then d ⟂ n, so sliding (s, x, y) along d keeps P − R constant until the box's
+// boundary, a minimiser of one of the first two kinds; if d = 0 the endpoint covers it. If
+// P = R (contact) and the segment is not in the plane the contact point is unique, which is
+// the crossing test; in the plane the contact set is a segment reaching the boundary again.
+// So the minimum is the least of: the crossing, two endpoint–rectangle and four
+// segment–edge distances, each exact.
+ClosestPair segmentRectangle(const Vec3d& p, const Vec3d& q, const RectD& rect) {
+  // the segment crossing the rectangle: distance 0
+  ClosestPair best;
+  if (crossing(p, q, rect, &best)) return best;
+
+  // the endpoints against the rectangle
+  best = pointRectangle(p, rect);
+  double best2 = dist2(best);
+  keepNearer(pointRectangle(q, rect), &best, &best2);
+
+  // the segment against the four edges (zero-length edges of a degenerate rectangle are
+  // points, which segmentSegment handles)
+  const Corners k = corners(rect);
+  for (int i = 0; i < 4; ++i)
+    keepNearer(segmentSegment(p, q, k.p[i], k.p[(i + 1) % 4]), &best, &best2);
+  return best;
+}
+
+// G(α, β) = |A(α) − B(β)|² over the 4-box of both rectangles' coordinates is convex. A
+// minimiser with α on A's boundary is an edge of A against B, one with β on B's boundary an
+// edge of B against A: segmentRectangle solves each exactly. If every minimiser is interior
+// in both, the gradient vanishes: A − B ⟂ both planes, so for A ≠ B the planes are parallel
+// and sliding both points together in the plane keeps A − B until a boundary is reached;
+// for A = B the contact set (a segment where the planes cross, or a polygon when coplanar)
+// is convex and its boundary lies on a rectangle's boundary. So the minimum is over the
+// eight edge–rectangle problems. Expanded, they share their edge–edge pairs: 8 crossing
+// tests (edge through the other rectangle, the intersection test), 16 edge–edge and 8
+// corner–rectangle distances.
+ClosestPair rectangleRectangle(const RectD& a, const RectD& b) {
+  const Corners ka = corners(a);
+  const Corners kb = corners(b);
+
+  // an edge of one passing through the other: distance 0
+  ClosestPair best;
+  for (int i = 0; i < 4; ++i) {
+    if (crossing(ka.p[i], ka.p[(i + 1) % 4], b, &best)) return best;
+    if (crossing(kb.p[i], kb.p[(i + 1) % 4], a, &best)) return {best.on_b, best.on_a};
+  }
+
+  // corners against the other rectangle
+  best = pointRectangle(ka.p[0], b);
+  double best2 = dist2(best);
+  for (int i = 1; i < 4; ++i) keepNearer(pointRectangle(ka.p[i], b), &best, &best2);
+  for (int i = 0; i < 4; ++i) {
+    const ClosestPair cp = pointRectangle(kb.p[i], a);
+    keepNearer({cp.on_b, cp.on_a}, &best, &best2);
+  }
+
+  // edge against edge
+  for (int i = 0; i < 4; ++i) {
+    for (int j = 0; j < 4; ++j) {
+      keepNearer(segmentSegment(ka.p[i], ka.p[(i + 1) % 4], kb.p[j], kb.p[(j + 1) % 4]), &best,
+                 &best2);
+    }
+  }
+  return best;
+}
+
+}  // namespace detail
+
+CoreDistance segmentRectangle(const Vec3& a0, const Vec3& a1, const RectSSV& rect) {
+  const detail::RectD r = detail::toRectD(rect);
+  const Vec3d p = a0.cast<double>();
+  const Vec3d q = a1.cast<double>();
+  return detail::finish(detail::segmentRectangle(p, q, r), r.n, r.c - 0.5 * (p + q));
+}
+
+CoreDistance rectangleRectangle(const RectSSV& a, const RectSSV& b) {
+  const detail::RectD ra = detail::toRectD(a);
+  const detail::RectD rb = detail::toRectD(b);
+  return detail::finish(detail::rectangleRectangle(ra, rb), ra.n, rb.c - ra.c);
+}
+
+}  // namespace hairlod::collide
