@@ -56,6 +56,7 @@ struct SectionLod {
   float blend = 1.0f;              // weight of the current level (1 when not fading)
   int frames_at_level = 0;         // frames since the last switch
   int fade_length = 0;             // frames the current fade lasts
+  float force = 0.0f;              // N, largest net force on a node lately (decaying peak)
   // geomorph after coarsening: the drawn nodes are the simulated ones plus morph times
   // State::morph_offset (the children's mean less the parent, refreshed every frame: the
   // children are still simulated while the coarsening fades), easing from the children's

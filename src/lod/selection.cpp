@@ -116,6 +116,7 @@ void measureSections(const Model& model, const State& state, const LodDesc& lod,
     m.screen_px = px;
     m.distance_level =
         thresholdLevel(px, lod.strip_max_px, lod.cluster_max_px, cur, lod.hysteresis);
+    m.force = state.section_lod.empty() ? 0.0f : state.section_lod[s].force;
     m.motion_level =
         thresholdLevel(m.force, lod.strip_max_force, lod.cluster_max_force, cur, lod.hysteresis);
     m.wanted = m.occluded ? Level::Strip : std::max(m.distance_level, m.motion_level);
@@ -308,15 +309,15 @@ void captureVelocities(const Model& model, const State& state, Selector& sel) {
   }
 }
 
-void measureForces(const Model& model, const State& state, double dt, Selector& sel) {
+void measureForces(const Model& model, State& state, double dt, Selector& sel) {
   const float m_over_dt = static_cast<float>(model.scene.physics.node_mass / dt);
   for (int s = 0; s < static_cast<int>(model.sections.size()); ++s) {
-    SectionMeasure& m = sel.measures[s];
+    SectionLod& L = state.section_lod[s];
     // a peak that decays by a tenth per frame, so a brief gust does not flip the level
     // back and forth; right after a switch the new skeletons still settle (their forces
     // are the switch's, not the hair's motion), so those frames only decay it
-    m.force *= kForceHold;
-    const SectionLod& L = state.section_lod[s];
+    L.force *= kForceHold;
+    sel.measures[s].force = L.force;
     if (L.fading || L.morph > 0.0f || L.frames_at_level < 2) continue;
     const Level cur = state.section_level[s];
     const SkeletonPool& pool = model.pool(cur);
@@ -329,7 +330,8 @@ void measureForces(const Model& model, const State& state, double dt, Selector& 
                   dz = ns.vz[o + i] - v[3 * i + 2];
       f2 = std::max(f2, dx * dx + dy * dy + dz * dz);
     }
-    m.force = std::max(m.force, m_over_dt * std::sqrt(f2));
+    L.force = std::max(L.force, m_over_dt * std::sqrt(f2));
+    sel.measures[s].force = L.force;
   }
 }
 

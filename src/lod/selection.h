@@ -90,10 +90,10 @@ LodStats updateLevels(const Model& model, State& state, LodMode mode, const Came
 void updateMorphs(const Model& model, State& state);
 
 /// Around the dynamics: remember the representative nodes' velocities, then turn their
-/// change over the frame into each section's largest net force (sel.measures[s].force,
-/// read by the next frame's selection).
+/// change over the frame into each section's largest net force (SectionLod::force, a
+/// decaying peak kept in the state, read by the next frame's selection).
 void captureVelocities(const Model& model, const State& state, Selector& sel);
-void measureForces(const Model& model, const State& state, double dt, Selector& sel);
+void measureForces(const Model& model, State& state, double dt, Selector& sel);
 
 /// For a state at rest (every level in its rest shape, so the levels agree): each section
 /// straight at the level the camera asks for (hidden ones at strips), no transitions.
