@@ -1,6 +1,8 @@
 #pragma once
 // The camera at one instant: where it is, what it sees, and how points land on screen.
 
+#include <limits>
+
 #include "core/scene.h"
 #include "core/types.h"
 
@@ -34,7 +36,7 @@ struct CameraView {
   /// near plane counts as infinitely close (the largest float).
   float screenLength(const Vec3& a, const Vec3& b) const {
     const Vec3 ca = toCamera(a), cb = toCamera(b);
-    if (ca.z() <= near || cb.z() <= near) return 3.4e38f;
+    if (ca.z() <= near || cb.z() <= near) return std::numeric_limits<float>::max();
     return (toPixels(ca) - toPixels(cb)).norm();
   }
   /// Whether a sphere (centre in camera space, radius r) lies wholly outside the frustum.

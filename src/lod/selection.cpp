@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
 
 namespace hairlod::lod {
 namespace {
@@ -108,10 +107,7 @@ void measureSections(const Model& model, const State& state, const LodDesc& lod,
     }
     m.occluded = outside || behind;
     // distance: the first-to-last-node line on screen (a node behind the camera: close)
-    const Vec3 a = camera.toCamera(ns.position(o)), b = camera.toCamera(ns.position(o + n - 1));
-    float px = std::numeric_limits<float>::max();
-    if (a.z() > camera.near && b.z() > camera.near)
-      px = (camera.toPixels(a) - camera.toPixels(b)).norm();
+    float px = camera.screenLength(ns.position(o), ns.position(o + n - 1));
     px *= 1.0f + lod.height_weight * (S.root_height - 0.5f);
     m.screen_px = px;
     m.distance_level =

@@ -26,12 +26,10 @@ const Model& smallModel() {
   return m;
 }
 
-// rest node frames of skeleton s (head frame, unturned root frame)
-std::vector<Frame> restFrames(const SkeletonPool& pool, int s) {
+// rest node frames of skeleton s (core/frames.h, as the layout stores its offsets in)
+std::vector<Frame> restFramesOf(const SkeletonPool& pool, int s) {
   std::vector<Frame> f(pool.nodeCount(s));
-  const int o = pool.node_offset[s];
-  nodeFrames([&](int i) { return pool.rest_position[o + i]; }, pool.nodeCount(s),
-             rootFrame(pool, s, Mat3::Identity()), f.data());
+  restFrames(pool, s, f.data());
   return f;
 }
 
@@ -69,7 +67,7 @@ TEST(LodLayout, ParentOffsetsPutTheChildBackOnItsRestShape) {
     const SkeletonPool& cp = m.pool(static_cast<Level>(levelIndex(pl) + 1));
     ASSERT_EQ(static_cast<int>(cp.parent_offset.size()), cp.node_total);
     for (int p = 0; p < pp.skeleton_count; ++p) {
-      const std::vector<Frame> f = restFrames(pp, p);
+      const std::vector<Frame> f = restFramesOf(pp, p);
       const Frame root = rootFrame(pp, p, Mat3::Identity());
       const int po = pp.node_offset[p];
       for (int c = pp.child_begin[p]; c < pp.child_begin[p + 1]; ++c) {
