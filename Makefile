@@ -38,6 +38,7 @@ test-asan: bootstrap $(ASAN_BUILD)/CMakeCache.txt
 bench: build
 	$(BUILD)/bin/bench_dynamics
 	$(BUILD)/bin/bench_lod
+	$(BUILD)/bin/bench_collide
 
 format:
 	clang-format -i $$(git ls-files '*.cpp' '*.h')

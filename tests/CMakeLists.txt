@@ -17,7 +17,7 @@ hairlod_layer_tests(style hairlod_style)
 hairlod_layer_tests(sim hairlod_sim hairlod_style TBB::tbb)
 # test_surface checks the tables against OpenSubdiv's own PrimvarRefiner
 hairlod_layer_tests(geom hairlod_geom OpenSubdiv::osdCPU)
-hairlod_layer_tests(collide hairlod_collide fcl)
+hairlod_layer_tests(collide hairlod_collide hairlod_style fcl)
 hairlod_layer_tests(lod hairlod_lod hairlod_sim hairlod_style TBB::tbb)
 if(TARGET hairlod)
   add_test(NAME cli COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_cli.py $<TARGET_FILE:hairlod> ${PROJECT_SOURCE_DIR})

@@ -7,6 +7,7 @@
 #include "io/hair_file.h"
 #include "io/obj_file.h"
 #include "io/scene_json.h"
+#include "style/head.h"
 #include "style/model_builder.h"
 
 namespace hairlod::app {
@@ -25,10 +26,19 @@ Model loadModel(const std::string& path) {
     for (Vec3& p : head.positions) p = p * scene.head.scale + scene.head.offset;
     head.computeNormals();
   }
+  // the body: an OBJ like the head's (the built-in "shoulders" is made by the builder)
+  TriangleMesh body;
+  const bool has_body = !scene.body.mesh.empty() && scene.body.mesh != style::kBuiltInShoulders;
+  if (has_body) {
+    body = io::readObjMesh(scene.body.mesh);
+    for (Vec3& p : body.positions) p = p * scene.body.scale + scene.body.offset;
+    body.computeNormals();
+  }
   HairCurves rest;
   const bool has_rest = !scene.hair.file.empty();
   if (has_rest) rest = io::readHairFile(scene.hair.file);
-  return style::buildModel(scene, has_head ? &head : nullptr, has_rest ? &rest : nullptr);
+  return style::buildModel(scene, has_head ? &head : nullptr, has_rest ? &rest : nullptr,
+                           has_body ? &body : nullptr);
 }
 
 Progress::Progress(std::string label, int total)

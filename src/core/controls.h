@@ -30,7 +30,8 @@ struct Controls {
   WindDesc wind;
   bool wind_enabled = true;
   bool gravity_enabled = true;
-  bool head_collision = true;  // keep nodes out of the head
+  bool head_collision = true;  // keep hair out of the head and body
+  bool hair_collision = true;  // push overlapping hair apart
   CameraDesc camera;           // the view level-of-detail selection looks through
   LodMode lod_mode = LodMode::Auto;
 

@@ -80,6 +80,10 @@ struct Section {
 
 struct Head {
   TriangleMesh mesh;               // head frame, metres
+  TriangleMesh body;               // optional body under the head (empty: none), metres, in the
+                                   //   world frame at rest: it follows the head's translation
+                                   //   but not its rotation (the head turns on the neck, the
+                                   //   shoulders stay level)
   Vec3 ellipsoid_center{0, 0, 0};  // inner collision ellipsoid, head frame
   Vec3 ellipsoid_radii{0.07f, 0.08f, 0.09f};
   Vec3 part_direction{0, 0, 1};  // from ellipsoid centre to the parting point

@@ -72,8 +72,13 @@ struct PhysicsDesc {
   float k_root = 4.0e-4f;            // N·m/rad, spring holding the first segment to the scalp
   float bend_damping = 0.0f;         // N·m·s/rad, damping of relative segment rotation (0: off)
   float air_drag = 5.0e-4f;          // N·s/m per node, drag toward the wind velocity (air damping)
-  float friction = 0.3f;             // Coulomb friction against the head
-  float collision_offset = 0.002f;   // m, hair keeps this far outside the collision ellipsoid
+  float friction = 0.3f;             // Coulomb friction against the head and body
+  float collision_offset = 0.002f;   // m, hair keeps this far outside the head and body surfaces
+  bool hair_collision = true;        // push overlapping hair apart (hair–hair)
+  float hair_damping = 0.5f;         // fraction of two hair volumes' approaching speed removed
+  float hair_max_push = 0.002f;      // m, the most a hair–hair contact moves a node per frame
+  bool strand_groups = true;         // strands meet other hair as their cluster's group volume
+                                     //   (false: every strand segment its own volume)
   int substeps = 4;   // RK4 steps per frame (at least; more where needed for stability)
   float fps = 30.0f;  // frames per second
 };
@@ -90,6 +95,13 @@ struct HeadDesc {
   float hairline_side_deg = 95.0f;
   float hairline_back_deg = 125.0f;
   float part_elevation_deg = 50.0f;  // elevation of the parting point toward the face
+};
+
+/// An optional body under the head (shoulders), a collision mesh for hair falling onto it.
+struct BodyDesc {
+  std::string mesh;      // "" = none, "shoulders" = the built-in body, else an OBJ path
+  float scale = 1.0f;    // applied to the mesh (built-in or OBJ)
+  Vec3 offset{0, 0, 0};  // m, applied after scale
 };
 
 struct HairDesc {
@@ -172,6 +184,7 @@ struct SceneDesc {
   std::string source;  // path it was read from, "" for built-in
   std::uint32_t seed = 1;
   HeadDesc head;
+  BodyDesc body;
   HairDesc hair;
   PhysicsDesc physics;
   WindDesc wind;

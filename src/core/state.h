@@ -42,9 +42,11 @@ struct StepStats {
   int hidden_sections = 0;
   int transitions = 0;
   float max_transition_jump_mm = 0.0f;
-  float max_penetration_mm = 0.0f;  // deepest node inside the collision ellipsoid after response
-  int hair_contacts = 0;            // nodes in contact with the head this step
-  float max_length_error = 0.0f;    // largest |segment length / rest - 1| after the step
+  float max_penetration_mm = 0.0f;     // deepest node inside the head or body after response
+  int hair_contacts = 0;               // overlapping hair–hair pairs pushed apart this step
+  int head_contacts = 0;               // hair segments touching the head or body this step
+  std::int64_t hair_pairs_tested = 0;  // exact hair–hair volume tests this step
+  float max_length_error = 0.0f;       // largest |segment length / rest - 1| after the step
   std::array<int, kLevelCount> sections_at{0, 0, 0};
 };
 

@@ -437,6 +437,9 @@ std::string vec3Text(const Vec3& v) {
 // ---------------------------------------------------------------------------------------
 // the sections of a scene, in the order of scene.h
 
+// body.mesh naming the built-in body (style::kBuiltInShoulders; io does not depend on style)
+constexpr const char* kBuiltInBody = "shoulders";
+
 // units as written in messages (ASCII)
 constexpr const char* kM = "m";
 constexpr const char* kDeg = "degrees";
@@ -482,6 +485,13 @@ void readHead(Obj o, HeadDesc& h) {
       o.fail(fmt::format("ellipsoid_radii[{}]", i),
              fmt::format("expected a number in {}, got {}", radius.text(),
                          numberText(h.ellipsoid_radii[i])));
+}
+
+void readBody(Obj o, BodyDesc& b) {
+  o.text("mesh", b.mesh);
+  o.number("scale", b.scale, {1e-4, 1e4});
+  o.vec3("offset", b.offset, {-100, 100, kM});
+  o.finish();
 }
 
 void readHair(Obj o, HairDesc& h) {
@@ -544,6 +554,10 @@ void readPhysics(Obj o, PhysicsDesc& p) {
   o.number("air_drag", p.air_drag, {0, 1, "N s/m"});
   o.number("friction", p.friction, {0, 2});
   o.number("collision_offset", p.collision_offset, {0, 0.05, kM});
+  o.flag("hair_collision", p.hair_collision);
+  o.number("hair_damping", p.hair_damping, {0, 1});
+  o.number("hair_max_push", p.hair_max_push, {0, 0.05, kM});
+  o.flag("strand_groups", p.strand_groups);
   o.integer("substeps", p.substeps, 1, 1000);
   o.number("fps", p.fps, {1, 1000, "frames/s"});
   o.finish();
@@ -695,6 +709,7 @@ SceneDesc parseSceneImpl(const std::string& text, const std::string& file, bool&
   name_given = top.text("name", s.name);
   top.u32("seed", s.seed);
   readHead(top.child("head"), s.head);
+  readBody(top.child("body"), s.body);
   readHair(top.child("hair"), s.hair);
   readPhysics(top.child("physics"), s.physics);
   readWind(top.child("wind"), s.wind);
@@ -739,6 +754,14 @@ Json headJson(const HeadDesc& h) {
   return j;
 }
 
+Json bodyJson(const BodyDesc& b) {
+  Json j = Json::object();
+  j["mesh"] = b.mesh;
+  j["scale"] = floatJson(b.scale);
+  j["offset"] = vec3Json(b.offset);
+  return j;
+}
+
 Json hairJson(const HairDesc& h) {
   Json j = Json::object();
   j["file"] = h.file;
@@ -778,6 +801,10 @@ Json physicsJson(const PhysicsDesc& p) {
   j["air_drag"] = floatJson(p.air_drag);
   j["friction"] = floatJson(p.friction);
   j["collision_offset"] = floatJson(p.collision_offset);
+  j["hair_collision"] = p.hair_collision;
+  j["hair_damping"] = floatJson(p.hair_damping);
+  j["hair_max_push"] = floatJson(p.hair_max_push);
+  j["strand_groups"] = p.strand_groups;
   j["substeps"] = p.substeps;
   j["fps"] = floatJson(p.fps);
   return j;
@@ -906,6 +933,7 @@ SceneDesc readScene(const std::string& path) {
     p = (folder / p).lexically_normal().string();
   };
   resolve(s.head.mesh);
+  if (s.body.mesh != kBuiltInBody) resolve(s.body.mesh);
   resolve(s.hair.file);
   return s;
 }
@@ -915,6 +943,7 @@ std::string sceneToJson(const SceneDesc& scene) {
   j["name"] = scene.name;
   j["seed"] = scene.seed;
   j["head"] = headJson(scene.head);
+  j["body"] = bodyJson(scene.body);
   j["hair"] = hairJson(scene.hair);
   j["physics"] = physicsJson(scene.physics);
   j["wind"] = windJson(scene.wind);

@@ -13,7 +13,8 @@ namespace hairlod::io {
 /// byte offset.
 SceneDesc parseScene(const std::string& text, const std::string& file);
 /// Reads a scene file; SceneDesc::source is set to the path, relative paths inside it
-/// (head.mesh, hair.file) are resolved against the scene file's folder.
+/// (head.mesh, body.mesh unless it is "shoulders", hair.file) are resolved against the scene
+/// file's folder.
 SceneDesc readScene(const std::string& path);
 /// Writes every field of the scene as pretty JSON (round-trips through parseScene).
 std::string sceneToJson(const SceneDesc& scene);

@@ -16,4 +16,4 @@ endforeach()
 
 add_library(hairlod_sim ${HAIRLOD_SIM_SOURCES}
   $<TARGET_OBJECTS:hairlod_sim_kernel_avx2> $<TARGET_OBJECTS:hairlod_sim_kernel_avx512>)
-target_link_libraries(hairlod_sim PUBLIC hairlod_core hairlod_lod PRIVATE hairlod_options TBB::tbb)
+target_link_libraries(hairlod_sim PUBLIC hairlod_core hairlod_lod hairlod_collide PRIVATE hairlod_options TBB::tbb)

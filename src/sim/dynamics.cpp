@@ -65,7 +65,6 @@ void FrameInputs::prepare(const Model& model, const Controls& controls, double s
     head[j] = headKinematics(controls.motion, t0 + j * dt / 2);
   wind = WindField::at(controls.wind, t0 + 0.5 * frame_dt, controls.wind_enabled);
   gravity = controls.gravity_enabled ? model.scene.physics.gravity : Vec3::Zero();
-  head_collision = controls.head_collision;
   motion = &controls.motion;
 }
 
@@ -73,8 +72,6 @@ DynamicsStats integrateLevel(const Model& model, State& state, Level level, cons
   static const KernelFn kernel = chooseKernel();
   auto join = [](DynamicsStats a, const DynamicsStats& b) {
     a.max_length_error = std::max(a.max_length_error, b.max_length_error);
-    a.max_penetration = std::max(a.max_penetration, b.max_penetration);
-    a.contacts += b.contacts;
     a.active_skeletons += b.active_skeletons;
     a.resets += b.resets;
     a.refined += b.refined;

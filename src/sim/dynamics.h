@@ -1,6 +1,7 @@
 #pragma once
 // Skeleton dynamics (paper §4.1): angular springs as node forces, gravity, wind drag,
-// inextensible segments, classic RK4, then length restore and a simple head collision.
+// inextensible segments, classic RK4, then length restore. (Collisions: the collide layer,
+// once per frame after the dynamics.)
 //
 // Each skeleton is an open chain of n nodes; node 0 (the root) follows the head. The
 // segment lengths are held by tensions solved every force evaluation (a tridiagonal
@@ -26,7 +27,6 @@ struct FrameInputs {
   std::vector<HeadKinematics> head;    // (2·substeps+1) at t0 + j·dt/2
   WindField wind;                      // at the frame's midpoint
   Vec3 gravity{0, 0, 0};               // m/s²
-  bool head_collision = true;          // push nodes out of the head's collision ellipsoid
   const MotionDesc* motion = nullptr;  // for head kinematics of refined sub-steps
 
   /// Fills the inputs for a frame of length frame_dt starting at t0. Reuses storage.
@@ -36,8 +36,6 @@ struct FrameInputs {
 
 struct DynamicsStats {
   float max_length_error = 0.0f;  // relative, after the frame
-  float max_penetration = 0.0f;   // m, into the collision ellipsoid after the frame
-  int contacts = 0;               // nodes pushed out of the head in the last sub-step
   int active_skeletons = 0;
   int resets = 0;   // skeletons restarted from rest after a breakdown
   int refined = 0;  // sub-steps of a block redone as two half steps

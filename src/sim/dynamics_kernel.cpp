@@ -92,12 +92,9 @@ struct BlockConsts {
 
 // Parameters shared by every block.
 struct Params {
-  float mass, inv_mass, k_phi, k_theta, k_root, damping, drag, friction;
+  float mass, inv_mass, k_phi, k_theta, k_root, damping, drag;
   float aniso_s0_sq;  // below sin²φ = this, the θ spring blends into the φ spring
   Vec3 gravity;
-  Vec3 radii_in;  // collision ellipsoid radii (inflated by the offset)
-  Vec3 radii_true;
-  Vec3 center;
 };
 
 // The root's world state at one stage time.
@@ -261,97 +258,20 @@ struct BlockResult {
   int refined = 0;  // sub-steps redone as two halves
   IntV finite;      // lanes whose positions and velocities are all finite
   V max_length_error;
-  V max_penetration;
-  IntV contacts;
 };
 
-constexpr int kCollisionRounds = 3;
 constexpr int kMaxRefine = 6;  // a sub-step is halved at most this many times
 
-// Restores segment lengths from the root outward, pushes nodes out of the collision
-// ellipsoid, removes stretching velocity and applies contact friction.
-// Returns the number of nodes in contact.
-IntV restoreAndCollide(const Params& P, const BlockConsts& c, const HeadKinematics& k, bool collide,
-                       Nodes& x, Nodes& v) {
-  IntV contacts{};
-  const V3 T = splat3(k.T), dT = splat3(k.dT), center = splat3(P.center.cast<double>());
-  const V3 inv_r{splat(1.0f / P.radii_in.x()), splat(1.0f / P.radii_in.y()),
-                 splat(1.0f / P.radii_in.z())};
+// Restores segment lengths from the root outward and removes stretching velocity. (Head,
+// body and hair–hair collisions are the collide layer's, once per frame after this.)
+void restoreLengths(const BlockConsts& c, Nodes& x, Nodes& v) {
   for (int i = 1; i < c.n; ++i) {
-    V3 p = x.a[i];
-    IntV inside{};
-    V3 normal{}, surface{};
-    // push out of the ellipsoid and restore the length from the (final) parent; more
-    // rounds (while a lane is still inside, at most kCollisionRounds) walk a node that the
-    // length restore pulled back inside toward the surface
-    V3 d;
-    bool again = collide;
-    for (int round = 0; round == 0 || (again && round < kCollisionRounds); ++round) {
-      if (again) {
-        // head frame, relative to the ellipsoid centre
-        const V3 q = mulT(k.R, p - T) - center;
-        const V3 sq{q.x * inv_r.x, q.y * inv_r.y, q.z * inv_r.z};
-        const V f = dot(sq, sq);
-        const IntV in_now = f < 1.0f;
-        again = anyTrue(in_now);
-        inside |= in_now;
-        if (again) {
-          // radial projection onto the ellipsoid in its own parameter space
-          const V scale = vrsqrt(vmax(f, splat(1e-12f)));
-          const V3 qs = q * scale;
-          const V3 nh{qs.x * inv_r.x * inv_r.x, qs.y * inv_r.y * inv_r.y, qs.z * inv_r.z * inv_r.z};
-          const V3 nw = mul(k.R, nh);
-          const V3 nrm = nw * vrsqrt(vmax(dot(nw, nw), splat(1e-30f)));
-          normal = select(in_now, nrm, normal);
-          surface = select(in_now, qs + center, surface);
-          p = select(in_now, mul(k.R, qs + center) + T, p);
-        }
-      }
-      const V3 e = p - x.a[i - 1];
-      d = e * vrsqrt(vmax(dot(e, e), splat(1e-30f)));
-      p = x.a[i - 1] + d * c.len(i - 1);
-    }
-    const bool hit = anyTrue(inside);
-    if (hit) {
-      // still inside after the rounds: turn the segment onto the tangent plane at its
-      // parent (outside a convex head whenever the parent is on or outside it)
-      const V3 q = mulT(k.R, p - T) - center;
-      const V3 sq{q.x * inv_r.x, q.y * inv_r.y, q.z * inv_r.z};
-      const IntV still = dot(sq, sq) < 1.0f;
-      if (anyTrue(still)) {
-        const V3 qp = mulT(k.R, x.a[i - 1] - T) - center;
-        const V3 gp = mul(
-            k.R, V3{qp.x * inv_r.x * inv_r.x, qp.y * inv_r.y * inv_r.y, qp.z * inv_r.z * inv_r.z});
-        const V3 np = gp * (1.0f / vsqrt(vmax(dot(gp, gp), splat(1e-30f))));
-        const V dn = dot(d, np);
-        // (the small outward part keeps a segment pointing straight in from vanishing)
-        V3 dt = d - np * (vmin(dn, splat(0)) - 0.01f);
-        dt = dt * (1.0f / vsqrt(vmax(dot(dt, dt), splat(1e-30f))));
-        d = select(still, dt, d);
-        p = select(still, x.a[i - 1] + dt * c.len(i - 1), p);
-      }
-    }
-    x.a[i] = p;
-    // no stretching velocity relative to the parent
-    V3 vi = v.a[i];
-    const V3 dv = vi - v.a[i - 1];
-    vi = vi - d * dot(dv, d);
-    if (hit) {
-      // contact: no velocity into the head, Coulomb friction along it
-      const V3 vs = mul(k.dR, surface) + dT;
-      V3 vr = vi - vs;
-      const V vn = dot(vr, normal);
-      const IntV approaching = inside & (vn < 0.0f);
-      const V3 vt = vr - normal * vn;
-      const V vt_len = vsqrt(dot(vt, vt));
-      const V keep = vmax(splat(0), 1.0f - P.friction * vabs(vn) / vmax(vt_len, splat(1e-12f)));
-      vr = select(approaching, vt * keep, vr);
-      vi = vs + vr;
-      contacts -= inside;  // true lanes are -1
-    }
-    v.a[i] = vi;
+    const V3 e = x.a[i] - x.a[i - 1];
+    const V3 d = e * vrsqrt(vmax(dot(e, e), splat(1e-30f)));
+    x.a[i] = x.a[i - 1] + d * c.len(i - 1);
+    const V3 dv = v.a[i] - v.a[i - 1];
+    v.a[i] = v.a[i] - d * dot(dv, d);
   }
-  return contacts;
 }
 
 // Scratch of one block's integration.
@@ -360,12 +280,12 @@ struct StepScratch {
 };
 
 // One classic RK4 step of length h from the state (x, v), the root following k0 (start),
-// km (middle) and k1 (end); then lengths restored and the head ellipsoid applied.
-// Returns the contacts of the step; s.tension_rate holds the largest T/L it met.
+// km (middle) and k1 (end); then lengths restored. s.tension_rate holds the largest T/L
+// it met.
 template <bool kAniso, bool kDamp>
-IntV rk4Step(const Params& P, const BlockConsts& c, const HeadKinematics& k0,
-             const HeadKinematics& km, const HeadKinematics& k1, float h, bool collide, Nodes& x,
-             Nodes& v, Scratch& s, StepScratch& w) {
+void rk4Step(const Params& P, const BlockConsts& c, const HeadKinematics& k0,
+             const HeadKinematics& km, const HeadKinematics& k1, float h, Nodes& x, Nodes& v,
+             Scratch& s, StepScratch& w) {
   const int n = c.n;
   const Root r0 = rootAt(c, k0), rm = rootAt(c, km), r1 = rootAt(c, k1);
   x.a[0] = r0.p;
@@ -413,32 +333,31 @@ IntV rk4Step(const Params& P, const BlockConsts& c, const HeadKinematics& k0,
   }
   x.a[0] = r1.p;
   v.a[0] = r1.v;
-  return restoreAndCollide(P, c, k1, collide, x, v);
+  restoreLengths(c, x, v);
 }
 
 // Advances (x, v) over [t, t + h]. A step whose tensions made it unstable for explicit RK4
 // (ω·h > 2.8 with ω = 2·sqrt(max T/L / m), a taut segment being a spring of T/L) is
 // undone and taken as two half steps, down to h / 2^kMaxRefine; the head kinematics of
-// the finer steps are computed on the fly. Returns the contacts of the last step taken.
+// the finer steps are computed on the fly.
 template <bool kAniso, bool kDamp>
-IntV advance(const Params& P, const BlockConsts& c, const FrameInputs& in, double t, double h,
+void advance(const Params& P, const BlockConsts& c, const FrameInputs& in, double t, double h,
              const HeadKinematics& k0, const HeadKinematics& km, const HeadKinematics& k1,
              int depth, Nodes& x, Nodes& v, Scratch& s, StepScratch& w, int& refined) {
   const int n = c.n;
   s.tension_rate = splat(0);
-  const IntV contacts = rk4Step<kAniso, kDamp>(P, c, k0, km, k1, static_cast<float>(h),
-                                               in.head_collision, x, v, s, w);
+  rk4Step<kAniso, kDamp>(P, c, k0, km, k1, static_cast<float>(h), x, v, s, w);
   const float limit = static_cast<float>(P.mass * (2.8 / (2.0 * h)) * (2.8 / (2.0 * h)));
   const bool unstable = anyTrue(s.tension_rate > limit);
-  if (!unstable || depth >= kMaxRefine) return contacts;
+  if (!unstable || depth >= kMaxRefine) return;
   // redo as two half steps from the state the step started from (kept in w.x0, w.v0)
   ++refined;
   for (int i = 0; i < n; ++i) x.a[i] = w.x0.a[i], v.a[i] = w.v0.a[i];
   const HeadKinematics kq1 = headKinematics(*in.motion, t + 0.25 * h);
   const HeadKinematics kq3 = headKinematics(*in.motion, t + 0.75 * h);
   advance<kAniso, kDamp>(P, c, in, t, 0.5 * h, k0, kq1, km, depth + 1, x, v, s, w, refined);
-  return advance<kAniso, kDamp>(P, c, in, t + 0.5 * h, 0.5 * h, km, kq3, k1, depth + 1, x, v, s, w,
-                                refined);
+  advance<kAniso, kDamp>(P, c, in, t + 0.5 * h, 0.5 * h, km, kq3, k1, depth + 1, x, v, s, w,
+                         refined);
 }
 
 template <bool kAniso, bool kDamp>
@@ -447,43 +366,27 @@ BlockResult integrateBlock(const Params& P, const BlockConsts& c, const FrameInp
   BlockResult res;
   StepScratch w;
   const int n = c.n;
-  IntV contacts{};
   int refined = 0;
   // air velocity at the nodes: gusts vary over metres and seconds, so the field is
   // sampled once per frame, at the frame's midpoint and the nodes' start positions
   for (int i = 0; i < n; ++i) s.wind[i] = windAt(in.wind, x.a[i]);
   for (int step = 0; step < in.substeps; ++step) {
-    const IntV cnt = advance<kAniso, kDamp>(P, c, in, in.t0 + step * in.dt, in.dt,
-                                            in.head[2 * step], in.head[2 * step + 1],
-                                            in.head[2 * step + 2], 0, x, v, s, w, refined);
-    if (step == in.substeps - 1) contacts = cnt;
+    advance<kAniso, kDamp>(P, c, in, in.t0 + step * in.dt, in.dt, in.head[2 * step],
+                           in.head[2 * step + 1], in.head[2 * step + 2], 0, x, v, s, w, refined);
   }
   res.refined = refined;
 
-  // what the frame left: length error and penetration into the true ellipsoid
-  const HeadKinematics& kend = in.head[2 * in.substeps];
-  const V3 T = splat3(kend.T), center = splat3(P.center.cast<double>());
-  V maxerr = splat(0), maxpen = splat(0);
+  // what the frame left: the length error
+  V maxerr = splat(0);
   IntV ok = ~IntV{};
   for (int i = 0; i < n; ++i)
     ok &= finite(x.a[i].x + x.a[i].y + x.a[i].z + v.a[i].x + v.a[i].y + v.a[i].z);
   res.finite = ok;
   for (int i = 1; i < n; ++i) {
     const V3 e = x.a[i] - x.a[i - 1];
-    const V rel = vabs(vsqrt(dot(e, e)) / c.len(i - 1) - 1.0f);
-    maxerr = vmax(maxerr, rel);
-    if (in.head_collision) {
-      const V3 q = mulT(kend.R, x.a[i] - T) - center;
-      const V3 sq{q.x * (1.0f / P.radii_true.x()), q.y * (1.0f / P.radii_true.y()),
-                  q.z * (1.0f / P.radii_true.z())};
-      const V f = vsqrt(dot(sq, sq));
-      const V depth = vsqrt(dot(q, q)) * (1.0f / vmax(f, splat(1e-6f)) - 1.0f);
-      maxpen = vmax(maxpen, f < 1.0f ? depth : splat(0));
-    }
+    maxerr = vmax(maxerr, vabs(vsqrt(dot(e, e)) / c.len(i - 1) - 1.0f));
   }
   res.max_length_error = maxerr;
-  res.max_penetration = maxpen;
-  res.contacts = contacts;
   return res;
 }
 
@@ -497,12 +400,8 @@ Params makeParams(const Model& m, const FrameInputs& in) {
   P.k_root = ph.k_root;
   P.damping = ph.bend_damping;
   P.drag = ph.air_drag;
-  P.friction = ph.friction;
   P.aniso_s0_sq = 0.1f * 0.1f;
   P.gravity = in.gravity;
-  P.center = m.head.ellipsoid_center;
-  P.radii_true = m.head.ellipsoid_radii;
-  P.radii_in = m.head.ellipsoid_radii + Vec3::Constant(ph.collision_offset);
   return P;
 }
 
@@ -588,8 +487,6 @@ DynamicsStats integrateBlocks(const Model& model, State& state, Level level, con
           ns.vx[o + i] = v.a[i].x[l], ns.vy[o + i] = v.a[i].y[l], ns.vz[o + i] = v.a[i].z[l];
         }
         out.max_length_error = std::max(out.max_length_error, r.max_length_error[l]);
-        out.max_penetration = std::max(out.max_penetration, r.max_penetration[l]);
-        out.contacts += r.contacts[l];
       }
       out.active_skeletons += live;
       out.refined += r.refined;

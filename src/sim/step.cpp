@@ -25,8 +25,7 @@ State makeState(const Model& model, const Controls& controls, LodMode mode) {
   lod::resetLevels(model, state, start);
   if (mode == LodMode::Auto)  // at rest every level agrees: start where the camera asks
     lod::initialLevels(model, state, lod::evaluateCamera(controls.camera, 0.0),
-                       lod::HeadFrame{k.R.cast<float>(), k.omega.cast<float>()},
-                       k.T.cast<float>());
+                       lod::HeadFrame{k.R.cast<float>(), k.omega.cast<float>()}, k.T.cast<float>());
   state.head_rotation = k.R.cast<float>();
   state.head_translation = k.T.cast<float>();
   state.head_omega = k.omega.cast<float>();
@@ -37,6 +36,19 @@ State makeState(const Model& model, const Controls& controls, LodMode mode) {
 
 State makeState(const Model& model, const Controls& controls) {
   return makeState(model, controls, controls.lod_mode);
+}
+
+collide::CollisionParams collisionParams(const Model& model, const Controls& controls) {
+  const PhysicsDesc& ph = model.scene.physics;
+  collide::CollisionParams p;
+  p.head = controls.head_collision;
+  p.hair = controls.hair_collision && ph.hair_collision;
+  p.offset = ph.collision_offset;
+  p.friction = ph.friction;
+  p.hair_damping = ph.hair_damping;
+  p.max_push = ph.hair_max_push;
+  p.strands_as = ph.strand_groups ? collide::StrandVolumes::Groups : collide::StrandVolumes::Each;
+  return p;
 }
 
 void step(const Model& model, State& state, const Controls& controls, double dt, Stepper& scratch) {
@@ -69,25 +81,35 @@ void step(const Model& model, State& state, const Controls& controls, double dt,
     const DynamicsStats d = integrateLevel(model, state, level, scratch.inputs);
     st.active_skeletons += d.active_skeletons;
     st.max_length_error = std::max(st.max_length_error, d.max_length_error);
-    st.max_penetration_mm = std::max(st.max_penetration_mm, d.max_penetration * 1000.0f);
-    st.hair_contacts += d.contacts;
     st.resets += d.resets;
     st.refined_substeps += d.refined;
   }
   const auto t_dyn = Clock::now();
-  lod::updateMorphs(model, state);
-  lod::measureForces(model, state, dt, scratch.selector);
-  using Ms = std::chrono::duration<double, std::milli>;
-  st.lod_ms = Ms(t_lod - t_inputs).count() + Ms(Clock::now() - t_dyn).count();
-  // the inputs (head kinematics, wind) belong to the dynamics; the head collision runs
-  // inside the dynamics sub-steps, so its time is included there too
-  st.dyn_ms = Ms(t_inputs - t_start).count() + Ms(t_dyn - t_lod).count();
-  st.collide_ms = 0.0;
-  state.stats = st;
+  // the head's pose at the end of the frame (strip frames and collisions are taken there)
   const HeadKinematics& k1 = scratch.inputs.head.back();
   state.head_rotation = k1.R.cast<float>();
   state.head_translation = k1.T.cast<float>();
   state.head_omega = k1.omega.cast<float>();
+  // collisions: hair–hair, then head and body
+  if (!scratch.collision_world.builtFor(model)) scratch.collision_world.build(model);
+  const collide::RigidMotion head_motion{k1.R.cast<float>(), k1.T.cast<float>(),
+                                         k1.dR.cast<float>(), k1.dT.cast<float>()};
+  const collide::CollisionStats cs =
+      collide::collide(model, scratch.collision_world, state, head_motion,
+                       collisionParams(model, controls), scratch.collision);
+  st.max_penetration_mm = cs.max_penetration * 1000.0f;
+  st.hair_contacts = cs.hair_contacts;
+  st.head_contacts = cs.head_contacts;
+  st.hair_pairs_tested = cs.hair_pairs_tested;
+  const auto t_col = Clock::now();
+  lod::updateMorphs(model, state);
+  lod::measureForces(model, state, dt, scratch.selector);
+  using Ms = std::chrono::duration<double, std::milli>;
+  st.lod_ms = Ms(t_lod - t_inputs).count() + Ms(Clock::now() - t_col).count();
+  // the inputs (head kinematics, wind) belong to the dynamics
+  st.dyn_ms = Ms(t_inputs - t_start).count() + Ms(t_dyn - t_lod).count();
+  st.collide_ms = Ms(t_col - t_dyn).count();
+  state.stats = st;
   state.time += dt;
   state.frame += 1;
 }

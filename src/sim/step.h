@@ -2,6 +2,7 @@
 // The whole simulation of one frame: step(model, state, controls, dt).
 // It touches no file, window or GPU.
 
+#include "collide/collision.h"
 #include "core/controls.h"
 #include "core/model.h"
 #include "core/state.h"
@@ -24,12 +25,17 @@ State makeState(const Model& model, const Controls& controls);
 struct Stepper {
   FrameInputs inputs;
   lod::Selector selector;
+  collide::CollisionWorld collision_world;  // the head's and body's hierarchies (built once)
+  collide::CollisionScratch collision;
 };
+
+/// The collision parameters of a model's scene and the frame's controls.
+collide::CollisionParams collisionParams(const Model& model, const Controls& controls);
 
 /// Advances the state by one frame of length dt (s): level-of-detail selection and
 /// transitions (lod::updateLevels, through controls.camera), then per simulated level
-/// model.scene.physics.substeps (or more) RK4 sub-steps with length restore and head
-/// collision; fills state.stats.
+/// model.scene.physics.substeps (or more) RK4 sub-steps with length restore, then hair–hair,
+/// head and body collisions (collide::collide); fills state.stats.
 void step(const Model& model, State& state, const Controls& controls, double dt, Stepper& scratch);
 /// The same with a throwaway scratch (allocates; for tests and simple hosts).
 void step(const Model& model, State& state, const Controls& controls, double dt);

@@ -126,12 +126,13 @@ void buildBlocks(SkeletonPool& pool) {
   }
 }
 
-Model buildModel(const SceneDesc& scene, const TriangleMesh* head_obj, const HairCurves* rest) {
+Model buildModel(const SceneDesc& scene, const TriangleMesh* head_obj, const HairCurves* rest,
+                 const TriangleMesh* body_obj) {
   Model model;
   model.scene = scene;
   const HairDesc& hair = scene.hair;
   const std::string file = scene.source.empty() ? std::string("<built-in scene>") : scene.source;
-  model.head = buildHead(scene.head, head_obj);
+  model.head = buildHead(scene.head, head_obj, scene.body, body_obj);
   const Head& head = model.head;
 
   // roots: blue noise over the scalp, or the first points of the rest curves

@@ -13,10 +13,12 @@ namespace hairlod::style {
 /// head); `rest_curves` the curves of scene.hair.file (nullptr: generated hairstyle).
 /// With rest curves, each curve is one strand (at most hair.strands of them, chosen as
 /// blue noise over their roots), resampled onto its section's node count; cluster and
-/// strip skeletons take the node-wise mean of their strands. Throws InputError (naming
-/// the scene) when the hair cannot be built, e.g. too few strands for the strips.
+/// strip skeletons take the node-wise mean of their strands. `body_obj` is the mesh named by
+/// scene.body.mesh when that is an OBJ (nullptr: the built-in "shoulders", or none; see
+/// buildHead). Throws InputError (naming the scene) when the hair cannot be built, e.g. too
+/// few strands for the strips.
 Model buildModel(const SceneDesc& scene, const TriangleMesh* head_obj = nullptr,
-                 const HairCurves* rest_curves = nullptr);
+                 const HairCurves* rest_curves = nullptr, const TriangleMesh* body_obj = nullptr);
 
 /// Groups a pool's skeletons into dynamics blocks of kLanes with equal node counts.
 void buildBlocks(SkeletonPool& pool);

@@ -41,6 +41,10 @@ void expectSameScene(const SceneDesc& a, const SceneDesc& b) {
   EXPECT_EQ(a.head.hairline_side_deg, b.head.hairline_side_deg);
   EXPECT_EQ(a.head.hairline_back_deg, b.head.hairline_back_deg);
   EXPECT_EQ(a.head.part_elevation_deg, b.head.part_elevation_deg);
+  // body
+  EXPECT_EQ(a.body.mesh, b.body.mesh);
+  EXPECT_EQ(a.body.scale, b.body.scale);
+  EXPECT_EQ(a.body.offset, b.body.offset);
   // hair
   EXPECT_EQ(a.hair.file, b.hair.file);
   EXPECT_EQ(a.hair.file_scale, b.hair.file_scale);
@@ -175,6 +179,9 @@ SceneDesc nonDefaultScene() {
   s.head.hairline_side_deg = 90.0f;
   s.head.hairline_back_deg = 130.0f;
   s.head.part_elevation_deg = -12.25f;
+  s.body.mesh = "/abs/body.obj";
+  s.body.scale = 0.02f;
+  s.body.offset = Vec3(0.0f, -0.05f, 0.01f);
   s.hair.file = "/abs/rest.hair";
   s.hair.file_scale = 0.01f;
   s.hair.file_rotation_deg = Vec3(-90, 0, 12.5f);
@@ -305,6 +312,27 @@ TEST(SceneJson, ParsesHead) {
   EXPECT_EQ(s.head.hairline_side_deg, 100.0f);
   EXPECT_EQ(s.head.hairline_back_deg, 120.0f);
   EXPECT_EQ(s.head.part_elevation_deg, -20.0f);
+}
+
+TEST(SceneJson, ParsesBody) {
+  const SceneDesc s = parseScene(
+      R"({"body": {"mesh": "torso.obj", "scale": 0.01, "offset": [0, -0.3, 0.02]}})", "a.json");
+  EXPECT_EQ(s.body.mesh, "torso.obj");  // parseScene leaves paths as written
+  EXPECT_EQ(s.body.scale, 0.01f);
+  EXPECT_EQ(s.body.offset, Vec3(0, -0.3f, 0.02f));
+  // the default: no body; the built-in body by name
+  EXPECT_EQ(parseScene("{}", "a.json").body.mesh, "");
+  const SceneDesc b = parseScene(R"({"body": {"mesh": "shoulders"}})", "a.json");
+  EXPECT_EQ(b.body.mesh, "shoulders");
+  EXPECT_EQ(b.body.scale, 1.0f);
+  EXPECT_EQ(b.body.offset, Vec3(0, 0, 0));
+  // written after the head, and read back
+  const std::string text = sceneToJson(s);
+  EXPECT_NE(text.find("\n  \"body\": {\n    \"mesh\": \"torso.obj\",\n    \"scale\": 0.01,\n"
+                      "    \"offset\": [0.0, -0.3, 0.02]\n  },\n  \"hair\""),
+            std::string::npos)
+      << text;
+  expectSameScene(parseScene(text, "b.json"), s);
 }
 
 TEST(SceneJson, EllipsoidFlagFalseKeepsValuesWithoutRequiringRadii) {
@@ -591,7 +619,7 @@ TEST(SceneJsonErrors, TopLevelNotObject) {
 
 TEST(SceneJsonErrors, UnknownFieldAtTopLevel) {
   const std::string m = expectError(R"({"hiar": {}})", "hiar", "unknown field");
-  EXPECT_NE(m.find("name, seed, head, hair, physics, wind, motion, camera, lod, simulation"),
+  EXPECT_NE(m.find("name, seed, head, body, hair, physics, wind, motion, camera, lod, simulation"),
             std::string::npos)
       << m;
 }
@@ -608,6 +636,17 @@ TEST(SceneJsonErrors, UnknownFieldAtDepth3) {
               "unknown field; expected one of: kind, length, length_variation");
   expectError(R"({"hair": {"sections": [{}, {"style": {"knd": "wavy"}}]}})",
               "hair.sections[1].style.knd", "expected one of: kind, length");
+}
+
+TEST(SceneJsonErrors, BodyFieldsAreChecked) {
+  const std::string m =
+      expectError(R"({"body": {"mesh": "shoulders", "radius": 0.2}})", "body.radius", "unknown field");
+  EXPECT_NE(m.find("expected one of: mesh, scale, offset"), std::string::npos) << m;
+  expectError(R"({"body": "shoulders"})", "body", "expected an object, got \"shoulders\"");
+  expectError(R"({"body": {"mesh": 1}})", "body.mesh", "expected a string, got 1");
+  expectError(R"({"body": {"scale": 0}})", "body.scale", "expected a number in [0.0001, 10000]");
+  expectError(R"({"body": {"offset": [0, -1000, 0]}})", "body.offset[1]",
+              "expected a number in [-100, 100] m, got -1000");
 }
 
 TEST(SceneJsonErrors, WrongTypes) {
@@ -864,6 +903,24 @@ TEST(SceneFile, RelativePathsResolvedAgainstSceneFolder) {
   EXPECT_EQ(t.name, "given");
   EXPECT_EQ(t.head.mesh, "");  // built-in head stays built-in
   EXPECT_EQ(fs::path(t.hair.file), (d.parent_path() / "rest.hair").lexically_normal());
+}
+
+TEST(SceneFile, BodyPathResolvedButBuiltInNameKept) {
+  const fs::path d = tmpDir("body");
+  const fs::path p = d / "scene.json";
+  writeText(p, R"({"body": {"mesh": "meshes/torso.obj"}})");
+  EXPECT_EQ(fs::path(readScene(p.string()).body.mesh), (d / "meshes" / "torso.obj").lexically_normal());
+  writeText(p, R"({"body": {"mesh": "shoulders"}})");
+  EXPECT_EQ(readScene(p.string()).body.mesh, "shoulders");
+}
+
+TEST(SceneFile, ShouldersJsonIsTheDefaultSceneWithTheBuiltInBody) {
+  const SceneDesc s = readScene(sourceFile("scenes/shoulders.json"));
+  SceneDesc expected;
+  expected.source = sourceFile("scenes/shoulders.json");
+  expected.name = "shoulders";
+  expected.body.mesh = "shoulders";
+  expectSameScene(s, expected);
 }
 
 TEST(SceneFile, DefaultJsonIsTheDefaultScene) {

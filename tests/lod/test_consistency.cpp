@@ -28,6 +28,7 @@ TEST(Consistency, StripFollowsTheMeanOfItsStrands) {
   const Model m = style::buildModel(sc);
   Controls c = Controls::fromScene(sc);
   c.head_collision = false;
+  c.hair_collision = false;  // the claim is about the dynamics, where nothing collides
   Controls cs = c, ck = c;
   cs.lod_mode = LodMode::Strips;
   ck.lod_mode = LodMode::Strands;

@@ -634,7 +634,10 @@ TEST(Selection, FixedModeMovesEverySectionOneLevelAtATime) {
         EXPECT_GE(moved * (goal > start ? 1 : -1), 0) << "toward the goal only";
         if (moved != 0 && last[sec] >= 0) {  // only once the previous switch has settled
           EXPECT_GE(f - last[sec], sc.lod.fade_frames) << "section " << sec;
-          EXPECT_LE(lod_before[sec].morph, lod_before[sec].morph_rate + 1e-6f);
+          // the previous coarsening's geomorph had at most one step left (a step is at most
+          // 1/fade_frames of the way; its length varies with the morph's size, which the
+          // frame's collisions change)
+          EXPECT_LE(lod_before[sec].morph, 1.0f / sc.lod.fade_frames + 1e-6f);
         }
         if (moved != 0) last[sec] = f;
         EXPECT_FALSE(s.section_lod[sec].hidden);

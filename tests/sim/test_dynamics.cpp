@@ -71,6 +71,7 @@ Controls quietControls() {
   Controls c;
   c.wind_enabled = false;
   c.head_collision = false;
+  c.hair_collision = false;
   c.lod_mode = LodMode::Strands;  // these hand-made models have no level-of-detail layout
   return c;
 }

@@ -77,28 +77,5 @@ TEST(Step, SteppingWithAndWithoutAScratchAgree) {
   EXPECT_EQ(a.level(Level::Strand).px, b.level(Level::Strand).px);
 }
 
-TEST(Step, HairRestsOnTheHeadWithoutPenetratingIt) {
-  // the default benchmark head with the head shaking: no node ends a frame inside the
-  // collision ellipsoid by more than 4 mm (this simple ellipsoid response restores lengths
-  // last; the swept-sphere collision layer aims at 0.5 mm against the true mesh)
-  SceneDesc sc;
-  sc.simulation.lod = "strands";  // dynamics only, no level-of-detail switches
-  sc.motion.kind = MotionKind::Shake;
-  sc.motion.amplitude_deg = 30;
-  sc.motion.frequency = 1.0f;
-  const Model m = style::buildModel(sc);
-  const Controls c = Controls::fromScene(sc);
-  State s = sim::makeState(m, c, sim::LodMode::Strands);
-  sim::Stepper st;
-  int contacts = 0;
-  for (int f = 0; f < 45; ++f) {
-    sim::step(m, s, c, 1.0 / 30, st);
-    EXPECT_LE(s.stats.max_penetration_mm, 4.0f) << "frame " << f;
-    EXPECT_EQ(s.stats.resets, 0) << "frame " << f;
-    contacts = std::max(contacts, s.stats.hair_contacts);
-  }
-  EXPECT_GT(contacts, 1000) << "the hair should lie on the head";
-}
-
 }  // namespace
 }  // namespace hairlod

@@ -9,9 +9,16 @@
 namespace hairlod::style {
 namespace {
 
-// vertices of the cranium part of proceduralHead(rings): (rings+1) latitude rows of 2·rings
+// vertices of the cranium part of proceduralHead(rings), first in the mesh: the top pole and
+// the latitude rows 1 .. craniumLastRow(rings) of 2·rings
 int craniumVertexCount(int rings) {
-  return (rings + 1) * 2 * rings;
+  return 1 + craniumLastRow(rings) * 2 * rings;
+}
+
+// a triangle of the cranium: all three corners are cranium vertices (the collar band joins
+// the last cranium row to the neck)
+bool craniumTriangle(const Eigen::Vector3i& t, int rings) {
+  return t.maxCoeff() < craniumVertexCount(rings);
 }
 
 // a latitude-longitude sphere of radius r around c, without normals
@@ -62,8 +69,9 @@ TEST(ProceduralHead, NormalsAreUnitAndOutward) {
     const Vec3 g = m.positions[v].cwiseQuotient(kCraniumRadii.cwiseProduct(kCraniumRadii));
     EXPECT_GT(m.normals[v].dot(g.normalized()), 0.99f) << "vertex " << v;
   }
-  // the neck's normals point away from its axis (x = 0, z = -0.012)
-  for (int v = craniumVertexCount(32); v < m.vertexCount(); ++v) {
+  // the neck tube's normals point away from its axis (x = 0, z = -0.012), except on its top
+  // and bottom rows, which the collar and the round cap tilt (7 rings of 64, then the cap)
+  for (int v = craniumVertexCount(32) + 64; v < craniumVertexCount(32) + 6 * 64; ++v) {
     const Vec3 radial(m.positions[v].x(), 0.0f, m.positions[v].z() + 0.012f);
     EXPECT_GT(m.normals[v].dot(radial.normalized()), 0.99f) << "neck vertex " << v;
   }
@@ -73,9 +81,12 @@ TEST(ProceduralHead, SizeAndTriangleCount) {
   for (int rings : {6, 32}) {
     const TriangleMesh m = proceduralHead(rings);
     const int seg = 2 * rings;
-    // cranium: two triangles per quad except one at each pole; neck: 6 rows of quads
-    EXPECT_EQ(m.triangleCount(), seg * (2 * rings - 2) + 6 * seg * 2) << "rings " << rings;
-    EXPECT_EQ(m.vertexCount(), craniumVertexCount(rings) + 7 * seg);
+    // cranium: two triangles per quad down to the last row except one at the pole; the
+    // collar and 6 rows of neck quads; the round cap's 5 rows of quads and its fan
+    const int last = craniumLastRow(rings);
+    EXPECT_EQ(m.triangleCount(), seg * (2 * last - 1) + 7 * seg * 2 + 5 * seg * 2 + seg)
+        << "rings " << rings;
+    EXPECT_EQ(m.vertexCount(), craniumVertexCount(rings) + 7 * seg + 5 * seg + 1);
     for (const auto& t : m.triangles)
       for (int k = 0; k < 3; ++k) {
         ASSERT_GE(t[k], 0);
@@ -100,12 +111,12 @@ TEST(ProceduralHead, TrianglesFaceOutward) {
   for (const auto& t : m.triangles) {
     const Vec3 &a = m.positions[t[0]], &b = m.positions[t[1]], &c = m.positions[t[2]];
     const Vec3 n = (b - a).cross(c - a);
-    if (t[0] < craniumVertexCount(32)) {
+    if (craniumTriangle(t, 32)) {
       ++cranium_tris;
       EXPECT_GT(n.dot(a + b + c), 0.0f);
     }
   }
-  EXPECT_EQ(cranium_tris, 64 * 62);
+  EXPECT_EQ(cranium_tris, 64 * (2 * craniumLastRow(32) - 1));
 }
 
 TEST(ProceduralHead, CollisionEllipsoidLiesInsideTheFacets) {
@@ -115,7 +126,7 @@ TEST(ProceduralHead, CollisionEllipsoidLiesInsideTheFacets) {
   const Head head = buildHead(HeadDesc{}, nullptr);
   float worst = 2.0f;
   for (const auto& t : head.mesh.triangles) {
-    if (t[0] >= craniumVertexCount(32)) continue;
+    if (!craniumTriangle(t, 32)) continue;
     const Vec3 &a = head.mesh.positions[t[0]], &b = head.mesh.positions[t[1]],
                &c = head.mesh.positions[t[2]];
     for (const Vec3& p : {Vec3((a + b + c) / 3.0f), Vec3(0.5f * (a + b)), Vec3(0.5f * (b + c)),
@@ -141,11 +152,16 @@ TEST(FitInnerEllipsoid, ProceduralHeadGivesTheCranium) {
     ++checked;
   }
   EXPECT_GT(checked, craniumVertexCount(32) / 2);
-  // the fit is the cranium, a little shrunk
-  for (int k = 0; k < 3; ++k) {
+  // the fit is the cranium, a little shrunk. Across (x, z) it is measured; the mesh stops at
+  // latitude −45° (then the collar and neck), so the vertical radius is the fit's own rule
+  // (the mean of the other two, 0.087 m against the cranium's 0.090): its top is held to the
+  // cranium's top instead
+  for (int k : {0, 2}) {
     EXPECT_NEAR(r[k], kCraniumRadii[k], 0.03f * kCraniumRadii[k]) << "axis " << k;
     EXPECT_NEAR(c[k], 0.0f, 0.03f * kCraniumRadii[k]) << "axis " << k;
   }
+  EXPECT_NEAR(r.y(), kCraniumRadii.y(), 0.06f * kCraniumRadii.y());
+  EXPECT_NEAR(c.y() + r.y(), kCraniumRadii.y(), 0.03f * kCraniumRadii.y());
 }
 
 TEST(FitInnerEllipsoid, TranslatedScaledSphere) {

@@ -1,0 +1,381 @@
+#include "collide/collision.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/combinable.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "core/frames.h"
+
+namespace hairlod::collide {
+
+namespace {
+
+constexpr int kRounds = 4;          // turns of a segment out of the meshes per node
+constexpr float kMargin = 0.01f;    // m, beyond its reach a query looks this far (clearance)
+constexpr float kFar = 10.0f;       // m, a bound that finds the surface from anywhere
+constexpr float kTouching = 1e-7f;  // m, a core this near the surface touches or crosses it
+// m, overlap beyond the rest overlap below this is float rounding (rest and current
+// distances are computed along different paths), not contact
+constexpr float kRestSlack = 1e-6f;
+
+// One mesh the hair collides with, and where it is this frame.
+struct Collider {
+  const MeshBvh* bvh;
+  Mat3 R;  // mesh frame → world
+  Vec3 T;
+  Mat3 dR;
+  Vec3 dT;
+  Vec3 toLocal(const Vec3& w) const { return R.transpose() * (w - T); }
+  Vec3 velocity(const Vec3& local) const { return dR * local + dT; }
+};
+
+int colliders(const CollisionWorld& world, const RigidMotion& head, Collider out[2]) {
+  int n = 0;
+  if (!world.head().empty()) out[n++] = {&world.head(), head.R, head.T, head.dR, head.dT};
+  // the body follows the head's translation only
+  if (!world.body().empty())
+    out[n++] = {&world.body(), Mat3::Identity(), head.T, Mat3::Zero(), head.dT};
+  return n;
+}
+
+template <class T>
+void grow(std::vector<T>& v, std::size_t n, const T& value) {
+  if (v.size() < n) v.resize(n, value);
+}
+
+// A lower bound of the distance between the rest cores of segments x and y (head frame):
+// what the pair may overlap by and still not be pushed apart. Rest strips count as their
+// centre lines less their half widths (a rectangle lies within its half width of its
+// centre line), which errs toward letting a pair overlap.
+float restDistance(const Model& model, const CollisionWorld& world, const HairSegments& segs, int x,
+                   int y) {
+  Vec3 p[2][2];
+  float half = 0.0f;
+  const int g[2] = {x, y};
+  for (int k = 0; k < 2; ++k) {
+    const Level lv = static_cast<Level>(segs.level[g[k]]);
+    const SkeletonPool& pool = segs.group[g[k]] ? model.pool(Level::Cluster) : model.pool(lv);
+    const int o = pool.node_offset[segs.skeleton[g[k]]] + segs.index[g[k]];
+    p[k][0] = pool.rest_position[o];
+    p[k][1] = pool.rest_position[o + 1];
+    if (segs.isStrip(g[k]) && !world.restStripWidth().empty())
+      half += world.restStripWidth()[o + 1].norm();
+  }
+  return std::max(0.0f, coreLineDistance(p[0][0], p[0][1], p[1][0], p[1][1]) - half);
+}
+
+// Parameter of point p along a → b, in [0, 1].
+float along(const Vec3& p, const Vec3& a, const Vec3& b) {
+  const Vec3 d = b - a;
+  const float dd = d.squaredNorm();
+  return dd > 1e-20f ? std::clamp((p - a).dot(d) / dd, 0.0f, 1.0f) : 0.5f;
+}
+
+// Adds a correction of hair volume g at parameter t: the nodes at both ends (not a root),
+// or, for a strand group, those of every strand of the group.
+void addCorrection(const Model& model, const HairSegments& segs, int g, float t, const Vec3& dx,
+                   const Vec3& dv, CollisionScratch& w) {
+  const int li = segs.level[g];
+  const float wt[2] = {1.0f - t, t};
+  auto add = [&](int node, int i, float f) {
+    if (i == 0 || f <= 0.0f) return;  // roots follow the head
+    if (w.weight[li][node] == 0.0f) w.touched[li].push_back(node);
+    w.dx[li][node] += f * dx;
+    w.dv[li][node] += f * dv;
+    w.weight[li][node] += f;
+  };
+  for (int e = 0; e < 2; ++e) {
+    const int i = segs.index[g] + e;
+    if (!segs.group[g]) {
+      add(segs.node[g] + e, i, wt[e]);
+      continue;
+    }
+    const SkeletonPool& clusters = model.pool(Level::Cluster);
+    const SkeletonPool& strands = model.pool(Level::Strand);
+    const int c = segs.skeleton[g];
+    for (int k = clusters.child_begin[c]; k < clusters.child_begin[c + 1]; ++k)
+      add(strands.node_offset[k] + i, i, wt[e]);
+  }
+}
+
+void hairHair(const Model& model, const CollisionWorld& world, State& state,
+              const CollisionParams& P, CollisionScratch& w, CollisionStats& out) {
+  HairSegments& segs = w.segments;
+  w.grid.findContacts(segs, P.cell_size, w.contacts, w.grid_stats);
+  out.hair_pairs_tested = w.grid_stats.tested;
+  for (int li = 0; li < kLevelCount; ++li) {
+    const std::size_t nn = static_cast<std::size_t>(model.pools[li].node_total);
+    grow(w.dx[li], nn, Vec3(Vec3::Zero()));
+    grow(w.dv[li], nn, Vec3(Vec3::Zero()));
+    grow(w.weight[li], nn, 0.0f);
+    w.touched[li].clear();
+  }
+  int contacts = 0;
+  for (const HairContact& c : w.contacts) {
+    // only the overlap beyond the pair's overlap at rest is pushed out
+    const float reach = segs.r[c.a] + segs.r[c.b];
+    const float rest = restDistance(model, world, segs, c.a, c.b);
+    const float allowed = std::max(0.0f, reach - rest);
+    const float excess = -c.distance - allowed;
+    if (excess <= kRestSlack) continue;
+    ++contacts;
+    const float push = std::min(excess, P.max_push);
+    const float ma = segs.strands[c.a], mb = segs.strands[c.b];
+    const float wa = mb / (ma + mb), wb = ma / (ma + mb);
+    const Vec3 a0(segs.ax[c.a], segs.ay[c.a], segs.az[c.a]),
+        a1(segs.bx[c.a], segs.by[c.a], segs.bz[c.a]);
+    const Vec3 b0(segs.ax[c.b], segs.ay[c.b], segs.az[c.b]),
+        b1(segs.bx[c.b], segs.by[c.b], segs.bz[c.b]);
+    const float s = along(c.on_a, a0, a1), t = along(c.on_b, b0, b1);
+    // the approaching speed of the two volumes at their closest points
+    auto velocityAt = [&](int g, float u) {
+      const int li = segs.level[g];
+      const NodeState& ns = state.nodes[li];
+      if (!segs.group[g])
+        return Vec3((1 - u) * ns.velocity(segs.node[g]) + u * ns.velocity(segs.node[g] + 1));
+      const SkeletonPool& clusters = model.pool(Level::Cluster);
+      const SkeletonPool& strands = model.pool(Level::Strand);
+      const int cl = segs.skeleton[g], i = segs.index[g];
+      Vec3 v = Vec3::Zero();
+      for (int k = clusters.child_begin[cl]; k < clusters.child_begin[cl + 1]; ++k) {
+        const int o = strands.node_offset[k] + i;
+        v += (1 - u) * ns.velocity(o) + u * ns.velocity(o + 1);
+      }
+      return Vec3(v / float(clusters.child_begin[cl + 1] - clusters.child_begin[cl]));
+    };
+    const Vec3 vrel = velocityAt(c.b, t) - velocityAt(c.a, s);
+    const float vn = vrel.dot(c.normal);
+    const float j = vn < 0.0f ? -P.hair_damping * vn : 0.0f;
+    addCorrection(model, segs, c.a, s, -push * wa * c.normal, -j * wa * c.normal, w);
+    addCorrection(model, segs, c.b, t, push * wb * c.normal, j * wb * c.normal, w);
+  }
+  out.hair_contacts = contacts;
+  // apply the mean correction of each touched node
+  for (int li = 0; li < kLevelCount; ++li) {
+    NodeState& ns = state.nodes[li];
+    for (const int node : w.touched[li]) {
+      const float inv = 1.0f / w.weight[li][node];
+      ns.setPosition(node, ns.position(node) + inv * w.dx[li][node]);
+      ns.setVelocity(node, ns.velocity(node) + inv * w.dv[li][node]);
+      w.dx[li][node] = Vec3::Zero();
+      w.dv[li][node] = Vec3::Zero();
+      w.weight[li][node] = 0.0f;
+    }
+  }
+}
+
+// Head and body for one skeleton, root outward. Returns the segments in contact; adds the
+// queries made and the deepest node left inside.
+struct SkeletonResult {
+  int contacts = 0, queries = 0;
+  float penetration = 0.0f;
+};
+
+SkeletonResult meshesForSkeleton(const SkeletonPool& pool, NodeState& ns, int s,
+                                 const Collider* cols, int ncol, const CollisionParams& P,
+                                 std::array<CollisionScratch::Clearance, 2>& cache) {
+  SkeletonResult res;
+  const int o = pool.node_offset[s], n = pool.nodeCount(s);
+  for (int i = 1; i < n; ++i) {
+    const int node = o + i;
+    const Vec3 p = ns.position(node - 1);
+    Vec3 q = ns.position(node);
+    const float len = pool.segment_length[node - 1];
+    const float reach = std::max(pool.radius[node - 1], pool.radius[node]) + P.offset;
+    bool touched = false, moved = false;
+    Vec3 normal = Vec3::UnitY(), surface_velocity = Vec3::Zero();
+    for (int round = 0; round < kRounds; ++round) {
+      // the length from the final parent first, so that what is queried is what stays
+      const Vec3 e = q - p;
+      const float el = e.norm();
+      if (el > 1e-12f) q = p + (len / el) * e;
+      moved = false;
+      for (int c = 0; c < ncol; ++c) {
+        const Collider& col = cols[c];
+        CollisionScratch::Clearance& cl = cache[c];
+        const Vec3 la = col.toLocal(p), lb = col.toLocal(q);
+        // the segment was outside by cl.distance at (cl.a, cl.b); distance is 1-Lipschitz,
+        // so it is still clear if its ends moved less than that less its reach, and it is
+        // at most its displacement deep if it went in
+        const bool known = cl.distance[node] >= 0.0f;
+        const float shift = std::max((la - cl.a[node]).norm(), (lb - cl.b[node]).norm());
+        if (known && shift < cl.distance[node] - reach) continue;
+        ++res.queries;
+        const float look = known ? reach + kMargin + shift : kFar;
+        MeshContact hit;
+        // the root segment starts on the scalp, which it always touches: only its tip is
+        // queried
+        const bool found = i == 1 ? col.bvh->closestToPoint(lb, look, hit, cl.hint[node])
+                                  : col.bvh->closestToSegment(la, lb, look, hit, cl.hint[node]);
+        cl.a[node] = la;
+        cl.b[node] = lb;
+        if (!found) {
+          cl.distance[node] = look;
+          continue;
+        }
+        cl.hint[node] = hit.triangle;
+        const bool outside = hit.distance > kTouching && !hit.inside;
+        if (outside && hit.distance >= reach) {
+          cl.distance[node] = hit.distance;
+          continue;
+        }
+        cl.distance[node] = -1.0f;  // in contact: what it leaves is verified next round
+        Vec3 dq;
+        if (outside) {
+          // turn the segment about p so that its closest point leaves by the shortfall
+          const float t = i == 1 ? 1.0f : std::max(hit.t, 0.2f);
+          dq = ((reach - hit.distance) / t) * hit.normal;
+        } else {
+          // the core crosses the surface or lies inside: the tip node is inside (its parent
+          // is outside); put it back on the surface at its reach
+          MeshContact tip;
+          if (i > 1 && col.bvh->closestToPoint(lb, len + look, tip, hit.triangle) && tip.inside)
+            hit = tip;
+          dq = hit.on_mesh + reach * hit.normal - lb;
+        }
+        q += col.R * dq;
+        normal = col.R * hit.normal;
+        surface_velocity = col.velocity(hit.on_mesh);
+        moved = touched = true;
+      }
+      if (!moved) break;  // every mesh found the final segment clear (or skipped it)
+    }
+    if (moved) {
+      // the rounds ended with a move: restore the length, and if the tip is still inside
+      // turn the segment onto the tangent plane there (outside a locally convex surface
+      // whenever the parent is outside); then measure what is left
+      q = p + len * (q - p).normalized();
+      for (int c = 0; c < ncol; ++c) {
+        MeshContact chk;
+        if (cols[c].bvh->closestToPoint(cols[c].toLocal(q), kFar, chk) && chk.inside) {
+          const Vec3 nw = cols[c].R * chk.normal;
+          Vec3 d = (q - p).normalized();
+          d -= nw * (std::min(d.dot(nw), 0.0f) - 0.01f);
+          q = p + len * d.normalized();
+        }
+      }
+      for (int c = 0; c < ncol; ++c) {
+        MeshContact chk;
+        cache[c].distance[node] = -1.0f;
+        if (cols[c].bvh->closestToPoint(cols[c].toLocal(q), kFar, chk) && chk.inside)
+          res.penetration = std::max(res.penetration, chk.distance);
+      }
+    }
+    if (touched) ++res.contacts;
+    ns.setPosition(node, q);
+    // no stretching velocity relative to the parent
+    const Vec3 d = (q - p).normalized();
+    Vec3 v = ns.velocity(node);
+    v -= d * (v - ns.velocity(node - 1)).dot(d);
+    if (touched) {
+      // no speed into the surface; Coulomb friction along it
+      Vec3 vr = v - surface_velocity;
+      const float vn = vr.dot(normal);
+      if (vn < 0.0f) {
+        const Vec3 vt = vr - vn * normal;
+        const float vt_len = vt.norm();
+        const float keep =
+            vt_len > 1e-12f ? std::max(0.0f, 1.0f - P.friction * -vn / vt_len) : 0.0f;
+        vr = keep * vt;
+      }
+      v = surface_velocity + vr;
+    }
+    ns.setVelocity(node, v);
+  }
+  return res;
+}
+
+}  // namespace
+
+void CollisionWorld::build(const Model& model) {
+  model_ = &model;
+  head_.build(model.head.mesh);
+  body_.build(model.head.body);
+  const SkeletonPool& strips = model.pool(Level::Strip);
+  rest_strip_width_.assign(static_cast<std::size_t>(strips.node_total), Vec3::Zero());
+  if (strips.half_width.empty()) return;
+  Frame frames[kMaxNodes];
+  for (int s = 0; s < strips.skeleton_count; ++s) {
+    restFrames(strips, s, frames);
+    const int o = strips.node_offset[s];
+    for (int i = 1; i < strips.nodeCount(s); ++i) {
+      Vec3 w = frames[i].toWorld(strips.half_width[o + i]);
+      w -= w.dot(frames[i].z) * frames[i].z;
+      rest_strip_width_[o + i] = w;
+    }
+  }
+}
+
+CollisionStats collide(const Model& model, const CollisionWorld& world, State& state,
+                       const RigidMotion& head, const CollisionParams& P, CollisionScratch& w) {
+  CollisionStats out;
+  if (P.hair) {
+    w.segments.gather(model, state, P.strands_as);
+    out.segments = w.segments.count;
+    hairHair(model, world, state, P, w, out);
+  }
+  Collider cols[2];
+  const int ncol = P.head ? colliders(world, head, cols) : 0;
+  if (ncol == 0) return out;
+  for (int li = 0; li < kLevelCount; ++li) {
+    const Level lv = static_cast<Level>(li);
+    const SkeletonPool& pool = model.pools[li];
+    const std::size_t nn = static_cast<std::size_t>(pool.node_total);
+    for (CollisionScratch::Clearance& cl : w.clearance[li]) {
+      grow(cl.distance, nn, -1.0f);
+      grow(cl.a, nn, Vec3(Vec3::Zero()));
+      grow(cl.b, nn, Vec3(Vec3::Zero()));
+      grow(cl.hint, nn, -1);
+    }
+    NodeState& ns = state.nodes[li];
+    struct Acc {
+      int contacts = 0, queries = 0;
+      float penetration = 0.0f;
+    };
+    tbb::combinable<Acc> acc;
+    tbb::parallel_for(tbb::blocked_range<int>(0, pool.skeleton_count, 64), [&](const auto& r) {
+      Acc& a = acc.local();
+      for (int s = r.begin(); s != r.end(); ++s) {
+        if (!sectionSimulated(state, lv, pool.section[s])) continue;
+        const SkeletonResult k = meshesForSkeleton(pool, ns, s, cols, ncol, P, w.clearance[li]);
+        a.contacts += k.contacts;
+        a.queries += k.queries;
+        a.penetration = std::max(a.penetration, k.penetration);
+      }
+    });
+    acc.combine_each([&](const Acc& a) {
+      out.head_contacts += a.contacts;
+      out.head_queries += a.queries;
+      out.max_penetration = std::max(out.max_penetration, a.penetration);
+    });
+  }
+  return out;
+}
+
+float maxPenetration(const Model& model, const CollisionWorld& world, const State& state,
+                     const RigidMotion& head) {
+  Collider cols[2];
+  const int ncol = colliders(world, head, cols);
+  float worst = 0.0f;
+  for (int li = 0; li < kLevelCount; ++li) {
+    const Level lv = static_cast<Level>(li);
+    const SkeletonPool& pool = model.pools[li];
+    const NodeState& ns = state.nodes[li];
+    for (int s = 0; s < pool.skeleton_count; ++s) {
+      if (!sectionSimulated(state, lv, pool.section[s])) continue;
+      for (int i = pool.node_offset[s] + 1; i < pool.node_offset[s + 1]; ++i)
+        for (int c = 0; c < ncol; ++c) {
+          MeshContact hit;
+          if (cols[c].bvh->closestToPoint(cols[c].toLocal(ns.position(i)), 1.0f, hit) && hit.inside)
+            worst = std::max(worst, hit.distance);
+        }
+    }
+  }
+  return worst;
+}
+
+}  // namespace hairlod::collide

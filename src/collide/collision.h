@@ -1,0 +1,114 @@
+#pragma once
+// Collision detection and response for every active level (paper §5), once per frame
+// after the dynamics:
+//
+//  1. Hair–hair: the active segments' swept-sphere volumes (HairSegments) go into the
+//     uniform grid (HairGrid); every overlapping pair is moved apart by its overlap,
+//     shared by mass (a cluster weighs its strands, a strip its section's), and their
+//     approaching velocity is damped. Hair that overlapped at rest (neighbouring roots, a
+//     strip's side-by-side clusters) may overlap as much as it did at rest: only the
+//     overlap beyond the rest overlap is pushed out, so the rest shape is not fought.
+//     Corrections are summed per node and averaged (Jacobi), in the contacts' sorted
+//     order, so the result does not depend on threads.
+//  2. Head and body, per skeleton from the root outward: each segment's volume is queried
+//     against the meshes' hierarchies (MeshBvh) in their own frames; a segment that comes
+//     nearer than its radius plus `offset` is turned about its (already final) parent node
+//     until it is out, its length kept; a node found inside is put back on the surface.
+//     Velocity into the surface (relative to the surface's own motion) is set to zero and
+//     Coulomb friction takes tangential speed off by friction × the normal speed removed.
+//     Segments that cannot have reached a surface since they were last found clear of it
+//     (a per-segment clearance and the positions it was measured at: distance is
+//     1-Lipschitz, so a segment whose ends moved less than its clearance minus its reach
+//     is still clear) skip the query; this changes the cost, never the result.
+//  3. max_penetration: every node of every active skeleton against the true meshes, after
+//     the response (nodes skipped in 2 are provably outside by their clearance).
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "collide/hair_grid.h"
+#include "collide/hair_segments.h"
+#include "collide/mesh_bvh.h"
+#include "core/model.h"
+#include "core/state.h"
+
+namespace hairlod::collide {
+
+struct CollisionParams {
+  bool head = true;           // head and body
+  bool hair = true;           // hair–hair
+  float offset = 0.001f;      // m, hair keeps this far outside the head and body surfaces
+  float friction = 0.3f;      // Coulomb friction against the head and body
+  float hair_damping = 0.5f;  // fraction of two hair volumes' approaching speed removed
+  float max_push = 0.002f;    // m, the most a hair–hair contact moves a node in a frame
+  StrandVolumes strands_as = StrandVolumes::Groups;
+  float cell_size = 0.0f;  // m, hair grid cell; 0: the mean segment length
+};
+
+/// The rigid motion of a mesh this frame: world = R·p + T, velocity = dR·p + dT for a
+/// point p of the mesh's own frame.
+struct RigidMotion {
+  Mat3 R = Mat3::Identity();
+  Vec3 T = Vec3::Zero();
+  Mat3 dR = Mat3::Zero();
+  Vec3 dT = Vec3::Zero();
+};
+
+/// The meshes hair collides with, built once from the model: the head (head frame) and
+/// the optional body (world frame at rest, moved by the head's translation only).
+class CollisionWorld {
+ public:
+  void build(const Model& model);
+  bool builtFor(const Model& model) const { return model_ == &model; }
+  const MeshBvh& head() const { return head_; }
+  const MeshBvh& body() const { return body_; }
+  /// (nnode of the strip pool) each strip node's rest half width ⊥ its segment, head frame.
+  const std::vector<Vec3>& restStripWidth() const { return rest_strip_width_; }
+
+ private:
+  const Model* model_ = nullptr;
+  MeshBvh head_, body_;
+  std::vector<Vec3> rest_strip_width_;
+};
+
+struct CollisionStats {
+  std::int64_t hair_pairs_tested = 0;  // exact hair–hair volume tests
+  int hair_contacts = 0;               // overlapping hair pairs (beyond their rest overlap)
+  int head_contacts = 0;               // segments that touched the head or body
+  int head_queries = 0;                // segment queries against the meshes (the rest skipped)
+  int segments = 0;                    // active hair volumes in the grid
+  float max_penetration = 0.0f;        // m, deepest node inside the head or body after response
+};
+
+/// Scratch kept between frames (no allocation once grown).
+struct CollisionScratch {
+  HairSegments segments;
+  HairGrid grid;
+  std::vector<HairContact> contacts;
+  GridStats grid_stats;
+  // per level, per node i ≥ 1 (the segment ending at it), per mesh (0 head, 1 body): the
+  // clearance found and the segment's ends in the mesh's frame when it was found
+  struct Clearance {
+    std::vector<float> distance;  // < 0: unknown
+    std::vector<Vec3> a, b;
+    std::vector<int> hint;  // the triangle found last
+  };
+  std::array<std::array<Clearance, 2>, kLevelCount> clearance;
+  // hair–hair corrections, summed per node before they are applied
+  std::array<std::vector<Vec3>, kLevelCount> dx, dv;
+  std::array<std::vector<float>, kLevelCount> weight;
+  std::array<std::vector<int>, kLevelCount> touched;
+};
+
+/// Detects and resolves the frame's collisions for every active skeleton of `state`, the
+/// head moving by `head` (the end of the frame) and the body by the head's translation.
+CollisionStats collide(const Model& model, const CollisionWorld& world, State& state,
+                       const RigidMotion& head, const CollisionParams& params,
+                       CollisionScratch& scratch);
+
+/// The deepest any node of any active skeleton lies inside the head or body (m, 0 if
+/// none), by the hierarchy: a check independent of the response's bookkeeping.
+float maxPenetration(const Model& model, const CollisionWorld& world, const State& state,
+                     const RigidMotion& head);
+
+}  // namespace hairlod::collide

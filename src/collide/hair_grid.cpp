@@ -1,0 +1,234 @@
+#include "collide/hair_grid.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+
+namespace hairlod::collide {
+
+namespace {
+
+// Closest parameters s, t of segments p1 + s·d1 and p2 + t·d2 in float (Ericson §5.1.9);
+// false when the segments are too near parallel (or too short) for float to pick s well,
+// where the caller goes to the exact test in double. Any s, t in [0, 1] bound the distance
+// from above; away from parallel the float s and t are the true ones to ~1e-6 relative, so
+// the distance they give is the true one to ~1e-6 of the segments' size.
+inline bool closestParamsf(const Vec3& p1, const Vec3& d1, const Vec3& p2, const Vec3& d2, float& s,
+                           float& t) {
+  const Vec3 r = p1 - p2;
+  const float a = d1.dot(d1), e = d2.dot(d2), b = d1.dot(d2);
+  const float c = d1.dot(r), f = d2.dot(r);
+  const float denom = a * e - b * b;
+  if (!(a > 1e-14f) || !(e > 1e-14f) || denom < 1e-4f * a * e) return false;
+  s = std::clamp((b * f - c * e) / denom, 0.0f, 1.0f);
+  t = (b * s + f) / e;
+  if (t < 0.0f) {
+    t = 0.0f;
+    s = std::clamp(-c / a, 0.0f, 1.0f);
+  } else if (t > 1.0f) {
+    t = 1.0f;
+    s = std::clamp((b - c) / a, 0.0f, 1.0f);
+  }
+  return true;
+}
+
+// float error allowance of closestParamsf for hair-sized segments (well above ~1e-6 of a
+// few centimetres): a pair farther than its reach plus this is certainly apart, one nearer
+// than its reach less this certainly overlaps
+constexpr float kFloatSlack = 1e-5f;
+
+// The closest points of two segment cores: float where that is certain, else exact.
+CoreDistance lineCores(const Vec3& a0, const Vec3& a1, const Vec3& b0, const Vec3& b1, float reach,
+                       bool& decided_apart) {
+  decided_apart = false;
+  float s, t;
+  if (closestParamsf(a0, a1 - a0, b0, b1 - b0, s, t)) {
+    const Vec3 pa = a0 + s * (a1 - a0), pb = b0 + t * (b1 - b0);
+    const Vec3 diff = pb - pa;
+    const float d = diff.norm();
+    if (d > reach + kFloatSlack) {
+      decided_apart = true;
+      return {};
+    }
+    if (d < reach - kFloatSlack && d > kFloatSlack) return {d, pa, pb, diff / d};
+  }
+  return segmentSegment(a0, a1, b0, b1);
+}
+
+}  // namespace
+
+float coreLineDistance(const Vec3& a0, const Vec3& a1, const Vec3& b0, const Vec3& b1) {
+  float s, t;
+  if (closestParamsf(a0, a1 - a0, b0, b1 - b0, s, t))
+    return ((b0 + t * (b1 - b0)) - (a0 + s * (a1 - a0))).norm();
+  return segmentSegment(a0, a1, b0, b1).distance;
+}
+
+bool overlapPair(const HairSegments& s, int a, int b, HairContact& c) {
+  const float reach = s.r[a] + s.r[b];
+  const Vec3 a0(s.ax[a], s.ay[a], s.az[a]), a1(s.bx[a], s.by[a], s.bz[a]);
+  const Vec3 b0(s.ax[b], s.ay[b], s.az[b]), b1(s.bx[b], s.by[b], s.bz[b]);
+  CoreDistance d;
+  const bool ra = s.isStrip(a), rb = s.isStrip(b);
+  if (!ra && !rb) {
+    bool apart;
+    d = lineCores(a0, a1, b0, b1, reach, apart);
+    if (apart) return false;
+  } else {
+    // a rectangle lies within its half width of its centre line: the centre lines' distance
+    // less both half widths bounds the cores' distance from below
+    const float hw = std::sqrt(s.wx[a] * s.wx[a] + s.wy[a] * s.wy[a] + s.wz[a] * s.wz[a]) +
+                     std::sqrt(s.wx[b] * s.wx[b] + s.wy[b] * s.wy[b] + s.wz[b] * s.wz[b]);
+    if (coreLineDistance(a0, a1, b0, b1) - hw > reach + kFloatSlack) return false;
+    if (ra && rb) {
+      d = rectangleRectangle(s.rect(a), s.rect(b));
+    } else if (rb) {
+      d = segmentRectangle(a0, a1, s.rect(b));
+    } else {
+      // the rectangle is b's argument: swap and turn the result back
+      d = segmentRectangle(b0, b1, s.rect(a));
+      std::swap(d.on_a, d.on_b);
+      d.normal = -d.normal;
+    }
+  }
+  if (!(d.distance < reach)) return false;
+  c.a = a;
+  c.b = b;
+  c.distance = d.distance - reach;
+  c.on_a = d.on_a;
+  c.on_b = d.on_b;
+  c.normal = d.normal;
+  return true;
+}
+
+void bruteForceContacts(const HairSegments& segs, std::vector<HairContact>& out) {
+  out.clear();
+  HairContact c;
+  for (int a = 0; a < segs.count; ++a)
+    for (int b = a + 1; b < segs.count; ++b)
+      if (pairEligible(segs, a, b) && overlapPair(segs, a, b, c)) out.push_back(c);
+}
+
+void HairGrid::findContacts(const HairSegments& segs, float cell_size,
+                            std::vector<HairContact>& out, GridStats& stats) {
+  out.clear();
+  stats = GridStats{};
+  const int n = segs.count;
+  if (n < 2) return;
+  // bounds of the hair
+  float lo[3] = {segs.lox[0], segs.loy[0], segs.loz[0]};
+  float hi[3] = {segs.hix[0], segs.hiy[0], segs.hiz[0]};
+  for (int s = 1; s < n; ++s) {
+    lo[0] = std::min(lo[0], segs.lox[s]), hi[0] = std::max(hi[0], segs.hix[s]);
+    lo[1] = std::min(lo[1], segs.loy[s]), hi[1] = std::max(hi[1], segs.hiy[s]);
+    lo[2] = std::min(lo[2], segs.loz[s]), hi[2] = std::max(hi[2], segs.hiz[s]);
+  }
+  float h = cell_size > 0.0f ? cell_size : segs.mean_length;
+  h = std::max(h, 1e-4f);
+  int dim[3];
+  for (;;) {
+    double cells = 1.0;
+    for (int k = 0; k < 3; ++k) {
+      dim[k] = std::max(1, static_cast<int>(std::ceil((hi[k] - lo[k]) / h)));
+      cells *= dim[k];
+    }
+    if (cells <= kMaxCells) break;
+    h *= 1.25f;
+  }
+  const float inv_h = 1.0f / h;
+  const int ncell = dim[0] * dim[1] * dim[2];
+  stats.cells = ncell;
+  stats.cell_size = h;
+  auto cellOf = [&](float v, int k) {
+    return std::clamp(static_cast<int>((v - lo[k]) * inv_h), 0, dim[k] - 1);
+  };
+  auto range = [&](int s, int c0[3], int c1[3]) {
+    c0[0] = cellOf(segs.lox[s], 0), c1[0] = cellOf(segs.hix[s], 0);
+    c0[1] = cellOf(segs.loy[s], 1), c1[1] = cellOf(segs.hiy[s], 1);
+    c0[2] = cellOf(segs.loz[s], 2), c1[2] = cellOf(segs.hiz[s], 2);
+  };
+  // counting sort of (cell, segment) entries
+  cell_start_.assign(static_cast<std::size_t>(ncell) + 1, 0);
+  for (int s = 0; s < n; ++s) {
+    int c0[3], c1[3];
+    range(s, c0, c1);
+    for (int z = c0[2]; z <= c1[2]; ++z)
+      for (int y = c0[1]; y <= c1[1]; ++y)
+        for (int x = c0[0]; x <= c1[0]; ++x) ++cell_start_[(z * dim[1] + y) * dim[0] + x + 1];
+  }
+  busy_cells_.clear();
+  for (int c = 0; c < ncell; ++c) {
+    if (cell_start_[c + 1] >= 2) busy_cells_.push_back(c);
+    cell_start_[c + 1] += cell_start_[c];
+  }
+  const int entries = cell_start_[ncell];
+  stats.entries = entries;
+  if (static_cast<int>(cell_entries_.size()) < entries) cell_entries_.resize(entries);
+  cursor_.assign(cell_start_.begin(), cell_start_.end() - 1);
+  for (int s = 0; s < n; ++s) {
+    int c0[3], c1[3];
+    range(s, c0, c1);
+    for (int z = c0[2]; z <= c1[2]; ++z)
+      for (int y = c0[1]; y <= c1[1]; ++y)
+        for (int x = c0[0]; x <= c1[0]; ++x)
+          cell_entries_[cursor_[(z * dim[1] + y) * dim[0] + x]++] = s;
+  }
+
+  // pairs, cell by cell in parallel: busy cells in fixed chunks, each chunk's contacts in
+  // its own list, the lists joined in chunk order (the same order for any thread count)
+  constexpr int kChunk = 32;
+  const int nchunk = (static_cast<int>(busy_cells_.size()) + kChunk - 1) / kChunk;
+  if (static_cast<int>(chunks_.size()) < nchunk) chunks_.resize(nchunk);
+  tbb::parallel_for(tbb::blocked_range<int>(0, nchunk, 1), [&](const tbb::blocked_range<int>& r) {
+    // one cell's entries, sorted by the lower x of their bounds (kept per thread)
+    static thread_local std::vector<Entry> cell;
+    HairContact c;
+    for (int k = r.begin(); k != r.end(); ++k) {
+      Chunk& out_k = chunks_[k];
+      out_k.contacts.clear();
+      out_k.candidates = out_k.tested = 0;
+      const int end = std::min<int>(static_cast<int>(busy_cells_.size()), (k + 1) * kChunk);
+      for (int q = k * kChunk; q < end; ++q) {
+        const int id = busy_cells_[q];
+        const int cx = id % dim[0], cy = (id / dim[0]) % dim[1], cz = id / (dim[0] * dim[1]);
+        cell.clear();
+        for (int e = cell_start_[id]; e < cell_start_[id + 1]; ++e) {
+          const int g = cell_entries_[e];
+          cell.push_back(
+              {segs.lox[g], segs.hix[g], segs.loy[g], segs.hiy[g], segs.loz[g], segs.hiz[g], g});
+        }
+        std::sort(cell.begin(), cell.end(), [](const Entry& x, const Entry& y) {
+          return x.lox != y.lox ? x.lox < y.lox : x.seg < y.seg;
+        });
+        const int m = static_cast<int>(cell.size());
+        for (int i = 0; i < m; ++i) {
+          const Entry& ei = cell[i];
+          // sweep: only the entries whose x extent starts inside this one's
+          for (int j = i + 1; j < m && cell[j].lox <= ei.hix; ++j) {
+            const Entry& ej = cell[j];
+            ++out_k.candidates;
+            if (ej.loy > ei.hiy || ej.hiy < ei.loy || ej.loz > ei.hiz || ej.hiz < ei.loz) continue;
+            // the owner cell: where the lower corner of the two bounds' intersection lies
+            if (cellOf(ej.lox, 0) != cx || cellOf(std::max(ei.loy, ej.loy), 1) != cy ||
+                cellOf(std::max(ei.loz, ej.loz), 2) != cz)
+              continue;
+            const int a = std::min(ei.seg, ej.seg), b = std::max(ei.seg, ej.seg);
+            if (!pairEligible(segs, a, b)) continue;
+            ++out_k.tested;
+            if (overlapPair(segs, a, b, c)) out_k.contacts.push_back(c);
+          }
+        }
+      }
+    }
+  });
+  for (int k = 0; k < nchunk; ++k) {
+    out.insert(out.end(), chunks_[k].contacts.begin(), chunks_[k].contacts.end());
+    stats.candidates += chunks_[k].candidates;
+    stats.tested += chunks_[k].tested;
+  }
+  stats.contacts = static_cast<int>(out.size());
+}
+
+}  // namespace hairlod::collide

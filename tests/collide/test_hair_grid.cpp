@@ -1,0 +1,180 @@
+// The hair–hair grid (src/collide/hair_grid.*): on random scenes of line- and
+// rectangle-swept spheres it finds exactly the overlapping pairs brute force finds, tests
+// each pair whose bounds overlap exactly once, skips the pairs it must skip, and gives the
+// same result with any number of threads.
+
+#include "collide/hair_grid.h"
+
+#include <gtest/gtest.h>
+#include <tbb/global_control.h>
+
+#include <algorithm>
+#include <random>
+#include <vector>
+
+namespace hairlod::collide {
+namespace {
+
+// A random scene: `n` segments in a box of side `box` (m), segment lengths up to `len`,
+// a mix of thin strands, thick clusters and strips, from skeletons of 8 segments and
+// sections of 4 skeletons; some at a second level of the same sections.
+HairSegments randomScene(unsigned seed, int n, float box, float len) {
+  std::mt19937 rng(seed);
+  auto uni = [&](float lo, float hi) { return std::uniform_real_distribution<float>(lo, hi)(rng); };
+  auto dir = [&] {
+    for (;;) {
+      const Vec3 v(uni(-1, 1), uni(-1, 1), uni(-1, 1));
+      if (v.norm() > 0.1f && v.norm() <= 1.0f) return Vec3(v.normalized());
+    }
+  };
+  HairSegments s;
+  s.resize(n);
+  for (int g = 0; g < n; ++g) {
+    const int kind = uni(0, 1) < 0.6f ? 0 : (uni(0, 1) < 0.6f ? 1 : 2);  // strand, cluster, strip
+    const Vec3 a(uni(0, box), uni(0, box), uni(0, box));
+    const Vec3 d = dir();
+    const Vec3 b = uni(0, 1) < 0.03f ? a : Vec3(a + uni(0.1f, 1.0f) * len * d);
+    Vec3 w = Vec3::Zero();
+    float r = kind == 0 ? uni(0.0f, 0.002f) : uni(0.002f, 0.01f);
+    if (kind == 2) {
+      w = d.cross(dir()).normalized() * uni(0.0f, 0.02f);
+      r = uni(0.001f, 0.006f);
+    }
+    s.setVolume(g, a, b, w, r);
+    const int skel = g / 8;
+    s.skeleton[g] = skel;
+    s.section[g] = skel / 4;
+    s.index[g] = g % 8;
+    s.node[g] = g;
+    s.strands[g] = kind == 0 ? 1.0f : 10.0f;
+    s.group[g] = 0;
+    // levels: strips are level 0, clusters 1, strands 2 (one skeleton is one level)
+    const int lv = (skel % 3);
+    s.level[g] = static_cast<std::uint8_t>(lv);
+    if (lv != 0) s.wx[g] = s.wy[g] = s.wz[g] = 0.0f;  // only strips have a width
+    if (lv != 0) s.setVolume(g, a, b, Vec3::Zero(), r);
+  }
+  s.mean_length = 0.5f * len;
+  return s;
+}
+
+bool boundsOverlap(const HairSegments& s, int a, int b) {
+  return !(s.lox[b] > s.hix[a] || s.hix[b] < s.lox[a] || s.loy[b] > s.hiy[a] ||
+           s.hiy[b] < s.loy[a] || s.loz[b] > s.hiz[a] || s.hiz[b] < s.loz[a]);
+}
+
+std::vector<HairContact> sorted(std::vector<HairContact> v) {
+  std::sort(v.begin(), v.end(), [](const HairContact& x, const HairContact& y) {
+    return x.a != y.a ? x.a < y.a : x.b < y.b;
+  });
+  return v;
+}
+
+void expectSame(const std::vector<HairContact>& grid, const std::vector<HairContact>& brute) {
+  ASSERT_EQ(grid.size(), brute.size());
+  for (std::size_t k = 0; k < grid.size(); ++k) {
+    EXPECT_EQ(grid[k].a, brute[k].a);
+    EXPECT_EQ(grid[k].b, brute[k].b);
+    EXPECT_EQ(grid[k].distance, brute[k].distance);
+  }
+}
+
+TEST(HairGrid, FindsEveryOverlappingPairBruteForceFinds) {
+  HairGrid grid;
+  std::vector<HairContact> found, brute;
+  GridStats stats;
+  int total = 0;
+  for (unsigned seed = 1; seed <= 12; ++seed) {
+    // dense and sparse scenes, cells from the mean length and forced small and large
+    const float box = seed % 3 == 0 ? 0.05f : 0.2f;
+    const HairSegments s = randomScene(seed, 1200, box, 0.03f);
+    bruteForceContacts(s, brute);
+    for (const float cell : {0.0f, 0.004f, 0.05f}) {
+      grid.findContacts(s, cell, found, stats);
+      SCOPED_TRACE(::testing::Message() << "seed " << seed << " cell " << cell);
+      expectSame(sorted(found), brute);
+      EXPECT_EQ(stats.contacts, static_cast<int>(brute.size()));
+    }
+    total += static_cast<int>(brute.size());
+  }
+  EXPECT_GT(total, 1000) << "the scenes should overlap often";
+}
+
+TEST(HairGrid, TestsEachPairOnceAndSkipsWhatItMust) {
+  const HairSegments s = randomScene(99, 1500, 0.1f, 0.03f);
+  // pairs whose bounds overlap, that the grid must test: once each
+  std::int64_t eligible = 0, same_skeleton = 0, same_section_levels = 0;
+  for (int a = 0; a < s.count; ++a)
+    for (int b = a + 1; b < s.count; ++b) {
+      if (!boundsOverlap(s, a, b)) continue;
+      if (pairEligible(s, a, b))
+        ++eligible;
+      else if (s.level[a] == s.level[b])
+        ++same_skeleton;
+      else
+        ++same_section_levels;
+    }
+  HairGrid grid;
+  std::vector<HairContact> found;
+  GridStats stats;
+  for (const float cell : {0.0f, 0.003f, 0.02f, 0.2f}) {
+    grid.findContacts(s, cell, found, stats);
+    EXPECT_EQ(stats.tested, eligible) << "cell " << cell;
+    EXPECT_GE(stats.candidates, stats.tested);
+  }
+  EXPECT_GT(same_skeleton, 0);
+  EXPECT_GT(same_section_levels, 0);
+  for (const HairContact& c : found) {
+    EXPECT_LT(c.a, c.b);
+    EXPECT_TRUE(pairEligible(s, c.a, c.b));
+    EXPECT_LT(c.distance, 0.0f);
+    EXPECT_NEAR(c.normal.norm(), 1.0f, 1e-5f);
+  }
+}
+
+TEST(HairGrid, ContactsMatchTheExactVolumeDistance) {
+  const HairSegments s = randomScene(5, 800, 0.08f, 0.03f);
+  HairGrid grid;
+  std::vector<HairContact> found;
+  GridStats stats;
+  grid.findContacts(s, 0.0f, found, stats);
+  ASSERT_FALSE(found.empty());
+  for (const HairContact& c : found) {
+    const float d = s.isStrip(c.a) || s.isStrip(c.b) ? distance(s.rect(c.a), s.rect(c.b))
+                                                     : distance(s.line(c.a), s.line(c.b));
+    EXPECT_NEAR(c.distance, d, 1e-6f);
+  }
+}
+
+TEST(HairGrid, ResultDoesNotDependOnThreads) {
+  const HairSegments s = randomScene(7, 4000, 0.12f, 0.03f);
+  HairGrid grid;
+  std::vector<HairContact> one, two;
+  GridStats s1, s2;
+  {
+    tbb::global_control c(tbb::global_control::max_allowed_parallelism, 1);
+    grid.findContacts(s, 0.0f, one, s1);
+  }
+  {
+    tbb::global_control c(tbb::global_control::max_allowed_parallelism, 2);
+    grid.findContacts(s, 0.0f, two, s2);
+  }
+  expectSame(one, two);
+  EXPECT_EQ(s1.tested, s2.tested);
+  ASSERT_FALSE(one.empty());
+}
+
+TEST(HairGrid, EmptyAndSingleScenes) {
+  HairSegments s;
+  HairGrid grid;
+  std::vector<HairContact> found;
+  GridStats stats;
+  grid.findContacts(s, 0.0f, found, stats);
+  EXPECT_TRUE(found.empty());
+  s = randomScene(3, 1, 0.1f, 0.02f);
+  grid.findContacts(s, 0.0f, found, stats);
+  EXPECT_TRUE(found.empty());
+}
+
+}  // namespace
+}  // namespace hairlod::collide

@@ -1,0 +1,199 @@
+// Collisions inside step() (src/collide/collision.*, called by src/sim/step.cpp): hair stays
+// out of the head and body at every level, hair–hair contacts push overlapping hair apart,
+// and the result does not depend on the number of threads.
+
+#include <gtest/gtest.h>
+#include <tbb/global_control.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "collide/collision.h"
+#include "sim/step.h"
+#include "style/head.h"
+#include "style/model_builder.h"
+
+namespace hairlod {
+namespace {
+
+collide::RigidMotion headMotion(const State& s) {
+  collide::RigidMotion m;
+  m.R = s.head_rotation;
+  m.T = s.head_translation;
+  return m;
+}
+
+SceneDesc shakingScene(int strands, int strips) {
+  SceneDesc sc;
+  sc.simulation.lod = "strands";  // no level-of-detail switches
+  sc.hair.strands = strands;
+  sc.hair.strips = strips;
+  sc.motion.kind = MotionKind::Shake;
+  sc.motion.amplitude_deg = 30;
+  sc.motion.frequency = 1.0f;
+  return sc;
+}
+
+TEST(Collision, NoNodeEndsAStepInsideTheHeadOnTheDefaultSceneWithShaking) {
+  // the default benchmark head (8045 strands), the head shaking 30° at 1 Hz
+  SceneDesc sc = shakingScene(8045, 173);
+  const Model m = style::buildModel(sc);
+  const Controls c = Controls::fromScene(sc);
+  State s = sim::makeState(m, c, LodMode::Strands);
+  sim::Stepper st;
+  collide::CollisionWorld world;
+  world.build(m);
+  int contacts = 0;
+  for (int f = 0; f < 45; ++f) {
+    sim::step(m, s, c, 1.0 / 30, st);
+    ASSERT_EQ(s.stats.resets, 0) << "frame " << f;
+    ASSERT_LE(s.stats.max_penetration_mm, 0.5f) << "frame " << f;
+    contacts = std::max(contacts, s.stats.head_contacts);
+    if (f % 15 == 14) {
+      // every node of every skeleton, independently of the response's bookkeeping
+      EXPECT_LE(collide::maxPenetration(m, world, s, headMotion(s)), 0.5e-3f) << "frame " << f;
+    }
+  }
+  EXPECT_GT(contacts, 1000) << "the hair should lie on the head";
+  EXPECT_LT(s.stats.max_length_error, 1e-4f);
+}
+
+TEST(Collision, EveryLevelStaysOutOfTheHead) {
+  for (const LodMode mode : {LodMode::Clusters, LodMode::Strips}) {
+    SceneDesc sc = shakingScene(600, 24);
+    sc.wind.speed = 4.0f;
+    const Model m = style::buildModel(sc);
+    Controls c = Controls::fromScene(sc);
+    c.lod_mode = mode;
+    State s = sim::makeState(m, c, mode);
+    sim::Stepper st;
+    collide::CollisionWorld world;
+    world.build(m);
+    int contacts = 0;
+    for (int f = 0; f < 40; ++f) {
+      sim::step(m, s, c, 1.0 / 30, st);
+      ASSERT_LE(s.stats.max_penetration_mm, 0.5f) << "frame " << f;
+      contacts = std::max(contacts, s.stats.head_contacts);
+    }
+    EXPECT_LE(collide::maxPenetration(m, world, s, headMotion(s)), 0.5e-3f);
+    EXPECT_GT(contacts, 0);
+  }
+}
+
+TEST(Collision, ResultsDoNotDependOnThreads) {
+  SceneDesc sc = shakingScene(900, 30);
+  sc.wind.speed = 3.0f;
+  const Model m = style::buildModel(sc);
+  const Controls c = Controls::fromScene(sc);
+  auto run = [&](int threads) {
+    tbb::global_control g(tbb::global_control::max_allowed_parallelism, threads);
+    State s = sim::makeState(m, c, LodMode::Strands);
+    sim::Stepper st;
+    for (int f = 0; f < 20; ++f) sim::step(m, s, c, 1.0 / 30, st);
+    return s;
+  };
+  const State one = run(1), two = run(2);
+  EXPECT_EQ(one.level(Level::Strand).px, two.level(Level::Strand).px);
+  EXPECT_EQ(one.level(Level::Strand).vy, two.level(Level::Strand).vy);
+  EXPECT_EQ(one.stats.hair_contacts, two.stats.hair_contacts);
+  EXPECT_EQ(one.stats.hair_pairs_tested, two.stats.hair_pairs_tested);
+}
+
+// The total overlap of hair volumes beyond what they overlapped at rest.
+float excessOverlap(const Model& m, const State& s, collide::StrandVolumes as) {
+  collide::HairSegments segs;
+  segs.gather(m, s, as);
+  std::vector<collide::HairContact> contacts;
+  collide::GridStats gs;
+  collide::HairGrid grid;
+  grid.findContacts(segs, 0.0f, contacts, gs);
+  float sum = 0.0f;
+  for (const collide::HairContact& c : contacts) sum += -c.distance;
+  return sum;
+}
+
+TEST(Collision, HairHairResponseReducesOverlap) {
+  // clusters, strands as groups and strands one by one: a collision pass (head off)
+  // leaves less overlap than it found
+  for (const auto& [mode, as] : {std::pair{LodMode::Clusters, collide::StrandVolumes::Groups},
+                                 std::pair{LodMode::Strands, collide::StrandVolumes::Groups},
+                                 std::pair{LodMode::Strands, collide::StrandVolumes::Each}}) {
+    SceneDesc sc = shakingScene(400, 16);
+    sc.wind.speed = 5.0f;
+    const Model m = style::buildModel(sc);
+    Controls c = Controls::fromScene(sc);
+    c.lod_mode = mode;
+    c.hair_collision = false;  // let the hair cross freely first
+    State s = sim::makeState(m, c, mode);
+    sim::Stepper st;
+    for (int f = 0; f < 30; ++f) sim::step(m, s, c, 1.0 / 30, st);
+    const float before = excessOverlap(m, s, as);
+    collide::CollisionParams p;
+    p.head = false;
+    p.strands_as = as;
+    collide::CollisionWorld world;
+    world.build(m);
+    collide::CollisionScratch scratch;
+    const collide::CollisionStats cs = collide::collide(m, world, s, headMotion(s), p, scratch);
+    EXPECT_GT(cs.hair_contacts, 0);
+    EXPECT_GT(cs.hair_pairs_tested, cs.hair_contacts);
+    const float after = excessOverlap(m, s, as);
+    EXPECT_LT(after, before) << "mode " << static_cast<int>(mode);
+  }
+}
+
+TEST(Collision, HairLandsOnTheShouldersNotInThem) {
+  SceneDesc sc = shakingScene(500, 20);
+  sc.hair.style.length = 0.5f;  // long enough to reach the shoulders
+  Model m = style::buildModel(sc);
+  m.head.body = style::proceduralShoulders();
+  const Controls c = Controls::fromScene(sc);
+  State s = sim::makeState(m, c, LodMode::Strands);
+  sim::Stepper st;
+  // a known limit: a node caught in the crease where the neck enters the body, pushed out
+  // of each into the other, can stay inside one of them for a frame (up to ~19 mm seen);
+  // most frames leave nothing inside
+  int clean = 0;
+  float worst = 0.0f;
+  for (int f = 0; f < 45; ++f) {
+    sim::step(m, s, c, 1.0 / 30, st);
+    ASSERT_EQ(s.stats.resets, 0) << "frame " << f;
+    clean += s.stats.max_penetration_mm <= 0.5f ? 1 : 0;
+    worst = std::max(worst, s.stats.max_penetration_mm);
+  }
+  std::printf("shoulders: %d of 45 frames with nothing inside, worst %.2f mm\n", clean, worst);
+  EXPECT_LE(worst, 30.0f);
+  collide::CollisionWorld world;
+  world.build(m);
+  // some hair rests on the body (nodes within a few millimetres of it), none inside it
+  int near_body = 0;
+  float in_body = 0.0f;
+  const NodeState& ns = s.level(Level::Strand);
+  for (int i = 0; i < m.pool(Level::Strand).node_total; ++i) {
+    collide::MeshContact hit;
+    if (world.body().closestToPoint(ns.position(i) - s.head_translation, 0.004f, hit)) {
+      ++near_body;
+      if (hit.inside) in_body = std::max(in_body, hit.distance);
+    }
+  }
+  EXPECT_GT(near_body, 20);
+  EXPECT_LE(in_body, 0.5e-3f);
+}
+
+TEST(Collision, HeadOffLetsHairIn) {
+  // the switch works: without head collision hair falls into the head
+  SceneDesc sc = shakingScene(300, 20);
+  const Model m = style::buildModel(sc);
+  Controls c = Controls::fromScene(sc);
+  c.head_collision = false;
+  State s = sim::makeState(m, c, LodMode::Strands);
+  sim::Stepper st;
+  for (int f = 0; f < 30; ++f) sim::step(m, s, c, 1.0 / 30, st);
+  collide::CollisionWorld world;
+  world.build(m);
+  EXPECT_GT(collide::maxPenetration(m, world, s, headMotion(s)), 1e-3f);
+  EXPECT_EQ(s.stats.head_contacts, 0);
+}
+
+}  // namespace
+}  // namespace hairlod
