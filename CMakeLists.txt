@@ -29,6 +29,8 @@ add_subdirectory(src/lod)
 add_subdirectory(src/sim)
 add_subdirectory(src/io)
 if(NOT HAIRLOD_CORE_ONLY)
+  # the renderer needs GL, EGL and epoxy; the sanitizer build (core only) leaves it out
+  add_subdirectory(src/render)
   add_subdirectory(apps/hairlod)
 endif()
 if(HAIRLOD_BUILD_TESTS)

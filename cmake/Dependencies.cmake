@@ -22,3 +22,12 @@ if(NOT TARGET OpenSubdiv::osdCPU)
   set_target_properties(OpenSubdiv::osdCPU PROPERTIES IMPORTED_LOCATION "${OSD_CPU_LIBRARY}"
     INTERFACE_INCLUDE_DIRECTORIES "${OSD_INCLUDE_DIR}")
 endif()
+# PNG encoding (header-only stb_image_write), used by io
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
+# the renderer: OpenGL 4.5 core through EGL, functions loaded by libepoxy (TOOLCHAIN.md)
+if(NOT HAIRLOD_CORE_ONLY)
+  set(OpenGL_GL_PREFERENCE GLVND)
+  find_package(OpenGL REQUIRED COMPONENTS OpenGL EGL)
+  pkg_check_modules(EPOXY REQUIRED IMPORTED_TARGET epoxy)
+endif()

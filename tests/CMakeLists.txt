@@ -23,3 +23,12 @@ if(TARGET hairlod)
   add_test(NAME cli COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_cli.py $<TARGET_FILE:hairlod> ${PROJECT_SOURCE_DIR})
   set_tests_properties(cli PROPERTIES LABELS cli TIMEOUT 300)
 endif()
+if(TARGET hairlod_render)
+  # renders need a working EGL; without one the tests skip (GTEST_SKIP), on these machines
+  # they run on llvmpipe
+  hairlod_layer_tests(render hairlod_render hairlod_sim hairlod_style hairlod_io TBB::tbb
+    PkgConfig::EPOXY)
+  if(TARGET test_render)
+    set_tests_properties(${test_render_TESTS} PROPERTIES ENVIRONMENT "GALLIUM_DRIVER=llvmpipe")
+  endif()
+endif()

@@ -167,6 +167,47 @@ struct SimulationDesc {
   std::string lod = "auto";  // strands | clusters | strips | auto
 };
 
+/// How frames are rendered (paper §6; src/render). The image size is camera.width × height
+/// (the same pixels level-of-detail selection measures). Colours are linear RGB in [0, 1].
+struct RenderDesc {
+  // background: a vertical gradient from bottom to top (equal colours: a solid colour)
+  Vec3 background_top{0.30f, 0.33f, 0.38f};
+  Vec3 background_bottom{0.07f, 0.07f, 0.08f};
+  // hair: hair.color at the root, tip_color at the tip, each strand's brightness varied
+  Vec3 tip_color{0.55f, 0.38f, 0.22f};
+  float color_variation = 1.0f;  // scales the model's per-strand brightness jitter (0: none)
+  Vec3 head_color{0.72f, 0.52f, 0.42f};
+  // lights: directions point from the head toward the light; the key light casts shadows
+  Vec3 light_direction{0.4f, 0.8f, -0.6f};
+  Vec3 light_color{1.0f, 0.96f, 0.9f};
+  float light_intensity = 1.0f;
+  Vec3 fill_direction{-0.7f, 0.2f, -0.5f};
+  float fill_intensity = 0.3f;
+  float ambient = 0.12f;
+  // Kajiya–Kay: a primary highlight shifted toward the tip, a secondary coloured one
+  // shifted toward the root (Marschner's R and TRT lobes, as Scheuermann approximates them)
+  float specular = 0.35f;
+  float specular_secondary = 0.25f;
+  float shininess = 120.0f;
+  float shininess_secondary = 30.0f;
+  float highlight_shift = 0.08f;  // tangent shift along the normal (R: −, TRT: +)
+  // strands and surfaces
+  float strand_width_px = 1.0f;         // drawn width of a strand (≤ 1: lines, else ribbons)
+  float surface_strand_density = 1.0f;  // strand lines per strand a cluster or strip stands for
+                                        //   in its alpha texture (scaled to its width)
+  // opacity shadow maps (Kim & Neumann 2001) from the key light
+  bool shadows = true;
+  int shadow_layers = 16;        // 8..32 slices along the light
+  int shadow_map_size = 1024;    // texels square
+  float strand_opacity = 0.25f;  // opacity one strand adds to a shadow-map texel it crosses
+  // quality
+  int msaa = 4;                   // samples: 1 (off), 2 or 4
+  int motion_blur_subframes = 1;  // sub-frames accumulated per frame (1: no motion blur)
+  float shutter = 0.5f;           // fraction of the frame the shutter is open
+  bool overlay = false;           // tint each section by its level (strip red, cluster green,
+                                  //   strand blue)
+};
+
 struct SceneDesc {
   std::string name = "default";
   std::string source;  // path it was read from, "" for built-in
@@ -179,6 +220,7 @@ struct SceneDesc {
   CameraDesc camera;
   LodDesc lod;
   SimulationDesc simulation;
+  RenderDesc render;
 };
 
 }  // namespace hairlod

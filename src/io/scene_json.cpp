@@ -687,6 +687,42 @@ void readSimulation(Obj o, SimulationDesc& s) {
   o.finish();
 }
 
+void readRender(Obj o, RenderDesc& r) {
+  const Range unit{0, 1};
+  const Range direction{-1000, 1000};
+  o.vec3("background_top", r.background_top, unit);
+  o.vec3("background_bottom", r.background_bottom, unit);
+  o.vec3("tip_color", r.tip_color, unit);
+  o.number("color_variation", r.color_variation, {0, 4});
+  o.vec3("head_color", r.head_color, unit);
+  for (auto [key, v] : {std::pair{"light_direction", &r.light_direction},
+                        std::pair{"fill_direction", &r.fill_direction}}) {
+    if (o.vec3(key, *v, direction) && !(v->cast<double>().norm() > 1e-6))
+      o.fail(key, fmt::format("expected a nonzero vector, got {}", vec3Text(*v)));
+  }
+  o.vec3("light_color", r.light_color, {0, 100});
+  o.number("light_intensity", r.light_intensity, {0, 100});
+  o.number("fill_intensity", r.fill_intensity, {0, 100});
+  o.number("ambient", r.ambient, {0, 10});
+  o.number("specular", r.specular, {0, 100});
+  o.number("specular_secondary", r.specular_secondary, {0, 100});
+  o.number("shininess", r.shininess, {1, 10000});
+  o.number("shininess_secondary", r.shininess_secondary, {1, 10000});
+  o.number("highlight_shift", r.highlight_shift, {-1, 1});
+  o.number("strand_width_px", r.strand_width_px, {0.25, 16, "pixels"});
+  o.number("surface_strand_density", r.surface_strand_density, {0.05, 10});
+  o.flag("shadows", r.shadows);
+  o.integer("shadow_layers", r.shadow_layers, 8, 32);
+  o.integer("shadow_map_size", r.shadow_map_size, 64, 8192);
+  o.number("strand_opacity", r.strand_opacity, {0, 1});
+  if (o.integer("msaa", r.msaa, 1, 4) && r.msaa == 3)
+    o.fail("msaa", "expected 1, 2 or 4 samples, got 3");
+  o.integer("motion_blur_subframes", r.motion_blur_subframes, 1, 64);
+  o.number("shutter", r.shutter, {0, 1});
+  o.flag("overlay", r.overlay);
+  o.finish();
+}
+
 SceneDesc parseSceneImpl(const std::string& text, const std::string& file, bool& name_given) {
   const Json root = parseJson(text, file);
   const Reader reader(file);
@@ -702,6 +738,7 @@ SceneDesc parseSceneImpl(const std::string& text, const std::string& file, bool&
   readCamera(top.child("camera"), s.camera);
   readLod(top.child("lod"), s.lod);
   readSimulation(top.child("simulation"), s.simulation);
+  readRender(top.child("render"), s.render);
   top.finish();
   return s;
 }
@@ -855,6 +892,37 @@ Json lodJson(const LodDesc& l) {
   return j;
 }
 
+Json renderJson(const RenderDesc& r) {
+  Json j = Json::object();
+  j["background_top"] = vec3Json(r.background_top);
+  j["background_bottom"] = vec3Json(r.background_bottom);
+  j["tip_color"] = vec3Json(r.tip_color);
+  j["color_variation"] = floatJson(r.color_variation);
+  j["head_color"] = vec3Json(r.head_color);
+  j["light_direction"] = vec3Json(r.light_direction);
+  j["light_color"] = vec3Json(r.light_color);
+  j["light_intensity"] = floatJson(r.light_intensity);
+  j["fill_direction"] = vec3Json(r.fill_direction);
+  j["fill_intensity"] = floatJson(r.fill_intensity);
+  j["ambient"] = floatJson(r.ambient);
+  j["specular"] = floatJson(r.specular);
+  j["specular_secondary"] = floatJson(r.specular_secondary);
+  j["shininess"] = floatJson(r.shininess);
+  j["shininess_secondary"] = floatJson(r.shininess_secondary);
+  j["highlight_shift"] = floatJson(r.highlight_shift);
+  j["strand_width_px"] = floatJson(r.strand_width_px);
+  j["surface_strand_density"] = floatJson(r.surface_strand_density);
+  j["shadows"] = r.shadows;
+  j["shadow_layers"] = r.shadow_layers;
+  j["shadow_map_size"] = r.shadow_map_size;
+  j["strand_opacity"] = floatJson(r.strand_opacity);
+  j["msaa"] = r.msaa;
+  j["motion_blur_subframes"] = r.motion_blur_subframes;
+  j["shutter"] = floatJson(r.shutter);
+  j["overlay"] = r.overlay;
+  return j;
+}
+
 /// Pretty JSON with a 2-space indent; arrays of plain values (vectors, colours) stay on
 /// one line.
 void writePretty(const Json& j, int indent, std::string& out) {
@@ -922,6 +990,7 @@ std::string sceneToJson(const SceneDesc& scene) {
   j["camera"] = cameraJson(scene.camera);
   j["lod"] = lodJson(scene.lod);
   j["simulation"] = Json{{"frames", scene.simulation.frames}, {"lod", scene.simulation.lod}};
+  j["render"] = renderJson(scene.render);
   std::string out;
   writePretty(j, 0, out);
   return out + "\n";

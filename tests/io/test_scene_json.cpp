@@ -128,6 +128,33 @@ void expectSameScene(const SceneDesc& a, const SceneDesc& b) {
   // simulation
   EXPECT_EQ(a.simulation.frames, b.simulation.frames);
   EXPECT_EQ(a.simulation.lod, b.simulation.lod);
+  // render
+  EXPECT_EQ(a.render.background_top, b.render.background_top);
+  EXPECT_EQ(a.render.background_bottom, b.render.background_bottom);
+  EXPECT_EQ(a.render.tip_color, b.render.tip_color);
+  EXPECT_EQ(a.render.color_variation, b.render.color_variation);
+  EXPECT_EQ(a.render.head_color, b.render.head_color);
+  EXPECT_EQ(a.render.light_direction, b.render.light_direction);
+  EXPECT_EQ(a.render.light_color, b.render.light_color);
+  EXPECT_EQ(a.render.light_intensity, b.render.light_intensity);
+  EXPECT_EQ(a.render.fill_direction, b.render.fill_direction);
+  EXPECT_EQ(a.render.fill_intensity, b.render.fill_intensity);
+  EXPECT_EQ(a.render.ambient, b.render.ambient);
+  EXPECT_EQ(a.render.specular, b.render.specular);
+  EXPECT_EQ(a.render.specular_secondary, b.render.specular_secondary);
+  EXPECT_EQ(a.render.shininess, b.render.shininess);
+  EXPECT_EQ(a.render.shininess_secondary, b.render.shininess_secondary);
+  EXPECT_EQ(a.render.highlight_shift, b.render.highlight_shift);
+  EXPECT_EQ(a.render.strand_width_px, b.render.strand_width_px);
+  EXPECT_EQ(a.render.surface_strand_density, b.render.surface_strand_density);
+  EXPECT_EQ(a.render.shadows, b.render.shadows);
+  EXPECT_EQ(a.render.shadow_layers, b.render.shadow_layers);
+  EXPECT_EQ(a.render.shadow_map_size, b.render.shadow_map_size);
+  EXPECT_EQ(a.render.strand_opacity, b.render.strand_opacity);
+  EXPECT_EQ(a.render.msaa, b.render.msaa);
+  EXPECT_EQ(a.render.motion_blur_subframes, b.render.motion_blur_subframes);
+  EXPECT_EQ(a.render.shutter, b.render.shutter);
+  EXPECT_EQ(a.render.overlay, b.render.overlay);
 }
 
 /// Parses `text` as "bad.json", expects an InputError "bad.json: <path>: ..." whose message
@@ -262,6 +289,15 @@ SceneDesc nonDefaultScene() {
   s.lod.hybrid_spread = 0.002f;
   s.simulation.frames = 123;
   s.simulation.lod = "clusters";
+  s.render.background_top = Vec3(0.5f, 0.25f, 0.125f);
+  s.render.tip_color = Vec3(0.9f, 0.8f, 0.7f);
+  s.render.light_direction = Vec3(1, 2, 3);
+  s.render.shadows = false;
+  s.render.shadow_layers = 24;
+  s.render.msaa = 2;
+  s.render.motion_blur_subframes = 5;
+  s.render.overlay = true;
+  s.render.strand_width_px = 1.5f;
   return s;
 }
 
@@ -583,6 +619,30 @@ TEST(SceneJsonErrors, SyntaxErrorNamesByteOffset) {
   const std::string m = expectError("{\"seed\": 1,\n \"hair\": {]}", "byte 23", "invalid JSON");
   EXPECT_NE(m.find("line 2"), std::string::npos) << m;
   expectError("", "byte 1", "invalid JSON");
+}
+
+TEST(SceneJson, ParsesRender) {
+  const SceneDesc s = parseScene(R"({"render": {"background_top": [1, 0.5, 0], "shadows": false,
+      "shadow_layers": 8, "msaa": 1, "motion_blur_subframes": 4, "overlay": true,
+      "strand_width_px": 2, "light_direction": [0, 1, 0]}})",
+                                 "a.json");
+  EXPECT_EQ(s.render.background_top, Vec3(1, 0.5f, 0));
+  EXPECT_FALSE(s.render.shadows);
+  EXPECT_EQ(s.render.shadow_layers, 8);
+  EXPECT_EQ(s.render.msaa, 1);
+  EXPECT_EQ(s.render.motion_blur_subframes, 4);
+  EXPECT_TRUE(s.render.overlay);
+  EXPECT_EQ(s.render.strand_width_px, 2.0f);
+  EXPECT_EQ(s.render.light_direction, Vec3(0, 1, 0));
+}
+
+TEST(SceneJsonErrors, RenderFields) {
+  expectError(R"({"render": {"shadow_layers": 4}})", "render.shadow_layers", "[8, 32]");
+  expectError(R"({"render": {"msaa": 3}})", "render.msaa", "1, 2 or 4");
+  expectError(R"({"render": {"shadows": 1}})", "render.shadows", "expected");
+  expectError(R"({"render": {"light_direction": [0, 0, 0]}})", "render.light_direction", "nonzero");
+  expectError(R"({"render": {"background_top": [2, 0, 0]}})", "render.background_top", "[0, 1]");
+  expectError(R"({"render": {"msa": 4}})", "render.msa", "unknown field");
 }
 
 TEST(SceneJsonErrors, TopLevelNotObject) {

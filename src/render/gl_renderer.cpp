@@ -1,0 +1,654 @@
+#include "render/gl_renderer.h"
+
+#include <epoxy/gl.h>
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "render/gl_program.h"
+#include "render/gl_shadow.h"
+#include "render/shaders.h"
+#include "render/strand_texture.h"
+
+namespace hairlod::render {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double msSince(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+// the Frame uniform block of common.glsl (std140: mat4 = 4 vec4, every vec4 16 bytes)
+struct FrameBlock {
+  float view_proj[16];
+  float light_view_proj[16];
+  float head_model[16];
+  float camera_pos[4];
+  float key_dir[4], key_color[4], fill_dir[4], fill_color[4];
+  float root_color[4], tip_color[4], head_color[4];
+  float bg_top[4], bg_bottom[4];
+  float spec[4], params[4], shadow[4], view[4], misc[4];
+};
+
+// one Curve / Piece of common.glsl (std430)
+struct CurveRecord {
+  float brightness, alpha;
+  std::uint32_t flags, first, count;
+};
+struct PieceRecord {
+  float alpha;
+  std::uint32_t flags;
+  float shadow_opacity, texture_scale;
+};
+
+void put(float* dst, const Eigen::Matrix4f& m) {
+  std::memcpy(dst, m.data(), sizeof(float) * 16);  // column-major, as GLSL reads it
+}
+void put(float* dst, const Vec3& v, float w = 0.0f) {
+  dst[0] = v.x();
+  dst[1] = v.y();
+  dst[2] = v.z();
+  dst[3] = w;
+}
+
+Eigen::Matrix4f viewProjection(const lod::CameraView& c) {
+  Eigen::Matrix4f view = Eigen::Matrix4f::Identity();
+  view.row(0).head<3>() = c.right.transpose();
+  view.row(1).head<3>() = c.up.transpose();
+  view.row(2).head<3>() = -c.forward.transpose();
+  view(0, 3) = -c.right.dot(c.position);
+  view(1, 3) = -c.up.dot(c.position);
+  view(2, 3) = c.forward.dot(c.position);
+  const float n = c.near, f = c.far;
+  Eigen::Matrix4f proj = Eigen::Matrix4f::Zero();
+  proj(0, 0) = 1.0f / c.tan_half_x;
+  proj(1, 1) = 1.0f / c.tan_half_y;
+  proj(2, 2) = -(f + n) / (f - n);
+  proj(2, 3) = -2.0f * f * n / (f - n);
+  proj(3, 2) = -1.0f;
+  return proj * view;
+}
+
+// a GL buffer that grows (to 1.5× what is asked) and is refilled with glNamedBufferSubData
+struct Buffer {
+  GLuint id = 0;
+  std::size_t capacity = 0;
+  void upload(const void* data, std::size_t bytes) {
+    if (!id) glCreateBuffers(1, &id);
+    if (bytes > capacity) {
+      capacity = std::max<std::size_t>(bytes + bytes / 2, 256);
+      glNamedBufferData(id, static_cast<GLsizeiptr>(capacity), nullptr, GL_DYNAMIC_DRAW);
+    }
+    if (bytes) glNamedBufferSubData(id, 0, static_cast<GLsizeiptr>(bytes), data);
+  }
+  template <class T>
+  void upload(const std::vector<T>& v) {
+    upload(v.data(), v.size() * sizeof(T));
+  }
+  void destroy() {
+    if (id) glDeleteBuffers(1, &id);
+    id = 0;
+    capacity = 0;
+  }
+};
+
+constexpr GLuint kRestart = 0xFFFFFFFFu;
+
+}  // namespace
+
+struct GlRenderer::Impl {
+  RenderDesc desc;
+  int width = 0, height = 0, samples = 1;
+  RenderTimings timings;
+  // programs
+  GLuint background = 0, accumulate = 0, head = 0, surface = 0, strand_lines = 0,
+         strand_ribbons = 0, shadow_head = 0, shadow_surface = 0, shadow_strand = 0;
+  // framebuffers: multisampled target, resolved image, motion-blur accumulation
+  GLuint msaa_fbo = 0, msaa_color = 0, msaa_depth = 0;
+  GLuint resolve_fbo = 0, resolve_tex = 0;
+  GLuint accum_fbo = 0, accum_tex = 0;
+  OpacityShadowMap shadow;
+  GLuint strand_tex = 0;
+  float strand_tex_mean_alpha = 0.5f;
+  int strand_tex_strands = 32;
+  GLuint ubo = 0;
+  // vertex arrays and buffers
+  GLuint strand_vao = 0, surface_vao = 0, head_vao = 0, empty_vao = 0;
+  Buffer strand_xyz[6], strand_curve, strand_index, strand_shadow_index;
+  Buffer surface_xyz[6], surface_piece, surface_uv, surface_index;
+  Buffer curve_ssbo, piece_ssbo;
+  Buffer head_vertices, head_index;
+  const TriangleMesh* head_mesh = nullptr;
+  int head_index_count = 0;
+  // layout caches: what the index and id buffers were built from
+  std::vector<int> curve_first_built;
+  std::vector<std::pair<const void*, int>> pieces_built;
+  int strand_index_count = 0, strand_shadow_index_count = 0, surface_index_count = 0;
+  bool use_lines_list = true;  // GL_LINES pairs (faster on llvmpipe than restarted strips)
+  int shadow_stride = 2;       // the shadow pass draws every n-th strand point
+  // scratch (kept between frames)
+  std::vector<std::uint32_t> scratch_u32, scratch_u32b;
+  std::vector<float> scratch_f;
+  std::vector<std::uint8_t> readback_rows;
+  std::vector<CurveRecord> curves;
+  std::vector<PieceRecord> pieces;
+  FrameBlock frame{};
+  bool accumulating = false;
+
+  void init(int w, int h, const RenderDesc& d);
+  void destroy();
+  void uploadLayout(const DrawList& list);
+  void uploadFrame(const DrawList& list, const Eigen::Matrix4f& light);
+  void uploadHead(const TriangleMesh* mesh);
+  void drawSubframe(const DrawList& list);
+  void drawShadowPass(const DrawList& list);
+  void drawMainPass(const DrawList& list);
+  void readBack(GLuint fbo, Image& out);
+};
+
+void GlRenderer::Impl::init(int w, int h, const RenderDesc& d) {
+  desc = d;
+  width = w;
+  height = h;
+  GLint max_size = 0, max_samples = 1;
+  glGetIntegerv(GL_MAX_RENDERBUFFER_SIZE, &max_size);
+  glGetIntegerv(GL_MAX_SAMPLES, &max_samples);
+  if (w < 1 || h < 1 || w > max_size || h > max_size)
+    throw RenderError("image size " + std::to_string(w) + "x" + std::to_string(h) +
+                      ": expected 1.." + std::to_string(max_size) + " pixels each way");
+  samples = std::clamp(d.msaa, 1, std::max(max_samples, 1));
+  if (const char* e = std::getenv("HAIRLOD_STRAND_PRIMITIVE"))
+    use_lines_list = std::string(e) != "strips";
+
+  // programs
+  using S = ShaderStage;
+  namespace k = shaders;
+  background = linkProgram("background", {S{GL_VERTEX_SHADER, k::k_fullscreen_vert, ""},
+                                          S{GL_FRAGMENT_SHADER, k::k_background_frag, ""}});
+  accumulate = linkProgram("accumulate", {S{GL_VERTEX_SHADER, k::k_fullscreen_vert, ""},
+                                          S{GL_FRAGMENT_SHADER, k::k_accumulate_frag, ""}});
+  head = linkProgram(
+      "head", {S{GL_VERTEX_SHADER, k::k_head_vert, ""}, S{GL_FRAGMENT_SHADER, k::k_head_frag, ""}});
+  surface = linkProgram("surface", {S{GL_VERTEX_SHADER, k::k_surface_vert, ""},
+                                    S{GL_FRAGMENT_SHADER, k::k_surface_frag, ""}});
+  strand_lines = linkProgram("strand", {S{GL_VERTEX_SHADER, k::k_strand_vert, ""},
+                                        S{GL_FRAGMENT_SHADER, k::k_strand_frag, ""}});
+  if (d.strand_width_px > 1.0f)
+    strand_ribbons = linkProgram("strand ribbons", {S{GL_VERTEX_SHADER, k::k_strand_vert, ""},
+                                                    S{GL_GEOMETRY_SHADER, k::k_strand_geom, ""},
+                                                    S{GL_FRAGMENT_SHADER, k::k_strand_frag, ""}});
+  const char* shadow_vs = "#define SHADOW_PASS\n";
+  shadow_head = linkProgram("head shadow", {S{GL_VERTEX_SHADER, k::k_head_vert, shadow_vs},
+                                            S{GL_FRAGMENT_SHADER, k::k_opacity_frag, ""}});
+  shadow_surface = linkProgram("surface shadow",
+                               {S{GL_VERTEX_SHADER, k::k_surface_vert, shadow_vs},
+                                S{GL_FRAGMENT_SHADER, k::k_opacity_frag, "#define SURFACE\n"}});
+  shadow_strand =
+      linkProgram("strand shadow", {S{GL_VERTEX_SHADER, k::k_strand_vert, shadow_vs},
+                                    S{GL_FRAGMENT_SHADER, k::k_opacity_frag, "#define STRAND\n"}});
+
+  // framebuffers
+  glCreateFramebuffers(1, &msaa_fbo);
+  glCreateRenderbuffers(1, &msaa_color);
+  glCreateRenderbuffers(1, &msaa_depth);
+  glNamedRenderbufferStorageMultisample(msaa_color, samples > 1 ? samples : 0, GL_RGBA8, w, h);
+  glNamedRenderbufferStorageMultisample(msaa_depth, samples > 1 ? samples : 0, GL_DEPTH_COMPONENT24,
+                                        w, h);
+  glNamedFramebufferRenderbuffer(msaa_fbo, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, msaa_color);
+  glNamedFramebufferRenderbuffer(msaa_fbo, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, msaa_depth);
+  if (glCheckNamedFramebufferStatus(msaa_fbo, GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+    throw RenderError("main framebuffer " + std::to_string(w) + "x" + std::to_string(h) + " with " +
+                      std::to_string(samples) + " samples is incomplete");
+  glCreateFramebuffers(1, &resolve_fbo);
+  glCreateTextures(GL_TEXTURE_2D, 1, &resolve_tex);
+  glTextureStorage2D(resolve_tex, 1, GL_RGBA8, w, h);
+  glTextureParameteri(resolve_tex, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+  glTextureParameteri(resolve_tex, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+  glNamedFramebufferTexture(resolve_fbo, GL_COLOR_ATTACHMENT0, resolve_tex, 0);
+  if (glCheckNamedFramebufferStatus(resolve_fbo, GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+    throw RenderError("resolve framebuffer is incomplete");
+  if (d.motion_blur_subframes > 1) {
+    glCreateFramebuffers(1, &accum_fbo);
+    glCreateTextures(GL_TEXTURE_2D, 1, &accum_tex);
+    glTextureStorage2D(accum_tex, 1, GL_RGBA16F, w, h);
+    glNamedFramebufferTexture(accum_fbo, GL_COLOR_ATTACHMENT0, accum_tex, 0);
+    if (glCheckNamedFramebufferStatus(accum_fbo, GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+      throw RenderError("motion-blur framebuffer is incomplete");
+  }
+  if (d.shadows) shadow.create(d.shadow_map_size, d.shadow_layers);
+
+  // the strand texture of strips and clusters, mipmapped
+  const StrandTexture t = makeStrandTexture();
+  strand_tex_mean_alpha = std::max(t.mean_alpha, 1e-3f);
+  strand_tex_strands = t.strands;
+  glCreateTextures(GL_TEXTURE_2D, 1, &strand_tex);
+  const int levels = 1 + static_cast<int>(std::log2(std::max(t.width, t.height)));
+  glTextureStorage2D(strand_tex, levels, GL_RGBA8, t.width, t.height);
+  glTextureSubImage2D(strand_tex, 0, 0, 0, t.width, t.height, GL_RGBA, GL_UNSIGNED_BYTE,
+                      t.rgba.data());
+  glGenerateTextureMipmap(strand_tex);
+  glTextureParameteri(strand_tex, GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_LINEAR);
+  glTextureParameteri(strand_tex, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+  glTextureParameteri(strand_tex, GL_TEXTURE_WRAP_S, GL_REPEAT);
+  glTextureParameteri(strand_tex, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+
+  glCreateBuffers(1, &ubo);
+  glNamedBufferData(ubo, sizeof(FrameBlock), nullptr, GL_DYNAMIC_DRAW);
+
+  // vertex arrays: one float stream per coordinate (the geometry's own arrays)
+  glCreateVertexArrays(1, &strand_vao);
+  glCreateVertexArrays(1, &surface_vao);
+  glCreateVertexArrays(1, &head_vao);
+  glCreateVertexArrays(1, &empty_vao);
+  for (GLuint vao : {strand_vao, surface_vao}) {
+    for (GLuint a = 0; a < 7; ++a) {
+      glEnableVertexArrayAttrib(vao, a);
+      glVertexArrayAttribBinding(vao, a, a);
+      if (a < 6)
+        glVertexArrayAttribFormat(vao, a, 1, GL_FLOAT, GL_FALSE, 0);
+      else
+        glVertexArrayAttribIFormat(vao, a, 1, GL_UNSIGNED_INT, 0);
+    }
+  }
+  glEnableVertexArrayAttrib(surface_vao, 7);
+  glVertexArrayAttribBinding(surface_vao, 7, 7);
+  glVertexArrayAttribFormat(surface_vao, 7, 2, GL_FLOAT, GL_FALSE, 0);
+  for (GLuint a = 0; a < 2; ++a) {
+    glEnableVertexArrayAttrib(head_vao, a);
+    glVertexArrayAttribBinding(head_vao, a, 0);
+    glVertexArrayAttribFormat(head_vao, a, 3, GL_FLOAT, GL_FALSE, a * 3 * sizeof(float));
+  }
+  if (glGetError() != GL_NO_ERROR) throw RenderError("OpenGL error while creating the renderer");
+}
+
+void GlRenderer::Impl::destroy() {
+  for (GLuint* p : {&background, &accumulate, &head, &surface, &strand_lines, &strand_ribbons,
+                    &shadow_head, &shadow_surface, &shadow_strand})
+    if (*p) glDeleteProgram(*p);
+  for (GLuint* p : {&msaa_fbo, &resolve_fbo, &accum_fbo})
+    if (*p) glDeleteFramebuffers(1, p);
+  for (GLuint* p : {&msaa_color, &msaa_depth})
+    if (*p) glDeleteRenderbuffers(1, p);
+  for (GLuint* p : {&resolve_tex, &accum_tex, &strand_tex})
+    if (*p) glDeleteTextures(1, p);
+  for (GLuint* p : {&strand_vao, &surface_vao, &head_vao, &empty_vao})
+    if (*p) glDeleteVertexArrays(1, p);
+  if (ubo) glDeleteBuffers(1, &ubo);
+  for (Buffer& b : strand_xyz) b.destroy();
+  for (Buffer& b : surface_xyz) b.destroy();
+  for (Buffer* b : {&strand_curve, &strand_index, &strand_shadow_index, &surface_piece, &surface_uv,
+                    &surface_index, &curve_ssbo, &piece_ssbo, &head_vertices, &head_index})
+    b->destroy();
+  shadow.destroy();
+}
+
+// index and id buffers: rebuilt only when the curves' or pieces' layout changed (a
+// section changed level or subdivision depth)
+void GlRenderer::Impl::uploadLayout(const DrawList& list) {
+  const lod::HairGeometry& g = *list.geometry;
+  if (g.curve_first != curve_first_built) {
+    const int nc = g.curveCount();
+    // the curve of every point
+    scratch_u32.resize(g.strandPointCount());
+    for (int c = 0; c < nc; ++c)
+      std::fill(scratch_u32.begin() + g.curve_first[c], scratch_u32.begin() + g.curve_first[c + 1],
+                static_cast<std::uint32_t>(c));
+    strand_curve.upload(scratch_u32);
+    // main pass: every segment; the shadow pass: every shadow_stride-th point
+    scratch_u32.clear();
+    scratch_u32b.clear();
+    for (int c = 0; c < nc; ++c) {
+      const std::uint32_t a = static_cast<std::uint32_t>(g.curve_first[c]);
+      const std::uint32_t b = static_cast<std::uint32_t>(g.curve_first[c + 1]);
+      if (b - a < 2) continue;
+      if (use_lines_list) {
+        for (std::uint32_t k = a; k + 1 < b; ++k) {
+          scratch_u32.push_back(k);
+          scratch_u32.push_back(k + 1);
+        }
+      } else {
+        for (std::uint32_t k = a; k < b; ++k) scratch_u32.push_back(k);
+        scratch_u32.push_back(kRestart);
+      }
+      const std::uint32_t s = static_cast<std::uint32_t>(shadow_stride);
+      for (std::uint32_t k = a; k + 1 < b; k += s) {
+        scratch_u32b.push_back(k);
+        scratch_u32b.push_back(std::min(k + s, b - 1));
+      }
+    }
+    strand_index.upload(scratch_u32);
+    strand_index_count = static_cast<int>(scratch_u32.size());
+    strand_shadow_index.upload(scratch_u32b);
+    strand_shadow_index_count = static_cast<int>(scratch_u32b.size());
+    curve_first_built = g.curve_first;
+  }
+  bool same = pieces_built.size() == g.surfaces.size();
+  for (std::size_t i = 0; same && i < g.surfaces.size(); ++i)
+    same = pieces_built[i].first == g.surfaces[i].table &&
+           pieces_built[i].second == g.surfaces[i].first_vertex;
+  if (!same) {
+    const int nv = g.surfaceVertexCount();
+    scratch_u32.resize(nv);
+    scratch_f.resize(2 * static_cast<std::size_t>(nv));
+    scratch_u32b.clear();
+    pieces_built.resize(g.surfaces.size());
+    for (std::size_t i = 0; i < g.surfaces.size(); ++i) {
+      const lod::SurfacePiece& p = g.surfaces[i];
+      const geom::SurfaceTable& t = *p.table;
+      for (int k = 0; k < t.vertexCount(); ++k) {
+        scratch_u32[p.first_vertex + k] = static_cast<std::uint32_t>(i);
+        scratch_f[2 * (p.first_vertex + k)] = t.u[k];
+        scratch_f[2 * (p.first_vertex + k) + 1] = t.v[k];
+      }
+      for (std::uint32_t v : t.triangles)
+        scratch_u32b.push_back(v + static_cast<std::uint32_t>(p.first_vertex));
+      pieces_built[i] = {p.table, p.first_vertex};
+    }
+    surface_piece.upload(scratch_u32);
+    surface_uv.upload(scratch_f);
+    surface_index.upload(scratch_u32b);
+    surface_index_count = static_cast<int>(scratch_u32b.size());
+  }
+}
+
+void GlRenderer::Impl::uploadHead(const TriangleMesh* mesh) {
+  if (mesh == head_mesh) return;
+  head_mesh = mesh;
+  head_index_count = 0;
+  if (!mesh || mesh->triangleCount() == 0) return;
+  TriangleMesh m = *mesh;  // once per mesh: normals if the mesh has none
+  if (m.normals.size() != m.positions.size()) m.computeNormals();
+  scratch_f.resize(6 * static_cast<std::size_t>(m.vertexCount()));
+  for (int i = 0; i < m.vertexCount(); ++i) {
+    for (int a = 0; a < 3; ++a) {
+      scratch_f[6 * i + a] = m.positions[i][a];
+      scratch_f[6 * i + 3 + a] = m.normals[i][a];
+    }
+  }
+  head_vertices.upload(scratch_f);
+  scratch_u32.resize(3 * static_cast<std::size_t>(m.triangleCount()));
+  for (int t = 0; t < m.triangleCount(); ++t)
+    for (int a = 0; a < 3; ++a)
+      scratch_u32[3 * t + a] = static_cast<std::uint32_t>(m.triangles[t][a]);
+  head_index.upload(scratch_u32);
+  head_index_count = static_cast<int>(scratch_u32.size());
+  glVertexArrayVertexBuffer(head_vao, 0, head_vertices.id, 0, 6 * sizeof(float));
+  glVertexArrayElementBuffer(head_vao, head_index.id);
+}
+
+void GlRenderer::Impl::uploadFrame(const DrawList& list, const Eigen::Matrix4f& light) {
+  const lod::HairGeometry& g = *list.geometry;
+  // positions and tangents, straight from the geometry's arrays
+  const std::vector<float>* sp[6] = {&g.px, &g.py, &g.pz, &g.tx, &g.ty, &g.tz};
+  const std::vector<float>* ss[6] = {&g.sx, &g.sy, &g.sz, &g.stx, &g.sty, &g.stz};
+  for (int a = 0; a < 6; ++a) {
+    strand_xyz[a].upload(*sp[a]);
+    surface_xyz[a].upload(*ss[a]);
+  }
+  // per curve and per piece records
+  const int nc = g.curveCount();
+  curves.resize(nc);
+  for (int c = 0; c < nc; ++c)
+    curves[c] = {list.curve_brightness[c], list.curve_alpha[c], list.curve_flags[c],
+                 static_cast<std::uint32_t>(g.curve_first[c]),
+                 static_cast<std::uint32_t>(g.curve_first[c + 1] - g.curve_first[c])};
+  curve_ssbo.upload(curves);
+  const int np = list.pieceCount();
+  pieces.resize(np);
+  const float texel = desc.shadows ? shadow.texelSize() : 0.0f;
+  for (int i = 0; i < np; ++i) {
+    const float strands = list.piece_strands[i];
+    const bool tube = list.piece_sides[i] > 1;
+    // strands shown across: a tube shows its strands around it (a whole number of tiles,
+    // so its seam does not show), a strip across it
+    float repeat = strands * desc.surface_strand_density / static_cast<float>(strand_tex_strands);
+    repeat = tube ? std::max(1.0f, std::round(repeat)) : std::max(repeat, 0.05f);
+    // each strand of the piece would add strand_opacity to the texels along its line; the
+    // piece spreads that over its width and over the surfaces a ray crosses
+    const float opacity = desc.strand_opacity * strands * texel /
+                          (static_cast<float>(list.piece_sides[i]) * list.piece_width[i]) /
+                          strand_tex_mean_alpha;
+    pieces[i] = {list.piece_alpha[i], list.piece_flags[i], opacity, repeat};
+  }
+  piece_ssbo.upload(pieces);
+
+  // the frame's uniforms
+  FrameBlock& f = frame;
+  put(f.view_proj, viewProjection(list.camera));
+  put(f.light_view_proj, light);
+  Eigen::Matrix4f hm = Eigen::Matrix4f::Identity();
+  hm.topLeftCorner<3, 3>() = list.head_rotation;
+  hm.topRightCorner<3, 1>() = list.head_translation;
+  put(f.head_model, hm);
+  put(f.camera_pos, list.camera.position, 1.0f);
+  put(f.key_dir, list.key.direction);
+  put(f.key_color, list.key.color);
+  put(f.fill_dir, list.fill.direction);
+  put(f.fill_color, list.fill.color);
+  put(f.root_color, list.root_color, list.ambient);
+  put(f.tip_color, list.tip_color);
+  put(f.head_color, list.head_color);
+  put(f.bg_top, list.background_top);
+  put(f.bg_bottom, list.background_bottom);
+  f.spec[0] = desc.specular;
+  f.spec[1] = desc.specular_secondary;
+  f.spec[2] = desc.shininess;
+  f.spec[3] = desc.shininess_secondary;
+  f.params[0] = desc.highlight_shift;
+  f.params[1] = desc.strand_opacity;
+  f.params[2] = desc.shadows ? 1.0f : 0.0f;
+  f.params[3] = 5.0f;  // the head: transmittance e^-5 behind it
+  f.shadow[0] = static_cast<float>(desc.shadows ? shadow.layers() : 1);
+  f.shadow[1] = texel;
+  f.shadow[2] = 0.5f;  // half a layer: a fragment does not shadow itself
+  f.shadow[3] = desc.surface_strand_density;
+  f.view[0] = static_cast<float>(width);
+  f.view[1] = static_cast<float>(height);
+  f.view[2] = desc.strand_width_px;
+  f.view[3] = static_cast<float>(samples);
+  f.misc[0] = list.overlay ? 1.0f : 0.0f;
+  f.misc[1] = std::min(desc.strand_width_px, 1.0f);
+  glNamedBufferSubData(ubo, 0, sizeof(FrameBlock), &f);
+
+  // bind every stream
+  for (GLuint a = 0; a < 6; ++a) {
+    glVertexArrayVertexBuffer(strand_vao, a, strand_xyz[a].id, 0, sizeof(float));
+    glVertexArrayVertexBuffer(surface_vao, a, surface_xyz[a].id, 0, sizeof(float));
+  }
+  glVertexArrayVertexBuffer(strand_vao, 6, strand_curve.id, 0, sizeof(std::uint32_t));
+  glVertexArrayVertexBuffer(surface_vao, 6, surface_piece.id, 0, sizeof(std::uint32_t));
+  glVertexArrayVertexBuffer(surface_vao, 7, surface_uv.id, 0, 2 * sizeof(float));
+  glVertexArrayElementBuffer(surface_vao, surface_index.id);
+  glBindBufferBase(GL_UNIFORM_BUFFER, 0, ubo);
+  glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, curve_ssbo.id);
+  glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, piece_ssbo.id);
+}
+
+void GlRenderer::Impl::drawShadowPass(const DrawList& list) {
+  shadow.beginPass();
+  glDisable(GL_DEPTH_TEST);
+  glDepthMask(GL_FALSE);
+  glEnable(GL_DEPTH_CLAMP);  // casters nearer the light than the hair count in every layer
+  glEnable(GL_BLEND);
+  glBlendFunc(GL_ONE, GL_ONE);
+  glDisable(GL_MULTISAMPLE);
+  glBindTextureUnit(1, strand_tex);
+  if (list.head && head_index_count > 0) {
+    glUseProgram(shadow_head);
+    glBindVertexArray(head_vao);
+    glDrawElements(GL_TRIANGLES, head_index_count, GL_UNSIGNED_INT, nullptr);
+  }
+  if (surface_index_count > 0) {
+    glUseProgram(shadow_surface);
+    glBindVertexArray(surface_vao);
+    glDrawElements(GL_TRIANGLES, surface_index_count, GL_UNSIGNED_INT, nullptr);
+  }
+  if (strand_shadow_index_count > 0) {
+    glUseProgram(shadow_strand);
+    glBindVertexArray(strand_vao);
+    glVertexArrayElementBuffer(strand_vao, strand_shadow_index.id);
+    glDrawElements(GL_LINES, strand_shadow_index_count, GL_UNSIGNED_INT, nullptr);
+  }
+  glDisable(GL_BLEND);
+  glDisable(GL_DEPTH_CLAMP);
+}
+
+void GlRenderer::Impl::drawMainPass(const DrawList& list) {
+  glBindFramebuffer(GL_FRAMEBUFFER, msaa_fbo);
+  glViewport(0, 0, width, height);
+  if (samples > 1)
+    glEnable(GL_MULTISAMPLE);
+  else
+    glDisable(GL_MULTISAMPLE);
+  glDepthMask(GL_TRUE);
+  glClear(GL_DEPTH_BUFFER_BIT);
+  if (desc.shadows) glBindTextureUnit(0, shadow.texture());
+  glBindTextureUnit(1, strand_tex);
+  // background (no depth), then the opaque and coverage-masked geometry
+  glDisable(GL_DEPTH_TEST);
+  glUseProgram(background);
+  glBindVertexArray(empty_vao);
+  glDrawArrays(GL_TRIANGLES, 0, 3);
+  glEnable(GL_DEPTH_TEST);
+  glDepthFunc(GL_LESS);
+  if (list.head && head_index_count > 0) {
+    glUseProgram(head);
+    glBindVertexArray(head_vao);
+    glDrawElements(GL_TRIANGLES, head_index_count, GL_UNSIGNED_INT, nullptr);
+  }
+  if (surface_index_count > 0) {
+    glUseProgram(surface);
+    glBindVertexArray(surface_vao);
+    glDrawElements(GL_TRIANGLES, surface_index_count, GL_UNSIGNED_INT, nullptr);
+  }
+  if (strand_index_count > 0) {
+    const bool ribbons = strand_ribbons != 0;
+    glUseProgram(ribbons ? strand_ribbons : strand_lines);
+    glBindVertexArray(strand_vao);
+    glVertexArrayElementBuffer(strand_vao, strand_index.id);
+    if (use_lines_list || ribbons) {
+      glDrawElements(GL_LINES, strand_index_count, GL_UNSIGNED_INT, nullptr);
+    } else {
+      glEnable(GL_PRIMITIVE_RESTART_FIXED_INDEX);
+      glDrawElements(GL_LINE_STRIP, strand_index_count, GL_UNSIGNED_INT, nullptr);
+      glDisable(GL_PRIMITIVE_RESTART_FIXED_INDEX);
+    }
+  }
+  timings.strand_segments +=
+      use_lines_list ? strand_index_count / 2 : strand_index_count - list.geometry->curveCount();
+  timings.surface_triangles += surface_index_count / 3;
+  // resolve the samples
+  glBlitNamedFramebuffer(msaa_fbo, resolve_fbo, 0, 0, width, height, 0, 0, width, height,
+                         GL_COLOR_BUFFER_BIT, GL_NEAREST);
+}
+
+void GlRenderer::Impl::drawSubframe(const DrawList& list) {
+  if (!list.geometry) throw RenderError("draw list without geometry");
+  auto t0 = Clock::now();
+  uploadHead(list.head);
+  uploadLayout(list);
+  const Eigen::Matrix4f light =
+      desc.shadows ? shadow.fit(list) : Eigen::Matrix4f(Eigen::Matrix4f::Identity());
+  uploadFrame(list, light);
+  timings.upload_ms += msSince(t0);
+  t0 = Clock::now();
+  if (desc.shadows) drawShadowPass(list);
+  timings.shadow_ms += msSince(t0);
+  t0 = Clock::now();
+  drawMainPass(list);
+  timings.draw_ms += msSince(t0);
+}
+
+void GlRenderer::Impl::readBack(GLuint fbo, Image& out) {
+  const auto t0 = Clock::now();
+  out.width = width;
+  out.height = height;
+  out.rgb.resize(static_cast<std::size_t>(width) * height * 3);
+  glBindFramebuffer(GL_READ_FRAMEBUFFER, fbo);
+  glPixelStorei(GL_PACK_ALIGNMENT, 1);
+  readback_rows.resize(static_cast<std::size_t>(width) * height * 3);
+  std::uint8_t* rows = readback_rows.data();
+  glReadPixels(0, 0, width, height, GL_RGB, GL_UNSIGNED_BYTE, rows);
+  // GL's rows run bottom-up; images top-down
+  const std::size_t stride = static_cast<std::size_t>(width) * 3;
+  for (int y = 0; y < height; ++y)
+    std::memcpy(out.rgb.data() + stride * y, rows + stride * (height - 1 - y), stride);
+  glBindFramebuffer(GL_READ_FRAMEBUFFER, 0);
+  if (glGetError() != GL_NO_ERROR) throw RenderError("OpenGL error while rendering a frame");
+  timings.readback_ms += msSince(t0);
+}
+
+GlRenderer::GlRenderer(GlContext& context, const RenderDesc& desc, int width, int height)
+    : impl_(std::make_unique<Impl>()) {
+  context.makeCurrent();
+  try {
+    impl_->init(width, height, desc);
+  } catch (...) {
+    impl_->destroy();
+    throw;
+  }
+}
+
+GlRenderer::~GlRenderer() {
+  impl_->destroy();
+}
+
+void GlRenderer::render(const DrawList& list, Image& out) {
+  impl_->timings = RenderTimings{};
+  impl_->accumulating = false;
+  impl_->drawSubframe(list);
+  impl_->readBack(impl_->resolve_fbo, out);
+}
+
+void GlRenderer::beginFrame() {
+  impl_->timings = RenderTimings{};
+  impl_->accumulating = impl_->accum_fbo != 0;
+  if (impl_->accumulating) {
+    const float zero[4] = {0, 0, 0, 0};
+    glClearNamedFramebufferfv(impl_->accum_fbo, GL_COLOR, 0, zero);
+  }
+}
+
+void GlRenderer::addSubframe(const DrawList& list, float weight) {
+  Impl& m = *impl_;
+  m.drawSubframe(list);
+  if (!m.accumulating) return;  // no accumulation target: the last sub-frame is the frame
+  glBindFramebuffer(GL_FRAMEBUFFER, m.accum_fbo);
+  glViewport(0, 0, m.width, m.height);
+  glDisable(GL_DEPTH_TEST);
+  glEnable(GL_BLEND);
+  glBlendFunc(GL_ONE, GL_ONE);
+  m.frame.misc[2] = weight;
+  glNamedBufferSubData(m.ubo, 0, sizeof(FrameBlock), &m.frame);
+  glUseProgram(m.accumulate);
+  glBindTextureUnit(2, m.resolve_tex);
+  glBindVertexArray(m.empty_vao);
+  glDrawArrays(GL_TRIANGLES, 0, 3);
+  glDisable(GL_BLEND);
+}
+
+void GlRenderer::finishFrame(Image& out) {
+  impl_->readBack(impl_->accumulating ? impl_->accum_fbo : impl_->resolve_fbo, out);
+  impl_->accumulating = false;
+}
+
+int GlRenderer::width() const {
+  return impl_->width;
+}
+int GlRenderer::height() const {
+  return impl_->height;
+}
+const RenderDesc& GlRenderer::desc() const {
+  return impl_->desc;
+}
+const RenderTimings& GlRenderer::timings() const {
+  return impl_->timings;
+}
+
+}  // namespace hairlod::render

@@ -1,0 +1,32 @@
+// Strand curves: one vertex per subdivided point, positions and tangents as six float
+// streams (the geometry's structure-of-arrays, uploaded without interleaving), the curve
+// each point belongs to as an integer stream.
+layout(location = 0) in float px;
+layout(location = 1) in float py;
+layout(location = 2) in float pz;
+layout(location = 3) in float tx;
+layout(location = 4) in float ty;
+layout(location = 5) in float tz;
+layout(location = 6) in uint curve;
+
+out VertexData {
+  vec3 world;
+  vec3 tangent;
+  vec3 color;
+  flat uint curve;
+} v;
+
+void main() {
+  vec3 p = vec3(px, py, pz);
+  Curve c = curves[curve];
+  float u = float(uint(gl_VertexID) - c.first) / float(max(c.count, 2u) - 1u);
+  v.world = p;
+  v.tangent = vec3(tx, ty, tz);
+  v.color = mix(root_color.rgb, tip_color.rgb, u) * c.brightness;
+  v.curve = curve;
+#ifdef SHADOW_PASS
+  gl_Position = light_view_proj * vec4(p, 1.0);
+#else
+  gl_Position = view_proj * vec4(p, 1.0);
+#endif
+}
