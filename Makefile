@@ -4,6 +4,8 @@ ASAN_BUILD ?= build-asan
 JOBS ?= $(shell nproc)
 SCENE ?=
 OUT ?= out/default
+# the quick start renders at 640x360 (llvmpipe on two cores); SIZE=1280x720 for the full size
+SIZE ?= 640x360
 
 .PHONY: all bootstrap build run test test-asan bench clean format
 
@@ -18,9 +20,10 @@ $(BUILD)/CMakeCache.txt:
 build: bootstrap $(BUILD)/CMakeCache.txt
 	cmake --build $(BUILD) -j$(JOBS)
 
-# the main job on the built-in default scene (the paper's benchmark head)
+# the main job on the built-in default scene (the paper's benchmark head): simulate and
+# render 240 frames to $(OUT)/frames/*.png, $(OUT)/default.mp4 and $(OUT)/stats.json
 run: build
-	$(BUILD)/bin/hairlod simulate $(SCENE) --out $(OUT)
+	$(BUILD)/bin/hairlod run $(SCENE) --size $(SIZE) --out $(OUT)
 
 # the whole suite: Release tests, then the core tests under ASan + UBSan
 test: build test-asan
@@ -38,6 +41,7 @@ test-asan: bootstrap $(ASAN_BUILD)/CMakeCache.txt
 bench: build
 	$(BUILD)/bin/bench_dynamics
 	$(BUILD)/bin/bench_lod
+	$(BUILD)/bin/bench_render
 
 format:
 	clang-format -i $$(git ls-files '*.cpp' '*.h')

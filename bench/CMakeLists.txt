@@ -7,3 +7,8 @@ add_executable(bench_lod bench_lod.cpp)
 target_link_libraries(bench_lod PRIVATE hairlod_sim hairlod_lod hairlod_style hairlod_options
   benchmark::benchmark TBB::tbb)
 set_target_properties(bench_lod PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+
+add_executable(bench_render bench_render.cpp)
+target_link_libraries(bench_render PRIVATE hairlod_render hairlod_sim hairlod_lod hairlod_style hairlod_io
+  hairlod_options benchmark::benchmark TBB::tbb)
+set_target_properties(bench_render PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)

@@ -17,7 +17,10 @@ SceneDesc loadScene(const std::string& path) {
 }
 
 Model loadModel(const std::string& path) {
-  const SceneDesc scene = loadScene(path);
+  return loadModel(loadScene(path));
+}
+
+Model loadModel(const SceneDesc& scene) {
   TriangleMesh head;
   const bool has_head = !scene.head.mesh.empty();
   if (has_head) {

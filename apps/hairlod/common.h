@@ -13,6 +13,8 @@ namespace hairlod::app {
 /// and .hair rest shape it names, and builds the model. Throws InputError on bad input.
 Model loadModel(const std::string& scene_path);
 SceneDesc loadScene(const std::string& scene_path);
+/// The model of an already loaded (and possibly changed) scene: its OBJ head and .hair.
+Model loadModel(const SceneDesc& scene);
 
 /// A one-line progress bar on stderr, drawn only when stderr is a terminal.
 class Progress {

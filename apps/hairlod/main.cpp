@@ -9,6 +9,8 @@
 namespace hairlod::app {
 void addSimulateCommand(CLI::App& app);
 void addInfoCommand(CLI::App& app);
+void addRunCommand(CLI::App& app);
+void addRenderCommand(CLI::App& app);
 }  // namespace hairlod::app
 
 int main(int argc, char** argv) {
@@ -16,6 +18,8 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   hairlod::app::addSimulateCommand(app);
   hairlod::app::addInfoCommand(app);
+  hairlod::app::addRunCommand(app);
+  hairlod::app::addRenderCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -15,6 +15,7 @@
 #include "common.h"
 #include "core/controls.h"
 #include "core/error.h"
+#include "frame_stats.h"
 #include "io/atomic_file.h"
 #include "io/hair_file.h"
 #include "sim/export.h"
@@ -30,26 +31,6 @@ struct SimulateOptions {
   std::string lod;
   int threads = 0;
 };
-
-nlohmann::json frameStats(int frame, const StepStats& s) {
-  return {
-      {"frame", frame},
-      {"dyn_ms", s.dyn_ms},
-      {"collide_ms", s.collide_ms},
-      {"lod_ms", s.lod_ms},
-      {"sections_at",
-       {{"strip", s.sections_at[0]}, {"cluster", s.sections_at[1]}, {"strand", s.sections_at[2]}}},
-      {"hidden_sections", s.hidden_sections},
-      {"transitions", s.transitions},
-      {"max_transition_jump_mm", s.max_transition_jump_mm},
-      {"active_skeletons", s.active_skeletons},
-      {"substeps", s.substeps},
-      {"resets", s.resets},
-      {"refined_substeps", s.refined_substeps},
-      {"max_penetration_mm", s.max_penetration_mm},
-      {"hair_contacts", s.hair_contacts},
-      {"max_length_error", s.max_length_error}};
-}
 
 void runSimulate(const SimulateOptions& o) {
   std::optional<tbb::global_control> threads;

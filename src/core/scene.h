@@ -174,16 +174,16 @@ struct RenderDesc {
   Vec3 background_top{0.30f, 0.33f, 0.38f};
   Vec3 background_bottom{0.07f, 0.07f, 0.08f};
   // hair: hair.color at the root, tip_color at the tip, each strand's brightness varied
-  Vec3 tip_color{0.55f, 0.38f, 0.22f};
+  Vec3 tip_color{0.42f, 0.28f, 0.16f};
   float color_variation = 1.0f;  // scales the model's per-strand brightness jitter (0: none)
   Vec3 head_color{0.72f, 0.52f, 0.42f};
   // lights: directions point from the head toward the light; the key light casts shadows
   Vec3 light_direction{0.4f, 0.8f, -0.6f};
   Vec3 light_color{1.0f, 0.96f, 0.9f};
-  float light_intensity = 1.0f;
+  float light_intensity = 0.85f;
   Vec3 fill_direction{-0.7f, 0.2f, -0.5f};
-  float fill_intensity = 0.3f;
-  float ambient = 0.12f;
+  float fill_intensity = 0.25f;
+  float ambient = 0.08f;
   // Kajiya–Kay: a primary highlight shifted toward the tip, a secondary coloured one
   // shifted toward the root (Marschner's R and TRT lobes, as Scheuermann approximates them)
   float specular = 0.35f;
@@ -197,9 +197,9 @@ struct RenderDesc {
                                         //   in its alpha texture (scaled to its width)
   // opacity shadow maps (Kim & Neumann 2001) from the key light
   bool shadows = true;
-  int shadow_layers = 16;        // 8..32 slices along the light
-  int shadow_map_size = 1024;    // texels square
-  float strand_opacity = 0.25f;  // opacity one strand adds to a shadow-map texel it crosses
+  int shadow_layers = 16;       // 8..32 slices along the light
+  int shadow_map_size = 1024;   // texels square
+  float strand_opacity = 0.5f;  // opacity one strand adds to a shadow-map texel it crosses
   // quality
   int msaa = 4;                   // samples: 1 (off), 2 or 4
   int motion_blur_subframes = 1;  // sub-frames accumulated per frame (1: no motion blur)

@@ -195,7 +195,8 @@ class CliTestCase(unittest.TestCase):
 
 class HelpTest(CliTestCase):
     def test_help(self):
-        for args in (["--help"], ["simulate", "--help"], ["info", "--help"]):
+        for args in (["--help"], ["simulate", "--help"], ["info", "--help"], ["run", "--help"],
+                     ["render", "--help"]):
             with self.subTest(args=args):
                 result = run(args, cwd=self.cwd)
                 self.assertEqual(result.returncode, 0, result.stderr)
@@ -209,7 +210,7 @@ class HelpTest(CliTestCase):
         self.assertGreaterEqual(result.returncode, 0, "killed by a signal")
 
     def test_unknown_subcommand_fails(self):
-        result = run(["render"], cwd=self.cwd)
+        result = run(["rendr"], cwd=self.cwd)
         self.assertNotEqual(result.returncode, 0)
         self.assertGreaterEqual(result.returncode, 0, "killed by a signal")
 
@@ -380,6 +381,111 @@ class SimulateTest(CliTestCase):
         self.assertIn(out, line)
         with open(blocker) as fh:
             self.assertEqual(fh.read(), "not a folder\n")
+
+
+def png_size(path):
+    """(width, height) of a PNG file from its IHDR chunk."""
+    with open(path, "rb") as fh:
+        head = fh.read(24)
+    assert head[:8] == b"\x89PNG\r\n\x1a\n", "%s is not a PNG" % path
+    return struct.unpack(">II", head[16:24])
+
+
+def has_ffmpeg():
+    return any(os.access(os.path.join(d, "ffmpeg"), os.X_OK)
+               for d in os.environ.get("PATH", "").split(os.pathsep) if d)
+
+
+class RunTest(CliTestCase):
+    """hairlod run and render: tiny scenes, tiny images, a few frames."""
+
+    def run_scene(self, out, *extra, env=None, size="64x48"):
+        scene = self.tiny_scene()
+        return subprocess.run([BINARY, "run", scene, "--out", out, "--frames", "2",
+                               "--size", size] + list(extra), cwd=self.cwd,
+                              capture_output=True, text=True, timeout=300, env=env)
+
+    def test_run_writes_frames_video_and_stats(self):
+        out = os.path.join(self.tmp, "out")
+        result = self.run_scene(out)
+        self.assertEqual(result.returncode, 0, result.stderr)
+        frames = sorted(os.listdir(os.path.join(out, "frames")))
+        self.assertEqual(frames, ["frame_0001.png", "frame_0002.png"])
+        for f in frames:
+            self.assertEqual(png_size(os.path.join(out, "frames", f)), (64, 48))
+        if has_ffmpeg():
+            video = os.path.join(out, "tiny.mp4")
+            self.assertTrue(os.path.getsize(video) > 0, video)
+        with open(os.path.join(out, "stats.json")) as fh:
+            stats = json.load(fh)
+        self.assertEqual(stats["width"], 64)
+        self.assertEqual(len(stats["frames"]), 2)
+        for frame in stats["frames"]:
+            for key in ("render_ms", "dyn_ms", "geometry_ms"):
+                self.assertIsInstance(frame[key], (int, float), key)
+                self.assertTrue(math.isfinite(frame[key]) and frame[key] >= 0, key)
+        for folder, _, files in os.walk(out):
+            for f in files:
+                self.assertNotIn(".tmp", f, os.path.join(folder, f))
+
+    def test_odd_size_is_refused(self):
+        out = os.path.join(self.tmp, "out")
+        result = self.run_scene(out, size="65x48")
+        self.assertEqual(result.returncode, 2, result.stderr)
+        line = self.assert_one_line(result, "--size 65x48")
+        self.assertIn("--size", line)
+        self.assertIn("even", line)
+
+    def test_malformed_size_is_refused(self):
+        result = self.run_scene(os.path.join(self.tmp, "out"), size="big")
+        self.assertEqual(result.returncode, 2, result.stderr)
+        self.assertIn("--size", self.assert_one_line(result, "--size big"))
+
+    def test_unwritable_output_folder(self):
+        blocker = os.path.join(self.tmp, "file.txt")
+        with open(blocker, "w") as fh:
+            fh.write("not a folder\n")
+        out = os.path.join(blocker, "sub")
+        result = self.run_scene(out)
+        self.assertNotEqual(result.returncode, 0)
+        self.assertGreaterEqual(result.returncode, 0, "killed by a signal")
+        self.assertIn(out, self.assert_one_line(result, "--out below a file"))
+
+    def test_ffmpeg_missing_still_writes_the_frames(self):
+        out = os.path.join(self.tmp, "out")
+        env = dict(os.environ, PATH=os.path.join(self.tmp, "empty-bin"))
+        result = self.run_scene(out, env=env)
+        self.assertNotEqual(result.returncode, 0)
+        self.assertGreaterEqual(result.returncode, 0, "killed by a signal")
+        line = self.assert_one_line(result, "no ffmpeg")
+        self.assertIn("ffmpeg", line)
+        self.assertEqual(sorted(os.listdir(os.path.join(out, "frames"))),
+                         ["frame_0001.png", "frame_0002.png"])
+        self.assertFalse(os.path.exists(os.path.join(out, "tiny.mp4")))
+        self.assertTrue(os.path.exists(os.path.join(out, "stats.json")))
+
+    def test_render_a_cache(self):
+        scene = self.tiny_scene()
+        out = os.path.join(self.tmp, "out")
+        result = self.simulate(scene, out, "--frames", "2")
+        self.assertEqual(result.returncode, 0, result.stderr)
+        result = run(["render", os.path.join(out, "cache"), "--scene", scene, "--size", "64x48",
+                      "--no-video"], cwd=self.cwd, timeout=300)
+        self.assertEqual(result.returncode, 0, result.stderr)
+        self.assertEqual(sorted(os.listdir(os.path.join(out, "frames"))),
+                         ["frame_0001.png", "frame_0002.png"])
+        with open(os.path.join(out, "stats.json")) as fh:
+            stats = json.load(fh)
+        # render_ms is added to the simulation's own frames
+        self.assertEqual(len(stats["frames"]), 2)
+        for frame in stats["frames"]:
+            self.assertIn("dyn_ms", frame)
+            self.assertGreaterEqual(frame["render_ms"], 0)
+
+    def test_render_of_a_missing_cache_is_bad_input(self):
+        result = run(["render", os.path.join(self.tmp, "nowhere")], cwd=self.cwd)
+        self.assertEqual(result.returncode, 2, result.stderr)
+        self.assertIn("nowhere", self.assert_one_line(result, "render nowhere"))
 
 
 class BadSceneTest(CliTestCase):

@@ -22,11 +22,20 @@ void main() {
   float u = float(uint(gl_VertexID) - c.first) / float(max(c.count, 2u) - 1u);
   v.world = p;
   v.tangent = vec3(tx, ty, tz);
-  v.color = mix(root_color.rgb, tip_color.rgb, u) * c.brightness;
   v.curve = curve;
 #ifdef SHADOW_PASS
+  v.color = vec3(0.0);
   gl_Position = light_view_proj * vec4(p, 1.0);
 #else
+  // shaded per point: a strand is a pixel wide and its points a few pixels apart, so
+  // per-fragment shading would cost many times as much for the same picture
+  vec3 base = mix(root_color.rgb, tip_color.rgb, u) * c.brightness;
+  if (misc.x > 0.5) base = mix(base, overlayColor(c.flags & 3u), 0.75);
+  vec3 T = normalize(v.tangent);
+  vec3 V = normalize(camera_pos.xyz - p);
+  // a strand has no surface normal: the one facing the viewer across the strand
+  vec3 N = normalize(V - dot(V, T) * T + vec3(1e-6));
+  v.color = shadeHair(p, T, N, base, transmittance(p));
   gl_Position = view_proj * vec4(p, 1.0);
 #endif
 }

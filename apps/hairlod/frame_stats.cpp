@@ -1,0 +1,25 @@
+#include "frame_stats.h"
+
+namespace hairlod::app {
+
+nlohmann::json frameStats(int frame, const StepStats& s) {
+  return {
+      {"frame", frame},
+      {"dyn_ms", s.dyn_ms},
+      {"collide_ms", s.collide_ms},
+      {"lod_ms", s.lod_ms},
+      {"sections_at",
+       {{"strip", s.sections_at[0]}, {"cluster", s.sections_at[1]}, {"strand", s.sections_at[2]}}},
+      {"hidden_sections", s.hidden_sections},
+      {"transitions", s.transitions},
+      {"max_transition_jump_mm", s.max_transition_jump_mm},
+      {"active_skeletons", s.active_skeletons},
+      {"substeps", s.substeps},
+      {"resets", s.resets},
+      {"refined_substeps", s.refined_substeps},
+      {"max_penetration_mm", s.max_penetration_mm},
+      {"hair_contacts", s.hair_contacts},
+      {"max_length_error", s.max_length_error}};
+}
+
+}  // namespace hairlod::app

@@ -1,0 +1,110 @@
+// Rendering the default head (8045 strands = 519 clusters = 173 strips) at 1280×720 on
+// whatever EGL gives (llvmpipe on machines without a GPU), opacity shadow maps and 4×
+// MSAA on, render only (the geometry is built once, before the timing):
+//  - BM_RenderStrands: every section at strands, the close-up camera of the default path
+//    (t = 0, 0.5 m): every rendered strand at the depth its screen size asks for;
+//  - BM_RenderClusters: every section at clusters, same camera;
+//  - BM_RenderStripsFar: every section at strips, the far end of the path (t = 8 s, 10 m);
+//  - BM_RenderStrandsNoShadows / BM_RenderStrandsNoMsaa: what the two features cost.
+// Each iteration is one frame: upload, shadow pass, main pass, resolve and read-back.
+
+#include <benchmark/benchmark.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <memory>
+
+#include "io/scene_json.h"
+#include "lod/geometry.h"
+#include "render/draw_list.h"
+#include "render/gl_context.h"
+#include "render/gl_renderer.h"
+#include "sim/step.h"
+#include "style/model_builder.h"
+
+using namespace hairlod;
+
+namespace {
+
+render::GlContext* context() {
+  static std::unique_ptr<render::GlContext> c = [] {
+    std::unique_ptr<render::GlContext> made;
+    try {
+      made = render::GlContext::create();
+      std::fprintf(stderr, "GL: %s, %s (%s)\n", made->renderer().c_str(), made->version().c_str(),
+                   made->platform().c_str());
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "no GL context: %s\n", e.what());
+    }
+    return made;
+  }();
+  return c.get();
+}
+
+void runRender(benchmark::State& bs, LodMode mode, double time, bool shadows, int msaa) {
+  if (!context()) {
+    bs.SkipWithError("no EGL context");
+    return;
+  }
+  // HAIRLOD_BENCH_SCENE: a scene file instead of the default (to try settings)
+  const char* file = std::getenv("HAIRLOD_BENCH_SCENE");
+  SceneDesc sc = file ? io::readScene(file) : SceneDesc{};
+  sc.render.shadows = shadows;
+  sc.render.msaa = msaa;
+  const Model model = style::buildModel(sc);
+  Controls controls = Controls::fromScene(model.scene);
+  controls.lod_mode = mode;
+  State state = sim::makeState(model, controls);
+  for (int i = 0; i < 3; ++i) sim::step(model, state, controls, 1.0 / 30.0);
+  lod::GeometryTables tables;
+  tables.build(model);
+  const lod::CameraView camera = lod::evaluateCamera(model.scene.camera, time);
+  lod::HairGeometry g;
+  lod::buildGeometry(model, state, camera, tables, g);
+  render::DrawList list;
+  render::buildDrawList(model, state, g, camera, list);
+  render::GlRenderer renderer(*context(), model.scene.render, 1280, 720);
+  render::Image image;
+  renderer.render(list, image);  // shader compilation and first uploads
+  double upload = 0, shadow = 0, draw = 0, readback = 0;
+  for (auto _ : bs) {
+    renderer.render(list, image);
+    const render::RenderTimings& t = renderer.timings();
+    upload += t.upload_ms;
+    shadow += t.shadow_ms;
+    draw += t.draw_ms;
+    readback += t.readback_ms;
+  }
+  const double n = static_cast<double>(bs.iterations());
+  bs.counters["segments"] = renderer.timings().strand_segments;
+  bs.counters["triangles"] = renderer.timings().surface_triangles;
+  bs.counters["upload_ms"] = upload / n;
+  bs.counters["shadow_issue_ms"] = shadow / n;
+  bs.counters["main_issue_ms"] = draw / n;
+  bs.counters["finish_ms"] = readback / n;
+}
+
+void BM_RenderStrands(benchmark::State& bs) {
+  runRender(bs, LodMode::Strands, 0.0, true, 4);
+}
+void BM_RenderClusters(benchmark::State& bs) {
+  runRender(bs, LodMode::Clusters, 0.0, true, 4);
+}
+void BM_RenderStripsFar(benchmark::State& bs) {
+  runRender(bs, LodMode::Strips, 8.0, true, 4);
+}
+void BM_RenderStrandsNoShadows(benchmark::State& bs) {
+  runRender(bs, LodMode::Strands, 0.0, false, 4);
+}
+void BM_RenderStrandsNoMsaa(benchmark::State& bs) {
+  runRender(bs, LodMode::Strands, 0.0, true, 1);
+}
+BENCHMARK(BM_RenderStrands)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
+BENCHMARK(BM_RenderClusters)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
+BENCHMARK(BM_RenderStripsFar)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
+BENCHMARK(BM_RenderStrandsNoShadows)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
+BENCHMARK(BM_RenderStrandsNoMsaa)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
+
+}  // namespace
+
+BENCHMARK_MAIN();
