@@ -641,7 +641,8 @@ TEST(SceneJsonErrors, RenderFields) {
   expectError(R"({"render": {"msaa": 3}})", "render.msaa", "1, 2 or 4");
   expectError(R"({"render": {"shadows": 1}})", "render.shadows", "expected");
   expectError(R"({"render": {"light_direction": [0, 0, 0]}})", "render.light_direction", "nonzero");
-  expectError(R"({"render": {"background_top": [2, 0, 0]}})", "render.background_top", "[0, 1]");
+  expectError(R"({"render": {"background_top": [2, 0, 0]}})", "render.background_top[0]",
+              "[0, 1]");
   expectError(R"({"render": {"msa": 4}})", "render.msa", "unknown field");
 }
 
