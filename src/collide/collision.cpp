@@ -14,9 +14,12 @@ namespace hairlod::collide {
 
 namespace {
 
-constexpr int kRounds = 4;          // turns of a segment out of the meshes per node
-constexpr float kMargin = 0.01f;    // m, beyond its reach a query looks this far (clearance)
-constexpr float kFar = 10.0f;       // m, a bound that finds the surface from anywhere
+constexpr int kRounds = 4;        // turns of a segment out of the meshes per node
+constexpr float kMargin = 0.04f;  // m, beyond its reach a query looks this far (clearance)
+constexpr float kFar = 10.0f;     // m, a bound that finds the surface from anywhere
+// m, a push goes this much beyond the reach, so that the next round's query, in float,
+// finds the segment clear rather than a rounding short of it
+constexpr float kPushSlack = 2e-5f;
 constexpr float kTouching = 1e-7f;  // m, a core this near the surface touches or crosses it
 // m, overlap beyond the rest overlap below this is float rounding (rest and current
 // distances are computed along different paths), not contact
@@ -75,30 +78,23 @@ float along(const Vec3& p, const Vec3& a, const Vec3& b) {
   return dd > 1e-20f ? std::clamp((p - a).dot(d) / dd, 0.0f, 1.0f) : 0.5f;
 }
 
-// Adds a correction of hair volume g at parameter t: the nodes at both ends (not a root),
-// or, for a strand group, those of every strand of the group.
-void addCorrection(const Model& model, const HairSegments& segs, int g, float t, const Vec3& dx,
-                   const Vec3& dv, CollisionScratch& w) {
-  const int li = segs.level[g];
+// Adds a correction of hair volume g at parameter t to the nodes at both ends (not a root;
+// a strand group's to its cluster node, handed to its strands when applied).
+void addCorrection(const HairSegments& segs, int g, float t, const Vec3& dx, const Vec3& dv,
+                   CollisionScratch& w) {
+  const int slot = segs.group[g] ? CollisionScratch::kSlots - 1 : segs.level[g];
   const float wt[2] = {1.0f - t, t};
-  auto add = [&](int node, int i, float f) {
-    if (i == 0 || f <= 0.0f) return;  // roots follow the head
-    if (w.weight[li][node] == 0.0f) w.touched[li].push_back(node);
-    w.dx[li][node] += f * dx;
-    w.dv[li][node] += f * dv;
-    w.weight[li][node] += f;
-  };
   for (int e = 0; e < 2; ++e) {
-    const int i = segs.index[g] + e;
-    if (!segs.group[g]) {
-      add(segs.node[g] + e, i, wt[e]);
-      continue;
+    const int node = segs.node[g] + e;
+    const float f = wt[e];
+    if (segs.index[g] + e == 0 || f <= 0.0f) continue;  // roots follow the head
+    if (w.weight[slot][node] == 0.0f) {
+      w.touched[slot].push_back(node);
+      if (segs.group[g]) w.touched_group.push_back(segs.skeleton[g]);
     }
-    const SkeletonPool& clusters = model.pool(Level::Cluster);
-    const SkeletonPool& strands = model.pool(Level::Strand);
-    const int c = segs.skeleton[g];
-    for (int k = clusters.child_begin[c]; k < clusters.child_begin[c + 1]; ++k)
-      add(strands.node_offset[k] + i, i, wt[e]);
+    w.dx[slot][node] += f * dx;
+    w.dv[slot][node] += f * dv;
+    w.weight[slot][node] += f;
   }
 }
 
@@ -107,13 +103,15 @@ void hairHair(const Model& model, const CollisionWorld& world, State& state,
   HairSegments& segs = w.segments;
   w.grid.findContacts(segs, P.cell_size, w.contacts, w.grid_stats);
   out.hair_pairs_tested = w.grid_stats.tested;
-  for (int li = 0; li < kLevelCount; ++li) {
+  for (int k = 0; k < CollisionScratch::kSlots; ++k) {
+    const int li = k < kLevelCount ? k : levelIndex(Level::Cluster);
     const std::size_t nn = static_cast<std::size_t>(model.pools[li].node_total);
-    grow(w.dx[li], nn, Vec3(Vec3::Zero()));
-    grow(w.dv[li], nn, Vec3(Vec3::Zero()));
-    grow(w.weight[li], nn, 0.0f);
-    w.touched[li].clear();
+    grow(w.dx[k], nn, Vec3(Vec3::Zero()));
+    grow(w.dv[k], nn, Vec3(Vec3::Zero()));
+    grow(w.weight[k], nn, 0.0f);
+    w.touched[k].clear();
   }
+  w.touched_group.clear();
   int contacts = 0;
   for (const HairContact& c : w.contacts) {
     // only the overlap beyond the pair's overlap at rest is pushed out
@@ -132,26 +130,12 @@ void hairHair(const Model& model, const CollisionWorld& world, State& state,
         b1(segs.bx[c.b], segs.by[c.b], segs.bz[c.b]);
     const float s = along(c.on_a, a0, a1), t = along(c.on_b, b0, b1);
     // the approaching speed of the two volumes at their closest points
-    auto velocityAt = [&](int g, float u) {
-      const int li = segs.level[g];
-      const NodeState& ns = state.nodes[li];
-      if (!segs.group[g])
-        return Vec3((1 - u) * ns.velocity(segs.node[g]) + u * ns.velocity(segs.node[g] + 1));
-      const SkeletonPool& clusters = model.pool(Level::Cluster);
-      const SkeletonPool& strands = model.pool(Level::Strand);
-      const int cl = segs.skeleton[g], i = segs.index[g];
-      Vec3 v = Vec3::Zero();
-      for (int k = clusters.child_begin[cl]; k < clusters.child_begin[cl + 1]; ++k) {
-        const int o = strands.node_offset[k] + i;
-        v += (1 - u) * ns.velocity(o) + u * ns.velocity(o + 1);
-      }
-      return Vec3(v / float(clusters.child_begin[cl + 1] - clusters.child_begin[cl]));
-    };
+    auto velocityAt = [&](int g, float u) { return Vec3((1 - u) * segs.va[g] + u * segs.vb[g]); };
     const Vec3 vrel = velocityAt(c.b, t) - velocityAt(c.a, s);
     const float vn = vrel.dot(c.normal);
     const float j = vn < 0.0f ? -P.hair_damping * vn : 0.0f;
-    addCorrection(model, segs, c.a, s, -push * wa * c.normal, -j * wa * c.normal, w);
-    addCorrection(model, segs, c.b, t, push * wb * c.normal, j * wb * c.normal, w);
+    addCorrection(segs, c.a, s, -push * wa * c.normal, -j * wa * c.normal, w);
+    addCorrection(segs, c.b, t, push * wb * c.normal, j * wb * c.normal, w);
   }
   out.hair_contacts = contacts;
   // apply the mean correction of each touched node
@@ -165,6 +149,25 @@ void hairHair(const Model& model, const CollisionWorld& world, State& state,
       w.dv[li][node] = Vec3::Zero();
       w.weight[li][node] = 0.0f;
     }
+  }
+  // a group's correction moves every strand of the group alike
+  const int gs = CollisionScratch::kSlots - 1;
+  const SkeletonPool& clusters = model.pool(Level::Cluster);
+  const SkeletonPool& strands = model.pool(Level::Strand);
+  NodeState& sn = state.level(Level::Strand);
+  for (std::size_t k = 0; k < w.touched[gs].size(); ++k) {
+    const int node = w.touched[gs][k], c = w.touched_group[k];
+    const int i = node - clusters.node_offset[c];
+    const float inv = 1.0f / w.weight[gs][node];
+    const Vec3 dx = inv * w.dx[gs][node], dv = inv * w.dv[gs][node];
+    for (int m = clusters.child_begin[c]; m < clusters.child_begin[c + 1]; ++m) {
+      const int j = strands.node_offset[m] + i;
+      sn.setPosition(j, sn.position(j) + dx);
+      sn.setVelocity(j, sn.velocity(j) + dv);
+    }
+    w.dx[gs][node] = Vec3::Zero();
+    w.dv[gs][node] = Vec3::Zero();
+    w.weight[gs][node] = 0.0f;
   }
 }
 
@@ -228,14 +231,14 @@ SkeletonResult meshesForSkeleton(const SkeletonPool& pool, NodeState& ns, int s,
         if (outside) {
           // turn the segment about p so that its closest point leaves by the shortfall
           const float t = i == 1 ? 1.0f : std::max(hit.t, 0.2f);
-          dq = ((reach - hit.distance) / t) * hit.normal;
+          dq = ((reach + kPushSlack - hit.distance) / t) * hit.normal;
         } else {
           // the core crosses the surface or lies inside: the tip node is inside (its parent
           // is outside); put it back on the surface at its reach
           MeshContact tip;
           if (i > 1 && col.bvh->closestToPoint(lb, len + look, tip, hit.triangle) && tip.inside)
             hit = tip;
-          dq = hit.on_mesh + reach * hit.normal - lb;
+          dq = hit.on_mesh + (reach + kPushSlack) * hit.normal - lb;
         }
         q += col.R * dq;
         normal = col.R * hit.normal;

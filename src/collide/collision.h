@@ -94,10 +94,13 @@ struct CollisionScratch {
     std::vector<int> hint;  // the triangle found last
   };
   std::array<std::array<Clearance, 2>, kLevelCount> clearance;
-  // hair–hair corrections, summed per node before they are applied
-  std::array<std::vector<Vec3>, kLevelCount> dx, dv;
-  std::array<std::vector<float>, kLevelCount> weight;
-  std::array<std::vector<int>, kLevelCount> touched;
+  // hair–hair corrections, summed per node before they are applied: one slot per level,
+  // and a last one for strand groups (by cluster node; the strands take their group's)
+  static constexpr int kSlots = kLevelCount + 1;
+  std::array<std::vector<Vec3>, kSlots> dx, dv;
+  std::array<std::vector<float>, kSlots> weight;
+  std::array<std::vector<int>, kSlots> touched;
+  std::vector<int> touched_group;  // the cluster of each touched group node
 };
 
 /// Detects and resolves the frame's collisions for every active skeleton of `state`, the

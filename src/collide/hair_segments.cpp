@@ -27,6 +27,8 @@ void HairSegments::resize(int n) {
   for (auto* v : {&node, &skeleton, &section, &index}) grow(*v, n);
   grow(level, n);
   grow(group, n);
+  grow(va, n);
+  grow(vb, n);
 }
 
 void HairSegments::setVolume(int g, const Vec3& a, const Vec3& b, const Vec3& w, float radius) {
@@ -88,7 +90,7 @@ void HairSegments::gather(const Model& model, const State& state, StrandVolumes 
   const NodeState& strand_nodes = state.level(Level::Strand);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, runs.size(), 32), [&](const auto& range) {
     Frame frames[kMaxNodes];
-    Vec3 mean[kMaxNodes];
+    Vec3 mean[kMaxNodes], mean_v[kMaxNodes];
     for (std::size_t k = range.begin(); k != range.end(); ++k) {
       const Run& run = runs[k];
       const Level lv = static_cast<Level>(run.level);
@@ -104,9 +106,13 @@ void HairSegments::gather(const Model& model, const State& state, StrandVolumes 
         const int c0 = pool.child_begin[s], c1 = pool.child_begin[s + 1];
         weight = float(c1 - c0);
         for (int i = 0; i < n; ++i) {
-          Vec3 m = Vec3::Zero();
-          for (int c = c0; c < c1; ++c) m += strand_nodes.position(strand_pool.node_offset[c] + i);
+          Vec3 m = Vec3::Zero(), mv = Vec3::Zero();
+          for (int c = c0; c < c1; ++c) {
+            m += strand_nodes.position(strand_pool.node_offset[c] + i);
+            mv += strand_nodes.velocity(strand_pool.node_offset[c] + i);
+          }
           mean[i] = m / weight;
+          mean_v[i] = mv / weight;
         }
       }
       const bool strip = lv == Level::Strip && !pool.half_width.empty();
@@ -125,6 +131,8 @@ void HairSegments::gather(const Model& model, const State& state, StrandVolumes 
         }
         const float rad = std::max(pool.radius[o + i], pool.radius[o + i + 1]);
         setVolume(g, a, b, w, rad);
+        va[g] = run.group ? mean_v[i] : ns.velocity(o + i);
+        vb[g] = run.group ? mean_v[i + 1] : ns.velocity(o + i + 1);
         node[g] = o + i;
         skeleton[g] = s;
         section[g] = pool.section[s];

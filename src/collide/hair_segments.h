@@ -38,6 +38,8 @@ struct HairSegments {
   std::vector<float> ax, ay, az, bx, by, bz;
   std::vector<float> wx, wy, wz;
   std::vector<float> r;  // sphere radius, m
+  // velocities of the core's ends (a strand group's: its strands' mean)
+  std::vector<Vec3> va, vb;
   // axis-aligned bounds of the whole volume (core, width and radius)
   std::vector<float> lox, loy, loz, hix, hiy, hiz;
   std::vector<int> node;       // node a's index in its level's node arrays (b is node + 1)

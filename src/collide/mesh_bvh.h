@@ -31,9 +31,19 @@
 // segments and rectangles, see mesh_bvh.cpp). So a query returns exactly what the brute force
 // over every triangle returns, ties going to the lowest triangle index, whatever the hint.
 //
-// Cost (built-in head, 3968 triangles, 4 per leaf, 1983 nodes): a point query near the
-// surface with last frame's triangle as hint visits the two children of about a dozen nodes
-// and a handful of triangles; bench/bench_mesh_bvh.cpp measures it (docs: the numbers).
+// Layout. The hierarchy is built binary (median split of the centroids along their longest
+// spread; each node gets its sphere and its RSS fitted, PQP's way) and stored for the queries
+// four-wide: a stored node ("quad") holds the volumes of four nodes two levels down, as
+// structure of arrays, so that one SIMD step bounds four and a query descends half as many
+// levels. A leaf's triangles sit in blocks of four slots whose bounding planes (the plane and
+// the three edge planes of each) are tested four at a time; only the triangles that pass get
+// the exact distance in double. The search is branch and bound, nearest lane first.
+//
+// Cost, built-in head (3968 triangles, 2047 nodes), queries within 10 mm of its surface,
+// measured by bench/bench_mesh_bvh.cpp on the development machine (2 cores, shared):
+// points with last frame's triangle as hint ~0.5 µs unbounded, ~0.2 µs within 2 mm;
+// hair-length segments ~0.9–1.4 µs unbounded, ~0.5–0.6 µs within 2 mm. A hint roughly halves
+// the unbounded cost; it matters little within 2 mm.
 #include <cstdint>
 #include <vector>
 
