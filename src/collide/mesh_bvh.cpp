@@ -973,9 +973,9 @@ void MeshBvh::build(const TriangleMesh& mesh, int leaf_triangles) {
       scale_ = std::max(scale_, mesh.positions[t[k]].cwiseAbs().maxCoeff());
 }
 
-// Fits node `node` to triangles order[begin, end) and splits it (median of the centroids
-// along their longest spread) until a node holds at most leaf_triangles. Returns the depth
-// of the subtree.
+// Fits node `node` to triangles order[begin, end) and splits it (at the median of the
+// centroids along their longest spread) until a node holds at most leaf_triangles. Returns
+// the depth of the subtree.
 int MeshBvh::buildNode(std::vector<detail::BvhVolume>& nodes, int node, int begin, int end,
                        int leaf_triangles, std::vector<int>& order,
                        const std::vector<Vec3d>& centroid, const TriangleMesh& mesh) {
@@ -1001,7 +1001,11 @@ int MeshBvh::buildNode(std::vector<detail::BvhVolume>& nodes, int node, int begi
   }
   int axis = 0;
   (hi - lo).maxCoeff(&axis);
-  const int mid = begin + (end - begin) / 2;
+  // the median, rounded to a whole number of full leaves on the near side, so that leaves
+  // are full (4608 triangles: 1152 leaves of 4, not 1536 of 3) and the depth stays
+  // ⌈log2(leaves)⌉ + 1
+  const int leaves = (end - begin + leaf_triangles - 1) / leaf_triangles;
+  const int mid = begin + (leaves + 1) / 2 * leaf_triangles;
   std::nth_element(order.begin() + begin, order.begin() + mid, order.begin() + end,
                    [&](int a, int b) {
                      const double ca = centroid[a][axis];

@@ -32,18 +32,19 @@
 // over every triangle returns, ties going to the lowest triangle index, whatever the hint.
 //
 // Layout. The hierarchy is built binary (median split of the centroids along their longest
-// spread; each node gets its sphere and its RSS fitted, PQP's way) and stored for the queries
-// four-wide: a stored node ("quad") holds the volumes of four nodes two levels down, as
-// structure of arrays, so that one SIMD step bounds four and a query descends half as many
-// levels. A leaf's triangles sit in blocks of four slots whose bounding planes (the plane and
-// the three edge planes of each) are tested four at a time; only the triangles that pass get
-// the exact distance in double. The search is branch and bound, nearest lane first.
+// spread, rounded to whole leaves so that leaves are full; each node gets its sphere and its
+// RSS fitted, PQP's way) and stored for the queries four-wide: a stored node ("quad") holds
+// the volumes of four nodes two levels down, as structure of arrays, so that one SIMD step
+// bounds four and a query descends half as many levels. A leaf's triangles sit in blocks of four
+// slots whose bounding planes (the plane and the three edge planes of each) are tested four at a
+// time; only the triangles that pass get the exact distance in double. The search is branch and
+// bound, nearest lane first.
 //
-// Cost, built-in head (3968 triangles, 2047 nodes), queries within 10 mm of its surface,
-// measured by bench/bench_mesh_bvh.cpp on the development machine (2 cores, shared):
-// points with last frame's triangle as hint ~0.5 µs unbounded, ~0.2 µs within 2 mm;
-// hair-length segments ~0.9–1.4 µs unbounded, ~0.5–0.6 µs within 2 mm. A hint roughly halves
-// the unbounded cost; it matters little within 2 mm.
+// Cost, built-in head (4608 triangles, 2303 nodes), queries within 10 mm of its surface,
+// measured by bench/bench_mesh_bvh.cpp on the development machine (2 cores, shared, so
+// ±20 %), with last frame's triangle as hint: a point ~0.45 µs (nearest anywhere), ~0.23 µs
+// within 2 mm; a hair segment (5–20 mm) ~1.1–1.6 µs, ~0.57 µs within 2 mm. Without the hint
+// the unbounded queries cost about twice as much; within 2 mm the hint hardly matters.
 #include <cstdint>
 #include <vector>
 

@@ -20,8 +20,9 @@ inline const Vec3 kCraniumRadii{0.078f, 0.090f, 0.096f};
 ///    full lat-long ellipsoid's first triangles, in the same order and at the same vertex
 ///    positions, so the scalp (and the roots sampled on it) is the same as the full ellipsoid's;
 ///  - a collar band from that row in and down to the top ring of the neck (1.2 cm lower);
-///  - the neck, a tube of radius 0.052 m around x = 0, z = −0.012 down to y = −0.22, with
-///    the same longitudes, and a fan closing its bottom.
+///  - the neck, a tube of radius 0.052 m around x = 0, z = −0.012 with the same longitudes,
+///    down to a radius above y = −0.22, closed by a hemisphere (5 rings and a fan round its
+///    pole) reaching y = −0.22.
 /// Vertex normals from computeNormals(). `rings` below 4 is taken as 4.
 TriangleMesh proceduralHead(int rings = 32);
 

@@ -32,6 +32,15 @@ namespace {
 
 constexpr float kInf = std::numeric_limits<float>::infinity();
 
+// Under the address sanitizer (10–20 times slower) the brute-force and probe tests run an
+// eighth of their cases: there they are for memory and undefined behaviour; the Release run
+// has the full counts (at least 10,000 cases of every query).
+#if defined(__SANITIZE_ADDRESS__)
+constexpr int kDivisor = 8;
+#else
+constexpr int kDivisor = 1;
+#endif
+
 // ---------------------------------------------------------------------------------------
 // meshes
 
@@ -387,7 +396,7 @@ Tally compareWithBruteForce(const TestMesh& tm, int n, unsigned seed, MakeQuery 
   Gen g(seed);
   Tally tally;
   int failures = 0;
-  for (int i = 0; i < n; ++i) {
+  for (int i = 0; i < n / kDivisor; ++i) {
     const auto query = make(g, tm.mesh);
     const float bound = g.chance(0.5f) ? kInf : g.logUni(1e-5f, 0.1f);
     MeshContact fast, ref;
@@ -458,46 +467,57 @@ struct Share {
   const char* mesh;
   int points, segments, rects;
 };
-constexpr Share kShares[] = {{"head", 3000, 2500, 600},
-                             {"coarse head", 2500, 2500, 3000},
-                             {"icosphere", 2000, 2500, 3000},
-                             {"box", 1500, 1500, 2400},
-                             {"open head", 1000, 1000, 1000}};
+constexpr Share kShares[] = {{"head", 3000, 2500, 400},
+                             {"coarse head", 2500, 2500, 3500},
+                             {"icosphere", 2000, 2500, 1500},
+                             {"box", 1500, 1500, 4300},
+                             {"open head", 1000, 1000, 300}};
+
+constexpr int totalShare(int Share::*kind) {
+  int sum = 0;
+  for (const Share& s : kShares) sum += s.*kind;
+  return sum;
+}
+static_assert(totalShare(&Share::points) >= 10000 && totalShare(&Share::segments) >= 10000 &&
+              totalShare(&Share::rects) >= 10000);
 
 TEST(MeshBvhBruteForce, PointQueriesEqualBruteForce) {
-  int total = 0;
+  int total = 0, expected = 0;
   for (const Share& s : kShares) {
     const Tally t = compareWithBruteForce(meshNamed(s.mesh), s.points, 11, makePoint, runPoint,
                                           brutePoint, pointOnCore, "point");
     total += t.cases;
+    expected += s.points / kDivisor;
     std::printf("[ point ] %-11s %5d cases, %5d found, %5d signs checked\n", s.mesh, t.cases,
                 t.found, t.sign_checked);
   }
-  EXPECT_GE(total, 10000);
+  EXPECT_EQ(total, expected);  // all of them: at least 10,000 in Release (static_assert above)
 }
 
 TEST(MeshBvhBruteForce, SegmentQueriesEqualBruteForce) {
-  int total = 0;
+  int total = 0, expected = 0;
   for (const Share& s : kShares) {
     const Tally t = compareWithBruteForce(meshNamed(s.mesh), s.segments, 12, makeSegment,
                                           runSegment, bruteSegment, segmentOnCore, "segment");
     total += t.cases;
+    expected += s.segments / kDivisor;
     std::printf("[ segment ] %-11s %5d cases, %5d found, %5d signs checked\n", s.mesh, t.cases,
                 t.found, t.sign_checked);
   }
-  EXPECT_GE(total, 10000);
+  EXPECT_EQ(total, expected);  // all of them: at least 10,000 in Release (static_assert above)
 }
 
 TEST(MeshBvhBruteForce, RectangleQueriesEqualBruteForce) {
-  int total = 0;
+  int total = 0, expected = 0;
   for (const Share& s : kShares) {
     const Tally t = compareWithBruteForce(meshNamed(s.mesh), s.rects, 13, makeRect, runRect,
                                           bruteRect, rectOnCore, "rectangle");
     total += t.cases;
+    expected += s.rects / kDivisor;
     std::printf("[ rectangle ] %-11s %5d cases, %5d found, %5d signs checked\n", s.mesh, t.cases,
                 t.found, t.sign_checked);
   }
-  EXPECT_GE(total, 10000);
+  EXPECT_EQ(total, expected);  // all of them: at least 10,000 in Release (static_assert above)
 }
 
 // ---------------------------------------------------------------------------------------
@@ -616,8 +636,8 @@ TEST(MeshBvhTriangle, RectangleDistanceEqualsReference) {
   Gen g(33);
   int failures = 0;
   double worst = 0;
-  constexpr int kRectCases = 2000;  // the reference is 3600 point distances a case
-  for (int i = 0; i < kRectCases; ++i) {
+  const int cases = 2000 / kDivisor;  // the reference is 3600 point distances a case
+  for (int i = 0; i < cases; ++i) {
     const TriangleCase t = randomTriangle(g, i);
     RectSSV r;
     r.c = pointNear(g, t);
@@ -634,7 +654,7 @@ TEST(MeshBvhTriangle, RectangleDistanceEqualsReference) {
       ADD_FAILURE() << "case " << i << ": " << c.distance << " vs " << ref;
   }
   EXPECT_EQ(failures, 0);
-  std::printf("[ rectangle-triangle ] %d cases, max error %.3g\n", kRectCases, worst);
+  std::printf("[ rectangle-triangle ] %d cases, max error %.3g\n", cases, worst);
 }
 
 // ---------------------------------------------------------------------------------------
@@ -647,7 +667,7 @@ TEST(MeshBvhInside, PseudoNormalSignEqualsRayParity) {
   int failures = 0, checked = 0;
   for (const TestMesh& tm : meshes()) {
     if (!tm.closed) continue;
-    for (int i = 0; i < 3000; ++i) {
+    for (int i = 0; i < 3000 / kDivisor; ++i) {
       const Vec3 p = g.point(tm.mesh);
       MeshContact c;
       ASSERT_TRUE(tm.bvh.closestToPoint(p, kInf, c));
@@ -662,7 +682,7 @@ TEST(MeshBvhInside, PseudoNormalSignEqualsRayParity) {
     }
   }
   EXPECT_EQ(failures, 0);
-  EXPECT_GE(checked, 9000);
+  EXPECT_GE(checked, 9000 / kDivisor);
 }
 
 // Just inside and just outside every vertex, edge midpoint and face centre of the watertight
@@ -692,8 +712,9 @@ TEST(MeshBvhInside, EveryFeatureOfTheWatertightHead) {
     for (const auto& [e, n] : edge_sum)
       probes.push_back({0.5f * (m.positions[e.first] + m.positions[e.second]), n.normalized()});
     int failures = 0, checked = 0;
-    for (const auto& [p, n] : probes)
+    for (std::size_t i = 0; i < probes.size(); i += kDivisor)
       for (const float eps : {1e-4f, -1e-4f, 3e-6f, -3e-6f}) {
+        const auto& [p, n] = probes[i];
         const Vec3 q = p + eps * n;
         MeshContact c;
         ASSERT_TRUE(tm.bvh.closestToPoint(q, kInf, c));
@@ -720,7 +741,7 @@ TEST(MeshBvhContract, HintsNeverChangeResults) {
   Gen g(51);
   int failures = 0;
   const int ntri = tm.bvh.triangleCount();
-  for (int i = 0; i < 10000; ++i) {
+  for (int i = 0; i < 10000 / kDivisor; ++i) {
     const float bound = g.chance(0.5f) ? kInf : g.logUni(1e-4f, 0.05f);
     const Vec3 p = g.point(tm.mesh);
     const auto s = g.segment(tm.mesh);

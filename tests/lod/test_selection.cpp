@@ -337,19 +337,19 @@ TEST(Selection, HysteresisHoldsAMeasureThatWandersAroundAThreshold) {
     EXPECT_GT(above, 0);
     EXPECT_GT(below, 0);
   }
-  // without hysteresis the same measure switches
+  // without hysteresis (and without the dwell, which could hold the first frames) the same
+  // measure switches: the run is the one above until the measure first crosses the threshold
   m.scene.lod.hysteresis = 0.0f;
+  m.scene.lod.min_frames = 0;
   {
     State s = sim::makeState(m, c);
     sim::Stepper st;
-    int switches = 0;
-    Level last = Level::Strip;
+    int frames_off_strips = 0;
     for (int f = 0; f < frames; ++f) {
       sim::step(m, s, c, 1.0 / 30, st);
-      if (f > 0 && s.section_level[best] != last) ++switches;
-      last = s.section_level[best];
+      if (s.section_level[best] != Level::Strip) ++frames_off_strips;
     }
-    EXPECT_GT(switches, 0) << "the control run should switch";
+    EXPECT_GT(frames_off_strips, 0) << "the control run should switch";
   }
 }
 
