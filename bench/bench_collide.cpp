@@ -2,6 +2,7 @@
 //  - BM_CollideStrands/threads: the default head (8045 strands) at strands, the head
 //    shaking 20° at 0.8 Hz in the default gusty wind: hair–hair (strands as groups, the
 //    default) + head, after 20 frames of settling;
+//  - BM_CollideStrandsHeadOnly, BM_CollideStrandsHairOnly: one of the two parts alone;
 //  - BM_CollideStrandsEach/threads: the same with every strand segment its own volume in
 //    the hair grid (StrandVolumes::Each);
 //  - BM_CollideClusters, BM_CollideStrips: every section at that level;
@@ -45,8 +46,10 @@ struct Totals {
   double pairs = 0, contacts = 0, head = 0, queries = 0, frames = 0;
 };
 
+enum class Parts { Both, HeadOnly, HairOnly };
+
 void runCollide(benchmark::State& bs, const Model& m, LodMode mode, int threads,
-                collide::StrandVolumes as, Totals* totals = nullptr) {
+                collide::StrandVolumes as, Totals* totals = nullptr, Parts parts = Parts::Both) {
   tbb::global_control g(tbb::global_control::max_allowed_parallelism,
                         static_cast<std::size_t>(threads));
   Controls controls = Controls::fromScene(m.scene);
@@ -58,6 +61,8 @@ void runCollide(benchmark::State& bs, const Model& m, LodMode mode, int threads,
   Totals t;
   collide::CollisionParams params = sim::collisionParams(m, controls);
   params.strands_as = as;
+  params.hair = params.hair && parts != Parts::HeadOnly;
+  params.head = params.head && parts != Parts::HairOnly;
   for (auto _ : bs) {
     // the frame's dynamics (untimed), then its collisions as step() runs them
     controls.hair_collision = false;
@@ -90,6 +95,30 @@ void BM_CollideStrands(benchmark::State& bs) {
              collide::StrandVolumes::Groups);
 }
 BENCHMARK(BM_CollideStrands)
+    ->Arg(1)
+    ->Arg(2)
+    ->Unit(benchmark::kMillisecond)
+    ->UseManualTime()
+    ->Iterations(60);
+
+// the two parts of BM_CollideStrands on their own (the other part off in the timed call,
+// both on in the untimed settling)
+void BM_CollideStrandsHeadOnly(benchmark::State& bs) {
+  runCollide(bs, model(8045), LodMode::Strands, static_cast<int>(bs.range(0)),
+             collide::StrandVolumes::Groups, nullptr, Parts::HeadOnly);
+}
+BENCHMARK(BM_CollideStrandsHeadOnly)
+    ->Arg(1)
+    ->Arg(2)
+    ->Unit(benchmark::kMillisecond)
+    ->UseManualTime()
+    ->Iterations(60);
+
+void BM_CollideStrandsHairOnly(benchmark::State& bs) {
+  runCollide(bs, model(8045), LodMode::Strands, static_cast<int>(bs.range(0)),
+             collide::StrandVolumes::Groups, nullptr, Parts::HairOnly);
+}
+BENCHMARK(BM_CollideStrandsHairOnly)
     ->Arg(1)
     ->Arg(2)
     ->Unit(benchmark::kMillisecond)

@@ -19,7 +19,7 @@ constexpr float kMargin = 0.04f;  // m, beyond its reach a query looks this far 
 constexpr float kFar = 10.0f;     // m, a bound that finds the surface from anywhere
 // m, a push goes this much beyond the reach, so that the next round's query, in float,
 // finds the segment clear rather than a rounding short of it
-constexpr float kPushSlack = 2e-5f;
+constexpr float kPushSlack = 2e-4f;
 constexpr float kTouching = 1e-7f;  // m, a core this near the surface touches or crosses it
 // m, overlap beyond the rest overlap below this is float rounding (rest and current
 // distances are computed along different paths), not contact
@@ -112,30 +112,44 @@ void hairHair(const Model& model, const CollisionWorld& world, State& state,
     w.touched[k].clear();
   }
   w.touched_group.clear();
+  // each pair's push and damping, in parallel (they read the volumes only)
+  const std::size_t nc = w.contacts.size();
+  if (w.responses.size() < nc) w.responses.resize(nc);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nc, 512), [&](const auto& r) {
+    for (std::size_t k = r.begin(); k != r.end(); ++k) {
+      const HairContact& c = w.contacts[k];
+      CollisionScratch::PairResponse& pr = w.responses[k];
+      // only the overlap beyond the pair's overlap at rest is pushed out
+      const float reach = segs.r[c.a] + segs.r[c.b];
+      const float rest = restDistance(model, world, segs, c.a, c.b);
+      const float allowed = std::max(0.0f, reach - rest);
+      const float excess = -c.distance - allowed;
+      pr.push = 0.0f;
+      if (excess <= kRestSlack) continue;
+      pr.push = std::min(excess, P.max_push);
+      const Vec3 a0(segs.ax[c.a], segs.ay[c.a], segs.az[c.a]),
+          a1(segs.bx[c.a], segs.by[c.a], segs.bz[c.a]);
+      const Vec3 b0(segs.ax[c.b], segs.ay[c.b], segs.az[c.b]),
+          b1(segs.bx[c.b], segs.by[c.b], segs.bz[c.b]);
+      pr.s = along(c.on_a, a0, a1);
+      pr.t = along(c.on_b, b0, b1);
+      // the approaching speed of the two volumes at their closest points
+      auto velocityAt = [&](int g, float u) { return Vec3((1 - u) * segs.va[g] + u * segs.vb[g]); };
+      const float vn = (velocityAt(c.b, pr.t) - velocityAt(c.a, pr.s)).dot(c.normal);
+      pr.j = vn < 0.0f ? -P.hair_damping * vn : 0.0f;
+    }
+  });
+  // summed per node in the contacts' order (so independent of the thread count)
   int contacts = 0;
-  for (const HairContact& c : w.contacts) {
-    // only the overlap beyond the pair's overlap at rest is pushed out
-    const float reach = segs.r[c.a] + segs.r[c.b];
-    const float rest = restDistance(model, world, segs, c.a, c.b);
-    const float allowed = std::max(0.0f, reach - rest);
-    const float excess = -c.distance - allowed;
-    if (excess <= kRestSlack) continue;
+  for (std::size_t k = 0; k < nc; ++k) {
+    const CollisionScratch::PairResponse& pr = w.responses[k];
+    if (pr.push == 0.0f) continue;
     ++contacts;
-    const float push = std::min(excess, P.max_push);
+    const HairContact& c = w.contacts[k];
     const float ma = segs.strands[c.a], mb = segs.strands[c.b];
     const float wa = mb / (ma + mb), wb = ma / (ma + mb);
-    const Vec3 a0(segs.ax[c.a], segs.ay[c.a], segs.az[c.a]),
-        a1(segs.bx[c.a], segs.by[c.a], segs.bz[c.a]);
-    const Vec3 b0(segs.ax[c.b], segs.ay[c.b], segs.az[c.b]),
-        b1(segs.bx[c.b], segs.by[c.b], segs.bz[c.b]);
-    const float s = along(c.on_a, a0, a1), t = along(c.on_b, b0, b1);
-    // the approaching speed of the two volumes at their closest points
-    auto velocityAt = [&](int g, float u) { return Vec3((1 - u) * segs.va[g] + u * segs.vb[g]); };
-    const Vec3 vrel = velocityAt(c.b, t) - velocityAt(c.a, s);
-    const float vn = vrel.dot(c.normal);
-    const float j = vn < 0.0f ? -P.hair_damping * vn : 0.0f;
-    addCorrection(segs, c.a, s, -push * wa * c.normal, -j * wa * c.normal, w);
-    addCorrection(segs, c.b, t, push * wb * c.normal, j * wb * c.normal, w);
+    addCorrection(segs, c.a, pr.s, -pr.push * wa * c.normal, -pr.j * wa * c.normal, w);
+    addCorrection(segs, c.b, pr.t, pr.push * wb * c.normal, pr.j * wb * c.normal, w);
   }
   out.hair_contacts = contacts;
   // apply the mean correction of each touched node
@@ -189,14 +203,14 @@ SkeletonResult meshesForSkeleton(const SkeletonPool& pool, NodeState& ns, int s,
     Vec3 q = ns.position(node);
     const float len = pool.segment_length[node - 1];
     const float reach = std::max(pool.radius[node - 1], pool.radius[node]) + P.offset;
-    bool touched = false, moved = false;
+    bool touched = false, moved = false, crossed = false;
     Vec3 normal = Vec3::UnitY(), surface_velocity = Vec3::Zero();
     for (int round = 0; round < kRounds; ++round) {
       // the length from the final parent first, so that what is queried is what stays
       const Vec3 e = q - p;
       const float el = e.norm();
       if (el > 1e-12f) q = p + (len / el) * e;
-      moved = false;
+      moved = crossed = false;
       for (int c = 0; c < ncol; ++c) {
         const Collider& col = cols[c];
         CollisionScratch::Clearance& cl = cache[c];
@@ -239,15 +253,29 @@ SkeletonResult meshesForSkeleton(const SkeletonPool& pool, NodeState& ns, int s,
           if (i > 1 && col.bvh->closestToPoint(lb, len + look, tip, hit.triangle) && tip.inside)
             hit = tip;
           dq = hit.on_mesh + (reach + kPushSlack) * hit.normal - lb;
+          crossed = true;
         }
         q += col.R * dq;
         normal = col.R * hit.normal;
         surface_velocity = col.velocity(hit.on_mesh);
         moved = touched = true;
       }
-      if (!moved) break;  // every mesh found the final segment clear (or skipped it)
+      // every mesh found the final segment clear (or skipped it); or, with one mesh, the
+      // segment was outside it and only short of its reach (within its offset from the
+      // surface): turned out of the nearest triangle's reach, it is not verified again this
+      // frame (another triangle may still be within the offset, which the next frame's query
+      // finds). Two meshes are verified: a push out of one can go into the other.
+      if (!moved || (!crossed && ncol == 1)) break;
     }
-    if (moved) {
+    if (moved && !crossed && ncol == 1) {
+      // the tip, measured (near the triangle it left, which seeds the search)
+      q = p + len * (q - p).normalized();
+      MeshContact chk;
+      CollisionScratch::Clearance& cl = cache[0];
+      if (cols[0].bvh->closestToPoint(cols[0].toLocal(q), kFar, chk, cl.hint[node]) &&
+          chk.inside)
+        res.penetration = std::max(res.penetration, chk.distance);
+    } else if (moved) {
       // the rounds ended with a move: restore the length, and if the tip is still inside
       // turn the segment onto the tangent plane there (outside a locally convex surface
       // whenever the parent is outside); then measure what is left

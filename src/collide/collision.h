@@ -86,6 +86,12 @@ struct CollisionScratch {
   HairGrid grid;
   std::vector<HairContact> contacts;
   GridStats grid_stats;
+  // each contact's response (computed in parallel, then summed in the contacts' order)
+  struct PairResponse {
+    float s, t;     // where on each volume, along it
+    float push, j;  // the push apart (m, 0: within the rest overlap) and the speed removed
+  };
+  std::vector<PairResponse> responses;
   // per level, per node i ≥ 1 (the segment ending at it), per mesh (0 head, 1 body): the
   // clearance found and the segment's ends in the mesh's frame when it was found
   struct Clearance {
