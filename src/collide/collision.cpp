@@ -60,8 +60,7 @@ float restDistance(const Model& model, const CollisionWorld& world, const HairSe
   float half = 0.0f;
   const int g[2] = {x, y};
   for (int k = 0; k < 2; ++k) {
-    const Level lv = static_cast<Level>(segs.level[g[k]]);
-    const SkeletonPool& pool = segs.group[g[k]] ? model.pool(Level::Cluster) : model.pool(lv);
+    const SkeletonPool& pool = volumePool(model, segs.group[g[k]] != 0, segs.level[g[k]]);
     const int o = pool.node_offset[segs.skeleton[g[k]]] + segs.index[g[k]];
     p[k][0] = pool.rest_position[o];
     p[k][1] = pool.rest_position[o + 1];
@@ -272,8 +271,7 @@ SkeletonResult meshesForSkeleton(const SkeletonPool& pool, NodeState& ns, int s,
       q = p + len * (q - p).normalized();
       MeshContact chk;
       CollisionScratch::Clearance& cl = cache[0];
-      if (cols[0].bvh->closestToPoint(cols[0].toLocal(q), kFar, chk, cl.hint[node]) &&
-          chk.inside)
+      if (cols[0].bvh->closestToPoint(cols[0].toLocal(q), kFar, chk, cl.hint[node]) && chk.inside)
         res.penetration = std::max(res.penetration, chk.distance);
     } else if (moved) {
       // the rounds ended with a move: restore the length, and if the tip is still inside

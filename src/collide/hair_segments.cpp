@@ -76,7 +76,7 @@ void HairSegments::gather(const Model& model, const State& state, StrandVolumes 
     // (a model without a level-of-detail layout has no groups: its strands go one by one)
     const bool groups =
         li == strand_li && strands_as == StrandVolumes::Groups && !clusters.child_begin.empty();
-    const SkeletonPool& pool = groups ? clusters : model.pools[li];
+    const SkeletonPool& pool = volumePool(model, groups, li);
     for (int s = 0; s < pool.skeleton_count; ++s) {
       if (!sectionSimulated(state, lv, pool.section[s])) continue;
       runs.push_back({li, s, total, groups ? 1 : 0});
@@ -94,7 +94,7 @@ void HairSegments::gather(const Model& model, const State& state, StrandVolumes 
     for (std::size_t k = range.begin(); k != range.end(); ++k) {
       const Run& run = runs[k];
       const Level lv = static_cast<Level>(run.level);
-      const SkeletonPool& pool = run.group ? clusters : model.pools[run.level];
+      const SkeletonPool& pool = volumePool(model, run.group != 0, run.level);
       const NodeState& ns = state.nodes[run.level];
       const int s = run.skeleton, o = pool.node_offset[s], n = pool.nodeCount(s);
       const Section& sec = model.sections[pool.section[s]];
@@ -145,7 +145,7 @@ void HairSegments::gather(const Model& model, const State& state, StrandVolumes 
   });
   double sum = 0.0;
   for (const Run& run : runs) {
-    const SkeletonPool& pool = run.group ? clusters : model.pools[run.level];
+    const SkeletonPool& pool = volumePool(model, run.group != 0, run.level);
     const int o = pool.node_offset[run.skeleton];
     for (int i = 0; i + 1 < pool.nodeCount(run.skeleton); ++i) sum += pool.segment_length[o + i];
   }

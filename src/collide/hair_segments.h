@@ -72,6 +72,12 @@ struct HairSegments {
   RectSSV rect(int s) const;
 };
 
+/// The pool whose nodes a hair volume lies on: a strand group's is its cluster's, the
+/// others' their own level's.
+inline const SkeletonPool& volumePool(const Model& model, bool group, int level) {
+  return group ? model.pool(Level::Cluster) : model.pools[level];
+}
+
 /// The rectangle-swept sphere of a strip segment a → b, ±w across it (w ⊥ b − a).
 RectSSV stripVolume(const Vec3& a, const Vec3& b, const Vec3& w, float radius);
 
