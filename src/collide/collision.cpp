@@ -20,6 +20,7 @@ constexpr float kFar = 10.0f;     // m, a bound that finds the surface from anyw
 // m, a push goes this much beyond the reach, so that the next round's query, in float,
 // finds the segment clear rather than a rounding short of it
 constexpr float kPushSlack = 2e-4f;
+constexpr float kInf = std::numeric_limits<float>::infinity();
 constexpr float kTouching = 1e-7f;  // m, a core this near the surface touches or crosses it
 // m, overlap beyond the rest overlap below this is float rounding (rest and current
 // distances are computed along different paths), not contact
@@ -193,9 +194,10 @@ struct SkeletonResult {
 
 SkeletonResult meshesForSkeleton(const SkeletonPool& pool, NodeState& ns, int s,
                                  const Collider* cols, int ncol, const CollisionParams& P,
-                                 std::array<CollisionScratch::Clearance, 2>& cache) {
+                                 std::array<CollisionScratch::Clearance, 2>& cache, int seed[2]) {
   SkeletonResult res;
   const int o = pool.node_offset[s], n = pool.nodeCount(s);
+  float parent_clear[2] = {-kInf, -kInf};  // per mesh: the clearance of the root (unknown)
   for (int i = 1; i < n; ++i) {
     const int node = o + i;
     const Vec3 p = ns.position(node - 1);
@@ -204,6 +206,7 @@ SkeletonResult meshesForSkeleton(const SkeletonPool& pool, NodeState& ns, int s,
     const float reach = std::max(pool.radius[node - 1], pool.radius[node]) + P.offset;
     bool touched = false, moved = false, crossed = false;
     Vec3 normal = Vec3::UnitY(), surface_velocity = Vec3::Zero();
+    float seen[2] = {-kInf, -kInf};  // per mesh: the clearance found for the segment as queried
     for (int round = 0; round < kRounds; ++round) {
       // the length from the final parent first, so that what is queried is what stays
       const Vec3 e = q - p;
@@ -214,32 +217,46 @@ SkeletonResult meshesForSkeleton(const SkeletonPool& pool, NodeState& ns, int s,
         const Collider& col = cols[c];
         CollisionScratch::Clearance& cl = cache[c];
         const Vec3 la = col.toLocal(p), lb = col.toLocal(q);
-        // the segment was outside by cl.distance at (cl.a, cl.b); distance is 1-Lipschitz,
-        // so it is still clear if its ends moved less than that less its reach, and it is
-        // at most its displacement deep if it went in
-        const bool known = cl.distance[node] >= 0.0f;
+        // a lower bound of the segment's clearance now (signed distance is 1-Lipschitz):
+        // it was outside by cl.distance at (cl.a, cl.b), and its ends moved by `shift`
+        // since; and it lies within its length of its parent's end, whose clearance this
+        // frame is at least parent_clear
         const float shift = std::max((la - cl.a[node]).norm(), (lb - cl.b[node]).norm());
-        if (known && shift < cl.distance[node] - reach) continue;
+        const float own = cl.distance[node] >= 0.0f ? cl.distance[node] - shift : -kInf;
+        const float clear = std::max(own, parent_clear[c] - len);
+        if (clear >= reach) {
+          if (clear > own) cl.distance[node] = clear, cl.a[node] = la, cl.b[node] = lb;
+          seen[c] = clear;
+          continue;
+        }
         ++res.queries;
-        const float look = known ? reach + kMargin + shift : kFar;
+        // not found within `look` means outside by more: the segment is not deeper inside
+        // than its lower bound allows (the shift bounds that too, and looking that much
+        // farther keeps a clearance that lasts)
+        const float look = own > -kInf     ? reach + kMargin + shift
+                           : clear > -kInf ? reach + kMargin + std::max(0.0f, -clear)
+                                           : kFar;
         MeshContact hit;
         // the root segment starts on the scalp, which it always touches: only its tip is
-        // queried
-        const bool found = i == 1 ? col.bvh->closestToPoint(lb, look, hit, cl.hint[node])
-                                  : col.bvh->closestToSegment(la, lb, look, hit, cl.hint[node]);
+        // queried. The hint: this segment's triangle last time, else its parent's, else (a
+        // root segment) the root segment's of the skeleton before (both near it)
+        const int hint = cl.hint[node] >= 0 ? cl.hint[node] : i > 1 ? cl.hint[node - 1] : seed[c];
+        const bool found = i == 1 ? col.bvh->closestToPoint(lb, look, hit, hint)
+                                  : col.bvh->closestToSegment(la, lb, look, hit, hint);
         cl.a[node] = la;
         cl.b[node] = lb;
         if (!found) {
-          cl.distance[node] = look;
+          cl.distance[node] = seen[c] = look;
           continue;
         }
         cl.hint[node] = hit.triangle;
         const bool outside = hit.distance > kTouching && !hit.inside;
         if (outside && hit.distance >= reach) {
-          cl.distance[node] = hit.distance;
+          cl.distance[node] = seen[c] = hit.distance;
           continue;
         }
         cl.distance[node] = -1.0f;  // in contact: what it leaves is verified next round
+        seen[c] = -kInf;
         Vec3 dq;
         if (outside) {
           // turn the segment about p so that its closest point leaves by the shortfall
@@ -294,6 +311,8 @@ SkeletonResult meshesForSkeleton(const SkeletonPool& pool, NodeState& ns, int s,
           res.penetration = std::max(res.penetration, chk.distance);
       }
     }
+    // the next segment's parent: what was found holds if the segment did not move after
+    for (int c = 0; c < ncol; ++c) parent_clear[c] = moved ? -kInf : seen[c];
     if (touched) ++res.contacts;
     ns.setPosition(node, q);
     // no stretching velocity relative to the parent
@@ -315,6 +334,8 @@ SkeletonResult meshesForSkeleton(const SkeletonPool& pool, NodeState& ns, int s,
     }
     ns.setVelocity(node, v);
   }
+  for (int c = 0; c < ncol && n > 1; ++c)
+    if (cache[c].hint[o + 1] >= 0) seed[c] = cache[c].hint[o + 1];
   return res;
 }
 
@@ -368,9 +389,11 @@ CollisionStats collide(const Model& model, const CollisionWorld& world, State& s
     tbb::combinable<Acc> acc;
     tbb::parallel_for(tbb::blocked_range<int>(0, pool.skeleton_count, 64), [&](const auto& r) {
       Acc& a = acc.local();
+      int seed[2] = {-1, -1};  // hints for root segments never queried (they change the cost)
       for (int s = r.begin(); s != r.end(); ++s) {
         if (!sectionSimulated(state, lv, pool.section[s])) continue;
-        const SkeletonResult k = meshesForSkeleton(pool, ns, s, cols, ncol, P, w.clearance[li]);
+        const SkeletonResult k =
+            meshesForSkeleton(pool, ns, s, cols, ncol, P, w.clearance[li], seed);
         a.contacts += k.contacts;
         a.queries += k.queries;
         a.penetration = std::max(a.penetration, k.penetration);
