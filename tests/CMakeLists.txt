@@ -6,6 +6,7 @@ function(hairlod_layer_tests layer)
   endif()
   add_executable(test_${layer} ${sources})
   target_link_libraries(test_${layer} PRIVATE ${ARGN} hairlod_options GTest::gtest_main)
+  target_include_directories(test_${layer} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(test_${layer} PRIVATE
     HAIRLOD_SOURCE_DIR="${PROJECT_SOURCE_DIR}" HAIRLOD_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp")
   gtest_discover_tests(test_${layer} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${layer})

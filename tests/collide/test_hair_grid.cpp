@@ -4,6 +4,7 @@
 // same result with any number of threads.
 
 #include "collide/hair_grid.h"
+#include "sanitizer.h"
 
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
@@ -84,7 +85,8 @@ TEST(HairGrid, FindsEveryOverlappingPairBruteForceFinds) {
   std::vector<HairContact> found, brute;
   GridStats stats;
   int total = 0;
-  for (unsigned seed = 1; seed <= 12; ++seed) {
+  const unsigned seeds = static_cast<unsigned>(test::underSanitizer(12, 3));
+  for (unsigned seed = 1; seed <= seeds; ++seed) {
     // dense and sparse scenes, cells from the mean length and forced small and large
     const float box = seed % 3 == 0 ? 0.05f : 0.2f;
     const HairSegments s = randomScene(seed, 1200, box, 0.03f);
@@ -97,7 +99,7 @@ TEST(HairGrid, FindsEveryOverlappingPairBruteForceFinds) {
     }
     total += static_cast<int>(brute.size());
   }
-  EXPECT_GT(total, 1000) << "the scenes should overlap often";
+  EXPECT_GT(total, 1000 * static_cast<int>(seeds) / 12) << "the scenes should overlap often";
 }
 
 TEST(HairGrid, TestsEachPairOnceAndSkipsWhatItMust) {

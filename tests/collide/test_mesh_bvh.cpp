@@ -25,6 +25,7 @@
 #include <utility>
 #include <vector>
 
+#include "sanitizer.h"
 #include "style/head.h"
 
 namespace hairlod::collide {
@@ -32,14 +33,10 @@ namespace {
 
 constexpr float kInf = std::numeric_limits<float>::infinity();
 
-// Under the address sanitizer (10–20 times slower) the brute-force and probe tests run an
-// eighth of their cases: there they are for memory and undefined behaviour; the Release run
-// has the full counts (at least 10,000 cases of every query).
-#if defined(__SANITIZE_ADDRESS__)
-constexpr int kDivisor = 8;
-#else
-constexpr int kDivisor = 1;
-#endif
+// Under the address sanitizer the brute-force and probe tests run an eighth of their cases
+// (tests/sanitizer.h); the Release run has the full counts (at least 10,000 cases of every
+// query).
+constexpr int kDivisor = test::kSanitizerDivisor;
 
 // ---------------------------------------------------------------------------------------
 // meshes

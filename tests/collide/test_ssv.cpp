@@ -7,6 +7,7 @@
 // crossing cores. Coordinates are in [−1, 1], so absolute tolerances are relative ones.
 
 #include "collide/ssv.h"
+#include "sanitizer.h"
 
 #include <fcl/fcl.h>
 #include <gtest/gtest.h>
@@ -25,6 +26,9 @@ namespace hairlod::collide {
 namespace {
 
 constexpr int kCases = 10000;
+
+// every eighth case under the sanitizer (tests/sanitizer.h); all 10,000 in Release
+constexpr int kSampleStride = test::kSanitizerDivisor;
 
 // ---------------------------------------------------------------------------------------
 // random cases
@@ -434,8 +438,9 @@ void checkAgainstSampling(const std::vector<std::pair<A, B>>& cases, int n, int 
   double worst_over = -1e30;   // max exact − refined (must be ≤ kTiny)
   double worst_under = -1e30;  // max refined − exact (how close sampling got)
   int loose = 0;               // cases where sampling stayed more than 1e-5 above exact
-  int failures = 0;
-  for (std::size_t i = 0; i < cases.size(); ++i) {
+  int failures = 0, checked = 0;
+  for (std::size_t i = 0; i < cases.size(); i += kSampleStride) {
+    ++checked;
     const auto& [a, b] = cases[i];
     const double exact = core(a, b).distance;
     const Sampled s = sampledMin(param(a), param(b), n, levels);
@@ -450,9 +455,9 @@ void checkAgainstSampling(const std::vector<std::pair<A, B>>& cases, int n, int 
   }
   EXPECT_EQ(failures, 0);
   std::printf(
-      "[ %s ] %zu cases: max exact - sampled = %.3g, max sampled - exact = %.3g (above 1e-5 in "
+      "[ %s ] %d cases: max exact - sampled = %.3g, max sampled - exact = %.3g (above 1e-5 in "
       "%d cases)\n",
-      what, cases.size(), worst_over, worst_under, loose);
+      what, checked, worst_over, worst_under, loose);
 }
 
 TEST(SsvBruteForce, PointSegment) {

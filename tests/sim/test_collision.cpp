@@ -9,6 +9,7 @@
 #include <cstdio>
 
 #include "collide/collision.h"
+#include "sanitizer.h"
 #include "sim/step.h"
 #include "style/head.h"
 #include "style/model_builder.h"
@@ -44,7 +45,7 @@ TEST(Collision, NoNodeEndsAStepInsideTheHeadOnTheDefaultSceneWithShaking) {
   collide::CollisionWorld world;
   world.build(m);
   int contacts = 0;
-  for (int f = 0; f < 45; ++f) {
+  for (int f = 0; f < test::underSanitizer(45, 15); ++f) {
     sim::step(m, s, c, 1.0 / 30, st);
     ASSERT_EQ(s.stats.resets, 0) << "frame " << f;
     ASSERT_LE(s.stats.max_penetration_mm, 0.5f) << "frame " << f;
@@ -89,7 +90,7 @@ TEST(Collision, ResultsDoNotDependOnThreads) {
     tbb::global_control g(tbb::global_control::max_allowed_parallelism, threads);
     State s = sim::makeState(m, c, LodMode::Strands);
     sim::Stepper st;
-    for (int f = 0; f < 20; ++f) sim::step(m, s, c, 1.0 / 30, st);
+    for (int f = 0; f < test::underSanitizer(20, 5); ++f) sim::step(m, s, c, 1.0 / 30, st);
     return s;
   };
   const State one = run(1), two = run(2);

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <vector>
 
+#include "sanitizer.h"
 #include "sim/dynamics_kernel.h"
 #include "sim/step.h"
 #include "style/model_builder.h"
@@ -193,7 +194,8 @@ TEST(Dynamics, SegmentLengthsHeldOver1000Steps) {
   const Controls c = Controls::fromScene(sc);
   State s = sim::makeState(m, c, sim::LodMode::Strands);
   sim::Stepper st;
-  for (int f = 0; f < 250; ++f) {  // 250 frames × 4 sub-steps
+  // 250 frames × 4 sub-steps (a few dozen under the sanitizer)
+  for (int f = 0; f < test::underSanitizer(250); ++f) {
     sim::step(m, s, c, 1.0 / 30, st);
     ASSERT_EQ(s.stats.resets, 0) << "frame " << f;
     ASSERT_LT(s.stats.max_length_error, 1e-4f) << "frame " << f;
@@ -295,8 +297,8 @@ TEST(Dynamics, IdenticalResultsWithOneAndTwoThreads) {
   sc.hair.strands = 3000;
   sc.hair.strips = 60;
   const Model m = style::buildModel(sc);
-  const State a = defaultRun(m, 1, 20);
-  const State b = defaultRun(m, 2, 20);
+  const State a = defaultRun(m, 1, test::underSanitizer(20, 3));
+  const State b = defaultRun(m, 2, test::underSanitizer(20, 3));
   for (int li = 0; li < kLevelCount; ++li) {
     EXPECT_EQ(a.nodes[li].px, b.nodes[li].px);
     EXPECT_EQ(a.nodes[li].py, b.nodes[li].py);
@@ -386,7 +388,7 @@ TEST(Dynamics, WindBlowsHairDownwind) {
   const Model m = style::buildModel(sc);
   auto meanTipX = [&](const Controls& c) {
     State s = sim::makeState(m, c, sim::LodMode::Strands);
-    run(m, s, c, 60);
+    run(m, s, c, test::underSanitizer(60, 20));
     const SkeletonPool& p = m.pool(Level::Strand);
     double x = 0;
     for (int k = 0; k < p.skeleton_count; ++k)
@@ -412,7 +414,7 @@ TEST(Dynamics, StableUnderStrongWindAndShaking) {
   const Controls c = Controls::fromScene(sc);
   State s = sim::makeState(m, c, sim::LodMode::Strands);
   sim::Stepper st;
-  for (int f = 0; f < 150; ++f) {
+  for (int f = 0; f < test::underSanitizer(150, 20); ++f) {
     sim::step(m, s, c, 1.0 / 30, st);
     for (float v : s.level(Level::Strand).vx) ASSERT_TRUE(std::isfinite(v));
     ASSERT_EQ(s.stats.resets, 0) << "frame " << f;
@@ -441,7 +443,7 @@ TEST(Dynamics, SurvivesViolentShakingAndStormWind) {
   State s = sim::makeState(m, c, sim::LodMode::Strands);
   sim::Stepper st;
   int refined = 0;
-  for (int f = 0; f < 150; ++f) {
+  for (int f = 0; f < test::underSanitizer(150, 20); ++f) {
     sim::step(m, s, c, 1.0 / 30, st);
     ASSERT_EQ(s.stats.resets, 0) << "frame " << f;
     ASSERT_LT(s.stats.max_length_error, 1e-4f) << "frame " << f;
