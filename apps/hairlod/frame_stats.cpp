@@ -24,4 +24,15 @@ nlohmann::json frameStats(int frame, const StepStats& s) {
       {"max_length_error", s.max_length_error}};
 }
 
+nlohmann::json runStats(const Model& model, const std::string& lod_name) {
+  return {{"scene", model.scene.name},
+          {"strands", model.strandCount()},
+          {"clusters", model.clusterCount()},
+          {"strips", model.stripCount()},
+          {"rendered_strands", model.renderedStrandCount()},
+          {"lod", lod_name},
+          {"fps", model.scene.physics.fps},
+          {"substeps", model.scene.physics.substeps}};
+}
+
 }  // namespace hairlod::app

@@ -125,23 +125,16 @@ void runRun(const RunOptions& o) {
     progress.update(f);
   }
   progress.finish();
-  const nlohmann::json stats = {{"scene", model.scene.name},
-                                {"strands", model.strandCount()},
-                                {"clusters", model.clusterCount()},
-                                {"strips", model.stripCount()},
-                                {"rendered_strands", model.renderedStrandCount()},
-                                {"lod", lod_name},
-                                {"fps", model.scene.physics.fps},
-                                {"substeps", model.scene.physics.substeps},
-                                {"width", width},
-                                {"height", height},
-                                {"renderer", context->renderer()},
-                                {"gl_platform", context->platform()},
-                                {"msaa", rd.msaa},
-                                {"shadows", rd.shadows},
-                                {"shadow_layers", rd.shadow_layers},
-                                {"motion_blur_subframes", subframes},
-                                {"frames", frames_json}};
+  nlohmann::json stats = runStats(model, lod_name);
+  stats["width"] = width;
+  stats["height"] = height;
+  stats["renderer"] = context->renderer();
+  stats["gl_platform"] = context->platform();
+  stats["msaa"] = rd.msaa;
+  stats["shadows"] = rd.shadows;
+  stats["shadow_layers"] = rd.shadow_layers;
+  stats["motion_blur_subframes"] = subframes;
+  stats["frames"] = std::move(frames_json);
   io::writeFileAtomic((std::filesystem::path(o.out) / "stats.json").string(), stats.dump(1));
   output.finish();  // a video that could not be made fails the run, after the frames
   fmt::print(

@@ -84,15 +84,8 @@ void runSimulate(const SimulateOptions& o) {
                              ": cannot move the new cache into place: " + ec.message());
   cleanup.keep = true;
   progress.finish();
-  const nlohmann::json stats = {{"scene", model.scene.name},
-                                {"strands", model.strandCount()},
-                                {"clusters", model.clusterCount()},
-                                {"strips", model.stripCount()},
-                                {"rendered_strands", model.renderedStrandCount()},
-                                {"lod", lod_name},
-                                {"fps", model.scene.physics.fps},
-                                {"substeps", model.scene.physics.substeps},
-                                {"frames", frames_json}};
+  nlohmann::json stats = runStats(model, lod_name);
+  stats["frames"] = std::move(frames_json);
   io::writeFileAtomic((out / "stats.json").string(), stats.dump(1));
   fmt::print(
       "simulated {} frames of '{}' ({} strands, {} clusters, {} strips): "
