@@ -210,7 +210,7 @@ struct RenderDesc {
   // opacity shadow maps (Kim & Neumann 2001) from the key light
   bool shadows = true;
   int shadow_layers = 16;       // 8..32 slices along the light
-  int shadow_map_size = 1024;   // texels square
+  int shadow_map_size = 512;    // texels square (opacity per texel scales with it)
   float strand_opacity = 0.5f;  // opacity one strand adds to a shadow-map texel it crosses
   // quality
   int msaa = 4;                   // samples: 1 (off), 2 or 4

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstdlib>
 #include <cstring>
 #include <string>
@@ -107,8 +108,10 @@ struct GlRenderer::Impl {
   int width = 0, height = 0, samples = 1;
   RenderTimings timings;
   // programs
-  GLuint background = 0, accumulate = 0, head = 0, surface = 0, strand_lines = 0,
-         strand_ribbons = 0, shadow_head = 0, shadow_surface = 0, shadow_strand = 0;
+  GLuint background = 0, accumulate = 0, head = 0, surface = 0, shadow_head = 0, shadow_surface = 0,
+         shadow_strand = 0;
+  // strands: [opaque, coverage-masked] (lines, or ribbons wider than a pixel)
+  GLuint strand_lines[2] = {0, 0}, strand_ribbons[2] = {0, 0};
   // framebuffers: multisampled target, resolved image, motion-blur accumulation
   GLuint msaa_fbo = 0, msaa_color = 0, msaa_depth = 0;
   GLuint resolve_fbo = 0, resolve_tex = 0;
@@ -130,8 +133,12 @@ struct GlRenderer::Impl {
   std::vector<int> curve_first_built;
   std::vector<std::pair<const void*, int>> pieces_built;
   int strand_index_count = 0, strand_shadow_index_count = 0, surface_index_count = 0;
+  std::vector<int> curve_index_first;  // per curve: its first main-pass index (curves + 1)
+  // per frame: the main pass's runs of consecutive curves, [0] opaque, [1] masked
+  std::vector<GLsizei> run_count[2];
+  std::vector<const void*> run_offset[2];
   bool use_lines_list = true;  // GL_LINES pairs (faster on llvmpipe than restarted strips)
-  int shadow_stride = 2;       // the shadow pass draws every n-th strand point
+  int shadow_segments = 16;    // the shadow pass keeps at least this many segments of a curve
   // scratch (kept between frames)
   std::vector<std::uint32_t> scratch_u32, scratch_u32b;
   std::vector<float> scratch_f;
@@ -140,6 +147,7 @@ struct GlRenderer::Impl {
   std::vector<PieceRecord> pieces;
   FrameBlock frame{};
   bool accumulating = false;
+  bool synchronous = false;  // glFinish after each part (timings by part)
 
   void init(int w, int h, const RenderDesc& d);
   void destroy();
@@ -149,6 +157,10 @@ struct GlRenderer::Impl {
   void drawSubframe(const DrawList& list);
   void drawShadowPass(const DrawList& list);
   void drawMainPass(const DrawList& list);
+  void resolve();
+  void sync() const {
+    if (synchronous) glFinish();
+  }
   void readBack(GLuint fbo, Image& out);
 };
 
@@ -177,21 +189,32 @@ void GlRenderer::Impl::init(int w, int h, const RenderDesc& d) {
       "head", {S{GL_VERTEX_SHADER, k::k_head_vert, ""}, S{GL_FRAGMENT_SHADER, k::k_head_frag, ""}});
   surface = linkProgram("surface", {S{GL_VERTEX_SHADER, k::k_surface_vert, ""},
                                     S{GL_FRAGMENT_SHADER, k::k_surface_frag, ""}});
-  strand_lines = linkProgram("strand", {S{GL_VERTEX_SHADER, k::k_strand_vert, ""},
-                                        S{GL_FRAGMENT_SHADER, k::k_strand_frag, ""}});
-  if (d.strand_width_px > 1.0f)
-    strand_ribbons = linkProgram("strand ribbons", {S{GL_VERTEX_SHADER, k::k_strand_vert, ""},
-                                                    S{GL_GEOMETRY_SHADER, k::k_strand_geom, ""},
-                                                    S{GL_FRAGMENT_SHADER, k::k_strand_frag, ""}});
+  const char* opaque_fs = "#define STRAND_OPAQUE\n";
+  for (int masked = 0; masked < 2; ++masked) {
+    const char* fs = masked ? "" : opaque_fs;
+    strand_lines[masked] = linkProgram("strand", {S{GL_VERTEX_SHADER, k::k_strand_vert, ""},
+                                                  S{GL_FRAGMENT_SHADER, k::k_strand_frag, fs}});
+    if (d.strand_width_px > 1.0f)
+      strand_ribbons[masked] =
+          linkProgram("strand ribbons", {S{GL_VERTEX_SHADER, k::k_strand_vert, ""},
+                                         S{GL_GEOMETRY_SHADER, k::k_strand_geom, ""},
+                                         S{GL_FRAGMENT_SHADER, k::k_strand_frag, fs}});
+  }
   const char* shadow_vs = "#define SHADOW_PASS\n";
-  shadow_head = linkProgram("head shadow", {S{GL_VERTEX_SHADER, k::k_head_vert, shadow_vs},
-                                            S{GL_FRAGMENT_SHADER, k::k_opacity_frag, ""}});
-  shadow_surface = linkProgram("surface shadow",
-                               {S{GL_VERTEX_SHADER, k::k_surface_vert, shadow_vs},
-                                S{GL_FRAGMENT_SHADER, k::k_opacity_frag, "#define SURFACE\n"}});
+  // the opacity pass writes one output per array slice of the maps (four layers each)
+  const std::string slices = "#define OPACITY_SLICES " +
+                             std::to_string(OpacityShadowMap::slicesFor(d.shadow_layers)) + "\n";
+  const std::string surface_fs = slices + "#define SURFACE\n";
+  const std::string strand_fs = slices + "#define STRAND\n";
+  shadow_head =
+      linkProgram("head shadow", {S{GL_VERTEX_SHADER, k::k_head_vert, shadow_vs},
+                                  S{GL_FRAGMENT_SHADER, k::k_opacity_frag, slices.c_str()}});
+  shadow_surface =
+      linkProgram("surface shadow", {S{GL_VERTEX_SHADER, k::k_surface_vert, shadow_vs},
+                                     S{GL_FRAGMENT_SHADER, k::k_opacity_frag, surface_fs.c_str()}});
   shadow_strand =
       linkProgram("strand shadow", {S{GL_VERTEX_SHADER, k::k_strand_vert, shadow_vs},
-                                    S{GL_FRAGMENT_SHADER, k::k_opacity_frag, "#define STRAND\n"}});
+                                    S{GL_FRAGMENT_SHADER, k::k_opacity_frag, strand_fs.c_str()}});
 
   // framebuffers
   glCreateFramebuffers(1, &msaa_fbo);
@@ -268,8 +291,9 @@ void GlRenderer::Impl::init(int w, int h, const RenderDesc& d) {
 }
 
 void GlRenderer::Impl::destroy() {
-  for (GLuint* p : {&background, &accumulate, &head, &surface, &strand_lines, &strand_ribbons,
-                    &shadow_head, &shadow_surface, &shadow_strand})
+  for (GLuint* p :
+       {&background, &accumulate, &head, &surface, &strand_lines[0], &strand_lines[1],
+        &strand_ribbons[0], &strand_ribbons[1], &shadow_head, &shadow_surface, &shadow_strand})
     if (*p) glDeleteProgram(*p);
   for (GLuint* p : {&msaa_fbo, &resolve_fbo, &accum_fbo})
     if (*p) glDeleteFramebuffers(1, p);
@@ -300,10 +324,15 @@ void GlRenderer::Impl::uploadLayout(const DrawList& list) {
       std::fill(scratch_u32.begin() + g.curve_first[c], scratch_u32.begin() + g.curve_first[c + 1],
                 static_cast<std::uint32_t>(c));
     strand_curve.upload(scratch_u32);
-    // main pass: every segment; the shadow pass: every shadow_stride-th point
+    // main pass: every segment; the shadow pass: every s-th point, s ≥ 2 the largest power
+    // of two that leaves shadow_segments segments (at depth d ≥ 1 and 20 nodes, every node:
+    // the subdivision interpolates them). llvmpipe's cost in the shadow pass goes by
+    // segments, and the opacity maps are smooth across a texel anyway
     scratch_u32.clear();
     scratch_u32b.clear();
+    curve_index_first.resize(static_cast<std::size_t>(nc) + 1);
     for (int c = 0; c < nc; ++c) {
+      curve_index_first[c] = static_cast<int>(scratch_u32.size());
       const std::uint32_t a = static_cast<std::uint32_t>(g.curve_first[c]);
       const std::uint32_t b = static_cast<std::uint32_t>(g.curve_first[c + 1]);
       if (b - a < 2) continue;
@@ -316,12 +345,14 @@ void GlRenderer::Impl::uploadLayout(const DrawList& list) {
         for (std::uint32_t k = a; k < b; ++k) scratch_u32.push_back(k);
         scratch_u32.push_back(kRestart);
       }
-      const std::uint32_t s = static_cast<std::uint32_t>(shadow_stride);
+      std::uint32_t s = 2;
+      while ((b - a - 1) / (2 * s) >= static_cast<std::uint32_t>(shadow_segments)) s *= 2;
       for (std::uint32_t k = a; k + 1 < b; k += s) {
         scratch_u32b.push_back(k);
         scratch_u32b.push_back(std::min(k + s, b - 1));
       }
     }
+    curve_index_first[nc] = static_cast<int>(scratch_u32.size());
     strand_index.upload(scratch_u32);
     strand_index_count = static_cast<int>(scratch_u32.size());
     strand_shadow_index.upload(scratch_u32b);
@@ -399,9 +430,30 @@ void GlRenderer::Impl::uploadFrame(const DrawList& list, const Eigen::Matrix4f& 
                  static_cast<std::uint32_t>(g.curve_first[c]),
                  static_cast<std::uint32_t>(g.curve_first[c + 1] - g.curve_first[c])};
   curve_ssbo.upload(curves);
+  // runs of consecutive curves that cover every sample (opaque) or need a coverage mask
+  const float coverage = std::min(desc.strand_width_px, 1.0f);
+  for (int m = 0; m < 2; ++m) {
+    run_count[m].clear();
+    run_offset[m].clear();
+  }
+  for (int c = 0; c < nc;) {
+    const bool masked = list.curve_alpha[c] * coverage < 1.0f;
+    int e = c + 1;
+    while (e < nc && (list.curve_alpha[e] * coverage < 1.0f) == masked) ++e;
+    const int first = curve_index_first[c], count = curve_index_first[e] - first;
+    if (count > 0) {
+      run_count[masked].push_back(count);
+      run_offset[masked].push_back(
+          reinterpret_cast<const void*>(static_cast<std::uintptr_t>(first) * sizeof(GLuint)));
+    }
+    c = e;
+  }
   const int np = list.pieceCount();
   pieces.resize(np);
   const float texel = desc.shadows ? shadow.texelSize() : 0.0f;
+  // opacity added per texel crossed, scaled with the map's size so that the shadows do not
+  // depend on it (a texel twice as wide is crossed by twice as many strands)
+  const float strand_opacity = desc.strand_opacity * (desc.shadows ? shadow.opacityScale() : 1.0f);
   for (int i = 0; i < np; ++i) {
     const float strands = list.piece_strands[i];
     const bool tube = list.piece_sides[i] > 1;
@@ -411,7 +463,7 @@ void GlRenderer::Impl::uploadFrame(const DrawList& list, const Eigen::Matrix4f& 
     repeat = tube ? std::max(1.0f, std::round(repeat)) : std::max(repeat, 0.05f);
     // each strand of the piece would add strand_opacity to the texels along its line; the
     // piece spreads that over its width and over the surfaces a ray crosses
-    const float opacity = desc.strand_opacity * strands * texel /
+    const float opacity = strand_opacity * strands * texel /
                           (static_cast<float>(list.piece_sides[i]) * list.piece_width[i]) /
                           strand_tex_mean_alpha;
     pieces[i] = {list.piece_alpha[i], list.piece_flags[i], opacity, repeat};
@@ -441,7 +493,7 @@ void GlRenderer::Impl::uploadFrame(const DrawList& list, const Eigen::Matrix4f& 
   f.spec[2] = desc.shininess;
   f.spec[3] = desc.shininess_secondary;
   f.params[0] = desc.highlight_shift;
-  f.params[1] = desc.strand_opacity;
+  f.params[1] = strand_opacity;
   f.params[2] = desc.shadows ? 1.0f : 0.0f;
   f.params[3] = 5.0f;  // the head: transmittance e^-5 behind it
   f.shadow[0] = static_cast<float>(desc.shadows ? shadow.layers() : 1);
@@ -528,22 +580,26 @@ void GlRenderer::Impl::drawMainPass(const DrawList& list) {
     glDrawElements(GL_TRIANGLES, surface_index_count, GL_UNSIGNED_INT, nullptr);
   }
   if (strand_index_count > 0) {
-    const bool ribbons = strand_ribbons != 0;
-    glUseProgram(ribbons ? strand_ribbons : strand_lines);
+    const bool ribbons = strand_ribbons[0] != 0;
+    const GLenum mode = use_lines_list || ribbons ? GL_LINES : GL_LINE_STRIP;
     glBindVertexArray(strand_vao);
     glVertexArrayElementBuffer(strand_vao, strand_index.id);
-    if (use_lines_list || ribbons) {
-      glDrawElements(GL_LINES, strand_index_count, GL_UNSIGNED_INT, nullptr);
-    } else {
-      glEnable(GL_PRIMITIVE_RESTART_FIXED_INDEX);
-      glDrawElements(GL_LINE_STRIP, strand_index_count, GL_UNSIGNED_INT, nullptr);
-      glDisable(GL_PRIMITIVE_RESTART_FIXED_INDEX);
+    if (mode == GL_LINE_STRIP) glEnable(GL_PRIMITIVE_RESTART_FIXED_INDEX);
+    // opaque curves first, then the coverage-masked ones (fading, thinner than a pixel)
+    for (int m = 0; m < 2; ++m) {
+      if (run_count[m].empty()) continue;
+      glUseProgram(ribbons ? strand_ribbons[m] : strand_lines[m]);
+      glMultiDrawElements(mode, run_count[m].data(), GL_UNSIGNED_INT, run_offset[m].data(),
+                          static_cast<GLsizei>(run_count[m].size()));
     }
+    if (mode == GL_LINE_STRIP) glDisable(GL_PRIMITIVE_RESTART_FIXED_INDEX);
   }
   timings.strand_segments +=
       use_lines_list ? strand_index_count / 2 : strand_index_count - list.geometry->curveCount();
   timings.surface_triangles += surface_index_count / 3;
-  // resolve the samples
+}
+
+void GlRenderer::Impl::resolve() {
   glBlitNamedFramebuffer(msaa_fbo, resolve_fbo, 0, 0, width, height, 0, 0, width, height,
                          GL_COLOR_BUFFER_BIT, GL_NEAREST);
 }
@@ -556,13 +612,20 @@ void GlRenderer::Impl::drawSubframe(const DrawList& list) {
   const Eigen::Matrix4f light =
       desc.shadows ? shadow.fit(list) : Eigen::Matrix4f(Eigen::Matrix4f::Identity());
   uploadFrame(list, light);
+  sync();
   timings.upload_ms += msSince(t0);
   t0 = Clock::now();
   if (desc.shadows) drawShadowPass(list);
+  sync();
   timings.shadow_ms += msSince(t0);
   t0 = Clock::now();
   drawMainPass(list);
+  sync();
   timings.draw_ms += msSince(t0);
+  t0 = Clock::now();
+  resolve();
+  sync();
+  timings.resolve_ms += msSince(t0);
 }
 
 void GlRenderer::Impl::readBack(GLuint fbo, Image& out) {
@@ -649,6 +712,9 @@ const RenderDesc& GlRenderer::desc() const {
 }
 const RenderTimings& GlRenderer::timings() const {
   return impl_->timings;
+}
+void GlRenderer::setSynchronousTimings(bool on) {
+  impl_->synchronous = on;
 }
 
 }  // namespace hairlod::render

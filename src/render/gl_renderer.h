@@ -22,10 +22,14 @@
 
 namespace hairlod::render {
 
+/// Per-part times of a frame. GL runs asynchronously, so by default a pass's time is what
+/// issuing it cost and the read-back waits for the rest; with synchronous timings
+/// (setSynchronousTimings) every part ends in glFinish, so each is what the part costs.
 struct RenderTimings {
   double upload_ms = 0.0;    // CPU: copying the frame's buffers to GL
-  double shadow_ms = 0.0;    // issuing the shadow pass (llvmpipe rasterises asynchronously)
-  double draw_ms = 0.0;      // issuing the main pass
+  double shadow_ms = 0.0;    // the shadow pass
+  double draw_ms = 0.0;      // the main pass
+  double resolve_ms = 0.0;   // the MSAA resolve (and motion-blur accumulation)
   double readback_ms = 0.0;  // waiting for the frame and reading it back
   int strand_segments = 0, surface_triangles = 0;  // drawn in the main pass
 };
@@ -52,6 +56,9 @@ class GlRenderer {
   const RenderDesc& desc() const;
   /// Timings of the last frame (summed over its sub-frames).
   const RenderTimings& timings() const;
+  /// Ends every part of a frame in glFinish, so timings() splits the frame's cost by part
+  /// (for benchmarks; it costs a little overlap).
+  void setSynchronousTimings(bool on);
 
  private:
   struct Impl;

@@ -11,7 +11,7 @@ void OpacityShadowMap::create(int size, int layers) {
   destroy();
   size_ = size;
   layers_ = std::clamp(layers, 4, 32);
-  slices_ = (layers_ + 3) / 4;
+  slices_ = slicesFor(layers_);
   glCreateTextures(GL_TEXTURE_2D_ARRAY, 1, &texture_);
   glTextureStorage3D(texture_, 1, GL_RGBA16F, size_, size_, slices_);
   glTextureParameteri(texture_, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
@@ -28,6 +28,10 @@ void OpacityShadowMap::create(int size, int layers) {
   if (glCheckNamedFramebufferStatus(fbo_, GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
     throw RenderError("opacity shadow maps: incomplete framebuffer (" + std::to_string(layers_) +
                       " layers of " + std::to_string(size_) + " texels)");
+}
+
+int OpacityShadowMap::slicesFor(int layers) {
+  return (std::clamp(layers, 4, 32) + 3) / 4;
 }
 
 void OpacityShadowMap::destroy() {

@@ -26,6 +26,12 @@ class OpacityShadowMap {
   GLuint texture() const { return texture_; }
   int layers() const { return layers_; }
   int size() const { return size_; }
+  /// Array slices (four layers each) that `layers` layers take.
+  static int slicesFor(int layers);
+  /// What the opacity a strand adds to a texel it crosses is multiplied by: size / 1024,
+  /// since a wider texel is crossed by proportionally more strands (scene strand_opacity
+  /// is per texel of a 1024² map).
+  float opacityScale() const { return static_cast<float>(size_) / 1024.0f; }
   float texelSize() const { return texel_m_; }   // m across one texel, after fit()
   float depthRange() const { return depth_m_; }  // m the layers span, after fit()
 

@@ -4,10 +4,9 @@
 // (i + 1) / layers of the hair's depth.
 #if defined(STRAND)
 in VertexData {
-  vec3 world;
-  vec3 tangent;
   vec3 color;
-  flat uint curve;
+  flat float alpha;
+  flat uint bits;
 } v;
 #elif defined(SURFACE)
 in SurfaceData {
@@ -23,14 +22,8 @@ in HeadData {
 } v;
 #endif
 
-layout(location = 0) out vec4 o0;
-layout(location = 1) out vec4 o1;
-layout(location = 2) out vec4 o2;
-layout(location = 3) out vec4 o3;
-layout(location = 4) out vec4 o4;
-layout(location = 5) out vec4 o5;
-layout(location = 6) out vec4 o6;
-layout(location = 7) out vec4 o7;
+// one output per array slice of the maps (the backend defines OPACITY_SLICES)
+layout(location = 0) out vec4 o[OPACITY_SLICES];
 
 vec4 slice(int j, float k, float a) {
   vec4 i = vec4(float(4 * j)) + vec4(0.0, 1.0, 2.0, 3.0);
@@ -40,7 +33,7 @@ vec4 slice(int j, float k, float a) {
 void main() {
 #if defined(STRAND)
   // a strand adds its opacity to each texel it crosses (cross-fades weight it)
-  float a = params.y * curves[v.curve].alpha;
+  float a = params.y * v.alpha;
 #elif defined(SURFACE)
   // a piece adds, per texel, the opacity of the strands it stands for spread over its
   // width (shadow_opacity), modulated by its strand texture (whose mean coverage it
@@ -52,12 +45,5 @@ void main() {
   float a = params.w;  // the head is (nearly) opaque
 #endif
   float k = floor(clamp(gl_FragCoord.z, 0.0, 1.0) * shadow.x);
-  o0 = slice(0, k, a);
-  o1 = slice(1, k, a);
-  o2 = slice(2, k, a);
-  o3 = slice(3, k, a);
-  o4 = slice(4, k, a);
-  o5 = slice(5, k, a);
-  o6 = slice(6, k, a);
-  o7 = slice(7, k, a);
+  for (int j = 0; j < OPACITY_SLICES; ++j) o[j] = slice(j, k, a);
 }

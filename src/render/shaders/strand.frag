@@ -1,16 +1,19 @@
+// STRAND_OPAQUE: curves that cover every sample (not fading, a pixel wide or wider) only
+// write their colour (no sample mask, no discard: the cheapest fragment llvmpipe runs);
+// the others get their coverage as an MSAA sample mask
 in VertexData {
-  vec3 world;
-  vec3 tangent;
-  vec3 color;  // shaded in the vertex shader
-  flat uint curve;
+  vec3 color;  // shaded and gamma-encoded in the vertex shader
+  flat float alpha;
+  flat uint bits;
 } v;
 
 layout(location = 0) out vec4 color;
 
 void main() {
-  Curve c = curves[v.curve];
-  int mask = coverageMask(c.alpha * misc.y, (c.flags & 4u) != 0u, float(v.curve & 63u));
+#ifndef STRAND_OPAQUE
+  int mask = coverageMask(v.alpha, (v.bits & 64u) != 0u, float(v.bits & 63u));
   if (mask == 0) discard;
   gl_SampleMask[0] = mask;
-  color = encodeOutput(v.color);
+#endif
+  color = vec4(v.color, 1.0);
 }

@@ -4,17 +4,15 @@ layout(lines) in;
 layout(triangle_strip, max_vertices = 4) out;
 
 in VertexData {
-  vec3 world;
-  vec3 tangent;
   vec3 color;
-  flat uint curve;
+  flat float alpha;
+  flat uint bits;
 } vin[];
 
 out VertexData {
-  vec3 world;
-  vec3 tangent;
   vec3 color;
-  flat uint curve;
+  flat float alpha;
+  flat uint bits;
 } vout;
 
 void main() {
@@ -30,10 +28,9 @@ void main() {
     vec4 p = e == 0 ? a : b;
     float side = (k % 2 == 0) ? -1.0 : 1.0;
     gl_Position = p + vec4(off * side * p.w, 0.0, 0.0);
-    vout.world = vin[e].world;
-    vout.tangent = vin[e].tangent;
     vout.color = vin[e].color;
-    vout.curve = vin[e].curve;
+    vout.alpha = vin[e].alpha;
+    vout.bits = vin[e].bits;
     EmitVertex();
   }
   EndPrimitive();

@@ -10,32 +10,33 @@ layout(location = 5) in float tz;
 layout(location = 6) in uint curve;
 
 out VertexData {
-  vec3 world;
-  vec3 tangent;
-  vec3 color;
-  flat uint curve;
+  vec3 color;       // main pass: shaded and gamma-encoded
+  flat float alpha;  // coverage: the cross-fade alpha (× strand coverage in the main pass)
+  flat uint bits;   // bits 0-5: the mask's salt (curve & 63); bit 6: fading out
 } v;
 
 void main() {
   vec3 p = vec3(px, py, pz);
   Curve c = curves[curve];
-  float u = float(uint(gl_VertexID) - c.first) / float(max(c.count, 2u) - 1u);
-  v.world = p;
-  v.tangent = vec3(tx, ty, tz);
-  v.curve = curve;
+  v.bits = (curve & 63u) | ((c.flags & 4u) != 0u ? 64u : 0u);
 #ifdef SHADOW_PASS
   v.color = vec3(0.0);
+  v.alpha = c.alpha;
   gl_Position = light_view_proj * vec4(p, 1.0);
 #else
   // shaded per point: a strand is a pixel wide and its points a few pixels apart, so
-  // per-fragment shading would cost many times as much for the same picture
+  // per-fragment shading would cost many times as much for the same picture (on
+  // llvmpipe a 1-pixel line runs the fragment shader on whole 4×4 blocks); the colour is
+  // gamma-encoded here, so the fragment shader only writes it
+  float u = float(uint(gl_VertexID) - c.first) / float(max(c.count, 2u) - 1u);
   vec3 base = mix(root_color.rgb, tip_color.rgb, u) * c.brightness;
   if (misc.x > 0.5) base = mix(base, overlayColor(c.flags & 3u), 0.75);
-  vec3 T = normalize(v.tangent);
+  vec3 T = normalize(vec3(tx, ty, tz));
   vec3 V = normalize(camera_pos.xyz - p);
   // a strand has no surface normal: the one facing the viewer across the strand
   vec3 N = normalize(V - dot(V, T) * T + vec3(1e-6));
-  v.color = shadeHair(p, T, N, base, transmittance(p));
+  v.color = encodeOutput(shadeHair(p, T, N, base, transmittance(p))).rgb;
+  v.alpha = c.alpha * misc.y;
   gl_Position = view_proj * vec4(p, 1.0);
 #endif
 }
