@@ -101,6 +101,34 @@ struct Buffer {
 
 constexpr GLuint kRestart = 0xFFFFFFFFu;
 
+// ranges of an index buffer drawn with one glMultiDrawElements
+struct DrawRuns {
+  std::vector<GLsizei> count;
+  std::vector<const void*> offset;
+  void clear() {
+    count.clear();
+    offset.clear();
+  }
+  // indices [first, first + n), merged with the previous range when they touch
+  void add(int first, int n) {
+    if (n <= 0) return;
+    const std::uintptr_t at = static_cast<std::uintptr_t>(first) * sizeof(GLuint);
+    if (!count.empty() &&
+        reinterpret_cast<std::uintptr_t>(offset.back()) + count.back() * sizeof(GLuint) == at) {
+      count.back() += n;
+      return;
+    }
+    count.push_back(n);
+    offset.push_back(reinterpret_cast<const void*>(at));
+  }
+  bool empty() const { return count.empty(); }
+  void draw(GLenum mode) const {
+    if (!count.empty())
+      glMultiDrawElements(mode, count.data(), GL_UNSIGNED_INT, offset.data(),
+                          static_cast<GLsizei>(count.size()));
+  }
+};
+
 }  // namespace
 
 struct GlRenderer::Impl {
@@ -134,9 +162,10 @@ struct GlRenderer::Impl {
   std::vector<std::pair<const void*, int>> pieces_built;
   int strand_index_count = 0, strand_shadow_index_count = 0, surface_index_count = 0;
   std::vector<int> curve_index_first;  // per curve: its first main-pass index (curves + 1)
-  // per frame: the main pass's runs of consecutive curves, [0] opaque, [1] masked
-  std::vector<GLsizei> run_count[2];
-  std::vector<const void*> run_offset[2];
+  std::vector<int> piece_index_first;  // per surface piece: its first index (pieces + 1)
+  // per frame: the main pass's strand runs ([0] opaque, [1] coverage-masked) and surface
+  // runs ([0] strips, two-sided; [1] cluster tubes, back faces culled)
+  DrawRuns strand_runs[2], surface_runs[2];
   bool use_lines_list = true;  // GL_LINES pairs (faster on llvmpipe than restarted strips)
   int shadow_segments = 16;    // the shadow pass keeps at least this many segments of a curve
   // scratch (kept between frames)
@@ -369,6 +398,7 @@ void GlRenderer::Impl::uploadLayout(const DrawList& list) {
     scratch_f.resize(2 * static_cast<std::size_t>(nv));
     scratch_u32b.clear();
     pieces_built.resize(g.surfaces.size());
+    piece_index_first.resize(g.surfaces.size() + 1);
     for (std::size_t i = 0; i < g.surfaces.size(); ++i) {
       const lod::SurfacePiece& p = g.surfaces[i];
       const geom::SurfaceTable& t = *p.table;
@@ -377,12 +407,14 @@ void GlRenderer::Impl::uploadLayout(const DrawList& list) {
         scratch_f[2 * (p.first_vertex + k)] = t.u[k];
         scratch_f[2 * (p.first_vertex + k) + 1] = t.v[k];
       }
+      piece_index_first[i] = static_cast<int>(scratch_u32b.size());
       for (std::uint32_t v : t.triangles)
         scratch_u32b.push_back(v + static_cast<std::uint32_t>(p.first_vertex));
       pieces_built[i] = {p.table, p.first_vertex};
     }
     surface_piece.upload(scratch_u32);
     surface_uv.upload(scratch_f);
+    piece_index_first.back() = static_cast<int>(scratch_u32b.size());
     surface_index.upload(scratch_u32b);
     surface_index_count = static_cast<int>(scratch_u32b.size());
   }
@@ -430,24 +462,18 @@ void GlRenderer::Impl::uploadFrame(const DrawList& list, const Eigen::Matrix4f& 
                  static_cast<std::uint32_t>(g.curve_first[c]),
                  static_cast<std::uint32_t>(g.curve_first[c + 1] - g.curve_first[c])};
   curve_ssbo.upload(curves);
-  // runs of consecutive curves that cover every sample (opaque) or need a coverage mask
+  // curves that cover every sample (opaque) or need a coverage mask; tubes and strips
   const float coverage = std::min(desc.strand_width_px, 1.0f);
   for (int m = 0; m < 2; ++m) {
-    run_count[m].clear();
-    run_offset[m].clear();
+    strand_runs[m].clear();
+    surface_runs[m].clear();
   }
-  for (int c = 0; c < nc;) {
-    const bool masked = list.curve_alpha[c] * coverage < 1.0f;
-    int e = c + 1;
-    while (e < nc && (list.curve_alpha[e] * coverage < 1.0f) == masked) ++e;
-    const int first = curve_index_first[c], count = curve_index_first[e] - first;
-    if (count > 0) {
-      run_count[masked].push_back(count);
-      run_offset[masked].push_back(
-          reinterpret_cast<const void*>(static_cast<std::uintptr_t>(first) * sizeof(GLuint)));
-    }
-    c = e;
-  }
+  for (int c = 0; c < nc; ++c)
+    strand_runs[list.curve_alpha[c] * coverage < 1.0f].add(
+        curve_index_first[c], curve_index_first[c + 1] - curve_index_first[c]);
+  for (std::size_t i = 0; i < g.surfaces.size(); ++i)
+    surface_runs[g.surfaces[i].level == Level::Cluster].add(
+        piece_index_first[i], piece_index_first[i + 1] - piece_index_first[i]);
   const int np = list.pieceCount();
   pieces.resize(np);
   const float texel = desc.shadows ? shadow.texelSize() : 0.0f;
@@ -577,7 +603,13 @@ void GlRenderer::Impl::drawMainPass(const DrawList& list) {
   if (surface_index_count > 0) {
     glUseProgram(surface);
     glBindVertexArray(surface_vao);
-    glDrawElements(GL_TRIANGLES, surface_index_count, GL_UNSIGNED_INT, nullptr);
+    // strips are seen from both sides; a tube's far wall is culled (its near wall covers
+    // for both, surface.frag), which halves the layers of fragments the tubes cost
+    surface_runs[0].draw(GL_TRIANGLES);
+    glEnable(GL_CULL_FACE);
+    glCullFace(GL_BACK);
+    surface_runs[1].draw(GL_TRIANGLES);
+    glDisable(GL_CULL_FACE);
   }
   if (strand_index_count > 0) {
     const bool ribbons = strand_ribbons[0] != 0;
@@ -587,10 +619,9 @@ void GlRenderer::Impl::drawMainPass(const DrawList& list) {
     if (mode == GL_LINE_STRIP) glEnable(GL_PRIMITIVE_RESTART_FIXED_INDEX);
     // opaque curves first, then the coverage-masked ones (fading, thinner than a pixel)
     for (int m = 0; m < 2; ++m) {
-      if (run_count[m].empty()) continue;
+      if (strand_runs[m].empty()) continue;
       glUseProgram(ribbons ? strand_ribbons[m] : strand_lines[m]);
-      glMultiDrawElements(mode, run_count[m].data(), GL_UNSIGNED_INT, run_offset[m].data(),
-                          static_cast<GLsizei>(run_count[m].size()));
+      strand_runs[m].draw(mode);
     }
     if (mode == GL_LINE_STRIP) glDisable(GL_PRIMITIVE_RESTART_FIXED_INDEX);
   }

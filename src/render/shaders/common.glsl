@@ -72,13 +72,19 @@ float transmittance(vec3 world) {
   return exp(-shadowOpacity(world));
 }
 
+// the soft volume term: hair lit from behind its volume gets less (a half-Lambert on the
+// volume normal N)
+float volumeTerm(vec3 N, vec3 L) {
+  return mix(0.35, 1.0, clamp(dot(N, L) * 0.5 + 0.5, 0.0, 1.0));
+}
+
 // Kajiya–Kay (1989) with two shifted highlights (Scheuermann 2004's take on Marschner's R
-// and TRT lobes): diffuse ∝ sin(T, L), specular ∝ sin(T', H)^shininess
-vec3 kajiyaKay(vec3 T, vec3 V, vec3 N, vec3 L, vec3 light, vec3 base) {
+// and TRT lobes): diffuse ∝ sin(T, L), specular ∝ sin(T', H)^shininess. Returns x: the
+// diffuse sin(T, L) (without the volume term), y: the white primary highlight, z: the
+// hair-coloured secondary one (× 2, it multiplies the base colour)
+vec3 kajiyaKayTerms(vec3 T, vec3 V, vec3 N, vec3 L) {
   float tl = dot(T, L);
   float diffuse = sqrt(max(1.0 - tl * tl, 0.0));
-  // hair lit from behind its volume gets less: a soft half-Lambert on the volume normal
-  diffuse *= mix(0.35, 1.0, clamp(dot(N, L) * 0.5 + 0.5, 0.0, 1.0));
   vec3 H = normalize(L + V);
   vec3 t1 = normalize(T + params.x * N);
   vec3 t2 = normalize(T - 2.0 * params.x * N);
@@ -86,8 +92,12 @@ vec3 kajiyaKay(vec3 T, vec3 V, vec3 N, vec3 L, vec3 light, vec3 base) {
   float s1 = pow(sqrt(max(1.0 - th1 * th1, 0.0)), spec.z);
   float s2 = pow(sqrt(max(1.0 - th2 * th2, 0.0)), spec.w);
   float facing = smoothstep(-0.1, 0.2, dot(L, N) + 0.3);
-  vec3 specular = (spec.x * s1 * vec3(1.0) + spec.y * s2 * base * 2.0) * facing;
-  return light * (base * diffuse + specular);
+  return vec3(diffuse, spec.x * s1 * facing, 2.0 * spec.y * s2 * facing);
+}
+
+vec3 kajiyaKay(vec3 T, vec3 V, vec3 N, vec3 L, vec3 light, vec3 base) {
+  vec3 k = kajiyaKayTerms(T, V, N, L);
+  return light * (base * (k.x * volumeTerm(N, L) + k.z) + k.y);
 }
 
 vec3 shadeHair(vec3 world, vec3 T, vec3 N, vec3 base, float shadow_t) {
@@ -114,12 +124,11 @@ int coverageMask(float alpha, bool fading_out, float salt) {
   if (S <= 1) return (fading_out ? (1.0 - h) < alpha : h < alpha) ? 1 : 0;
   int n = clamp(int(floor(alpha * float(S) + h)), 0, S);
   int rot = int(pixelHash(gl_FragCoord.yx, 7.0) * float(S));
-  int mask = 0;
-  for (int k = 0; k < n; ++k) {
-    int s = fading_out ? S - 1 - k : k;
-    mask |= 1 << ((s + rot) % S);
-  }
-  return mask;
+  // n samples from the bottom (the old level of a fade: from the top), rotated by rot
+  int all = (1 << S) - 1;
+  int m = (1 << n) - 1;
+  if (fading_out) m <<= S - n;
+  return ((m << rot) | (m >> (S - rot))) & all;
 }
 
 #endif

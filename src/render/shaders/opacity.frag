@@ -11,9 +11,14 @@ in VertexData {
 #elif defined(SURFACE)
 in SurfaceData {
   vec3 world;
-  vec3 tangent;
   vec2 uv;
-  flat uint piece;
+  vec3 normal;
+  vec3 ambient;
+  vec3 key_diffuse;
+  vec3 fill_diffuse;
+  vec3 highlight;
+  flat vec3 info;
+  flat uint bits;
 } v;
 #else
 in HeadData {
@@ -38,9 +43,8 @@ void main() {
   // a piece adds, per texel, the opacity of the strands it stands for spread over its
   // width (shadow_opacity), modulated by its strand texture (whose mean coverage it
   // divides out)
-  Piece p = pieces[v.piece];
-  vec4 tex = texture(strand_texture, vec2(v.uv.y * p.texture_scale, v.uv.x));
-  float a = p.shadow_opacity * p.alpha * tex.a;
+  vec4 tex = texture(strand_texture, vec2(v.uv.y * v.info.y, v.uv.x));
+  float a = v.info.z * v.info.x * tex.a;
 #else
   float a = params.w;  // the head is (nearly) opaque
 #endif
