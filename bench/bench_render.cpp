@@ -5,14 +5,19 @@
 //    (t = 0, 0.5 m): every rendered strand at the depth its screen size asks for;
 //  - BM_RenderClusters: every section at clusters, same camera;
 //  - BM_RenderStripsFar: every section at strips, the far end of the path (t = 8 s, 10 m);
-//  - BM_RenderStrandsNoShadows / BM_RenderStrandsNoMsaa: what the two features cost.
-// Each iteration is one frame: upload, shadow pass, main pass, resolve and read-back.
+//  - BM_RenderStrandsNoShadows / BM_RenderStrandsNoMsaa: what the two features cost;
+//  - BM_Render*ByPart: the same frames with synchronous timings (glFinish after each part),
+//    so the counters split a frame into upload, shadow pass, main pass, resolve and
+//    read-back (the sum is a little above the frame: the parts no longer overlap).
+// Each iteration is one frame: upload, shadow pass, main pass, resolve and read-back. PNG
+// encoding and writing are not in it (the app's render_output does them after the frame).
 
 #include <benchmark/benchmark.h>
 
 #include <cstdio>
 #include <cstdlib>
 #include <memory>
+#include <string>
 
 #include "io/scene_json.h"
 #include "lod/geometry.h"
@@ -41,7 +46,8 @@ render::GlContext* context() {
   return c.get();
 }
 
-void runRender(benchmark::State& bs, LodMode mode, double time, bool shadows, int msaa) {
+void runRender(benchmark::State& bs, LodMode mode, double time, bool shadows, int msaa,
+               bool by_part = false) {
   if (!context()) {
     bs.SkipWithError("no EGL context");
     return;
@@ -65,23 +71,29 @@ void runRender(benchmark::State& bs, LodMode mode, double time, bool shadows, in
   render::buildDrawList(model, state, g, camera, list);
   render::GlRenderer renderer(*context(), model.scene.render, 1280, 720);
   render::Image image;
+  renderer.setSynchronousTimings(by_part);
   renderer.render(list, image);  // shader compilation and first uploads
-  double upload = 0, shadow = 0, draw = 0, readback = 0;
+  double upload = 0, shadow = 0, draw = 0, resolve = 0, readback = 0;
   for (auto _ : bs) {
     renderer.render(list, image);
     const render::RenderTimings& t = renderer.timings();
     upload += t.upload_ms;
     shadow += t.shadow_ms;
     draw += t.draw_ms;
+    resolve += t.resolve_ms;
     readback += t.readback_ms;
   }
   const double n = static_cast<double>(bs.iterations());
   bs.counters["segments"] = renderer.timings().strand_segments;
   bs.counters["triangles"] = renderer.timings().surface_triangles;
   bs.counters["upload_ms"] = upload / n;
-  bs.counters["shadow_issue_ms"] = shadow / n;
-  bs.counters["main_issue_ms"] = draw / n;
-  bs.counters["finish_ms"] = readback / n;
+  // without synchronous timings a pass's time is what issuing it cost (llvmpipe
+  // rasterises when the frame is flushed), and finish_ms waits for the rest
+  const char* suffix = by_part ? "_ms" : "_issue_ms";
+  bs.counters[std::string("shadow") + suffix] = shadow / n;
+  bs.counters[std::string("main") + suffix] = draw / n;
+  bs.counters[std::string("resolve") + suffix] = resolve / n;
+  bs.counters[by_part ? "readback_ms" : "finish_ms"] = readback / n;
 }
 
 void BM_RenderStrands(benchmark::State& bs) {
@@ -99,11 +111,23 @@ void BM_RenderStrandsNoShadows(benchmark::State& bs) {
 void BM_RenderStrandsNoMsaa(benchmark::State& bs) {
   runRender(bs, LodMode::Strands, 0.0, true, 1);
 }
+void BM_RenderStrandsByPart(benchmark::State& bs) {
+  runRender(bs, LodMode::Strands, 0.0, true, 4, true);
+}
+void BM_RenderClustersByPart(benchmark::State& bs) {
+  runRender(bs, LodMode::Clusters, 0.0, true, 4, true);
+}
+void BM_RenderStripsFarByPart(benchmark::State& bs) {
+  runRender(bs, LodMode::Strips, 8.0, true, 4, true);
+}
 BENCHMARK(BM_RenderStrands)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
 BENCHMARK(BM_RenderClusters)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
 BENCHMARK(BM_RenderStripsFar)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
 BENCHMARK(BM_RenderStrandsNoShadows)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
 BENCHMARK(BM_RenderStrandsNoMsaa)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
+BENCHMARK(BM_RenderStrandsByPart)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
+BENCHMARK(BM_RenderClustersByPart)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
+BENCHMARK(BM_RenderStripsFarByPart)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
 
 }  // namespace
 

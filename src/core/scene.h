@@ -169,7 +169,7 @@ struct LodDesc {
   // geometry
   int ring_points = 4;            // control points around each cluster node (the paper's m)
   int max_depth = 3;              // most subdivision levels of a curve or surface
-  float pixels_per_edge = 6.0f;   // subdivide until an edge along the hair is about this long
+  float pixels_per_edge = 12.0f;  // subdivide until an edge along the hair is about this long
   int hybrid = 1;                 // rendered strands per simulated strand (1: no hybrid)
   float hybrid_spread = 0.0015f;  // m, radius around its skeleton a rendered strand's root lies
 };

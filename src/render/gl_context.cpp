@@ -9,6 +9,10 @@
 #include <cstring>
 #include <vector>
 
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
+
 namespace hairlod::render {
 namespace {
 
@@ -85,6 +89,14 @@ std::unique_ptr<GlContext> GlContext::create() {
   const std::string want = force ? force : "";
   if (!want.empty() && want != "device" && want != "surfaceless")
     throw RenderError("HAIRLOD_EGL_PLATFORM: expected device or surfaceless, got '" + want + "'");
+
+#if defined(__GLIBC__)
+  // llvmpipe allocates its bins (tens of MB at a full-strand frame) each frame and frees
+  // them at its end; with glibc's default 128 kB trim threshold the heap's top goes back
+  // to the system every frame and the next one faults it in again (≈ 8000 page faults,
+  // ~15 % of a close-up frame). Keep up to 256 MB of freed heap (process-wide).
+  mallopt(M_TRIM_THRESHOLD, 256 << 20);
+#endif
 
   // the display: a hardware device first, then Mesa's surfaceless platform
   EGLDisplay display = EGL_NO_DISPLAY;
