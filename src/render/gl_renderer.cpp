@@ -588,18 +588,13 @@ void GlRenderer::Impl::drawMainPass(const DrawList& list) {
   glClear(GL_DEPTH_BUFFER_BIT);
   if (desc.shadows) glBindTextureUnit(0, shadow.texture());
   glBindTextureUnit(1, strand_tex);
-  // background (no depth), then the opaque and coverage-masked geometry
+  // background (no depth), then the coverage-masked and opaque geometry
   glDisable(GL_DEPTH_TEST);
   glUseProgram(background);
   glBindVertexArray(empty_vao);
   glDrawArrays(GL_TRIANGLES, 0, 3);
   glEnable(GL_DEPTH_TEST);
   glDepthFunc(GL_LESS);
-  if (list.head && head_index_count > 0) {
-    glUseProgram(head);
-    glBindVertexArray(head_vao);
-    glDrawElements(GL_TRIANGLES, head_index_count, GL_UNSIGNED_INT, nullptr);
-  }
   if (surface_index_count > 0) {
     glUseProgram(surface);
     glBindVertexArray(surface_vao);
@@ -624,6 +619,13 @@ void GlRenderer::Impl::drawMainPass(const DrawList& list) {
       strand_runs[m].draw(mode);
     }
     if (mode == GL_LINE_STRIP) glDisable(GL_PRIMITIVE_RESTART_FIXED_INDEX);
+  }
+  // the head last: it is opaque and its shader discards nothing, so where the hair in
+  // front already covers a pixel's samples its fragments fail the early depth test
+  if (list.head && head_index_count > 0) {
+    glUseProgram(head);
+    glBindVertexArray(head_vao);
+    glDrawElements(GL_TRIANGLES, head_index_count, GL_UNSIGNED_INT, nullptr);
   }
   timings.strand_segments +=
       use_lines_list ? strand_index_count / 2 : strand_index_count - list.geometry->curveCount();
