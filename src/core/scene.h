@@ -169,7 +169,7 @@ struct LodDesc {
   // geometry
   int ring_points = 4;            // control points around each cluster node (the paper's m)
   int max_depth = 3;              // most subdivision levels of a curve or surface
-  float pixels_per_edge = 6.0f;   // subdivide until an edge along the hair is about this long
+  float pixels_per_edge = 12.0f;  // subdivide until an edge along the hair is about this long
   int hybrid = 1;                 // rendered strands per simulated strand (1: no hybrid)
   float hybrid_spread = 0.0015f;  // m, radius around its skeleton a rendered strand's root lies
 };
@@ -210,7 +210,7 @@ struct RenderDesc {
   // opacity shadow maps (Kim & Neumann 2001) from the key light
   bool shadows = true;
   int shadow_layers = 16;       // 8..32 slices along the light
-  int shadow_map_size = 1024;   // texels square
+  int shadow_map_size = 512;    // texels square (opacity per texel scales with it)
   float strand_opacity = 0.5f;  // opacity one strand adds to a shadow-map texel it crosses
   // quality
   int msaa = 4;                   // samples: 1 (off), 2 or 4
