@@ -35,6 +35,7 @@ render::GlContext* context() {
   static std::unique_ptr<render::GlContext> c = [] {
     std::unique_ptr<render::GlContext> made;
     try {
+      render::keepFreedMemoryForSoftwareGl();
       made = render::GlContext::create();
       std::fprintf(stderr, "GL: %s, %s (%s)\n", made->renderer().c_str(), made->version().c_str(),
                    made->platform().c_str());

@@ -64,6 +64,7 @@ void runRender(const RenderOptions& o) {
   }
   FrameOutput output(out.string(), model.scene.name, width, height, model.scene.physics.fps,
                      !o.no_video);
+  render::keepFreedMemoryForSoftwareGl();
   std::unique_ptr<render::GlContext> context = render::GlContext::create();
   render::GlRenderer renderer(*context, model.scene.render, width, height);
 

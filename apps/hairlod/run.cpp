@@ -62,6 +62,7 @@ void runRun(const RunOptions& o) {
 
   // output first (an unwritable folder fails before any work), then the GL context
   FrameOutput output(o.out, model.scene.name, width, height, model.scene.physics.fps, !o.no_video);
+  render::keepFreedMemoryForSoftwareGl();
   std::unique_ptr<render::GlContext> context = render::GlContext::create();
   render::GlRenderer renderer(*context, rd, width, height);
 

@@ -84,21 +84,23 @@ EGLDisplay surfacelessDisplay() {
 
 }  // namespace
 
-std::unique_ptr<GlContext> GlContext::create() {
-  const char* force = std::getenv("HAIRLOD_EGL_PLATFORM");
-  const std::string want = force ? force : "";
-  if (!want.empty() && want != "device" && want != "surfaceless")
-    throw RenderError("HAIRLOD_EGL_PLATFORM: expected device or surfaceless, got '" + want + "'");
-
+void keepFreedMemoryForSoftwareGl() {
 #if defined(__GLIBC__)
   // llvmpipe allocates its bins (tens of MB at a full-strand frame) each frame and frees
   // them at its end; with glibc's default 128 kB trim threshold the heap's top goes back
   // to the system every frame and the next one faults it in again (≈ 8000 page faults,
   // ~15 % of a close-up frame), and its larger buffers, mapped and unmapped, do the same.
-  // Keep up to 256 MB of freed heap and map only blocks over 32 MB (process-wide).
+  // Keep up to 256 MB of freed heap and map only blocks over 32 MB.
   mallopt(M_TRIM_THRESHOLD, 256 << 20);
   mallopt(M_MMAP_THRESHOLD, 32 << 20);
 #endif
+}
+
+std::unique_ptr<GlContext> GlContext::create() {
+  const char* force = std::getenv("HAIRLOD_EGL_PLATFORM");
+  const std::string want = force ? force : "";
+  if (!want.empty() && want != "device" && want != "surfaceless")
+    throw RenderError("HAIRLOD_EGL_PLATFORM: expected device or surfaceless, got '" + want + "'");
 
   // the display: a hardware device first, then Mesa's surfaceless platform
   EGLDisplay display = EGL_NO_DISPLAY;

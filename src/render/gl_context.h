@@ -19,6 +19,11 @@ class RenderError : public std::runtime_error {
   explicit RenderError(const std::string& what) : std::runtime_error(what) {}
 };
 
+/// Sets glibc's allocator (process-wide, so the host decides; hairlod's tools do) to keep
+/// freed memory rather than return it every frame: with llvmpipe that saves ~15 % of a
+/// close-up frame in page faults. Does nothing on other C libraries.
+void keepFreedMemoryForSoftwareGl();
+
 class GlContext {
  public:
   /// Creates the context and makes it current on the calling thread. The platform is
