@@ -17,8 +17,9 @@ namespace {
 constexpr int kRounds = 4;        // turns of a segment out of the meshes per node
 constexpr float kMargin = 0.04f;  // m, beyond its reach a query looks this far (clearance)
 constexpr float kFar = 10.0f;     // m, a bound that finds the surface from anywhere
-// m, a push goes this much beyond the reach, so that the next round's query, in float,
-// finds the segment clear rather than a rounding short of it
+// m, a push goes this much beyond the reach: the next round's query, in float, finds the
+// segment clear rather than a rounding short of it, and a segment resting on the head keeps
+// a clearance that lets small motions skip the next frame's query
 constexpr float kPushSlack = 2e-4f;
 constexpr float kInf = std::numeric_limits<float>::infinity();
 constexpr float kTouching = 1e-7f;  // m, a core this near the surface touches or crosses it
@@ -255,7 +256,7 @@ SkeletonResult meshesForSkeleton(const SkeletonPool& pool, NodeState& ns, int s,
           cl.distance[node] = seen[c] = hit.distance;
           continue;
         }
-        cl.distance[node] = -1.0f;  // in contact: what it leaves is verified next round
+        cl.distance[node] = -1.0f;  // in contact: unknown until it is queried again
         seen[c] = -kInf;
         Vec3 dq;
         if (outside) {
