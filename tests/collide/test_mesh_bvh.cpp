@@ -25,6 +25,7 @@
 #include <utility>
 #include <vector>
 
+#include "collide/random.h"
 #include "sanitizer.h"
 #include "style/head.h"
 
@@ -280,26 +281,9 @@ double pointToSegment(const Vec3& p, const Vec3& a, const Vec3& b) {
 // ---------------------------------------------------------------------------------------
 // random queries
 
-class Gen {
+class Gen : public test::Random {
  public:
-  explicit Gen(unsigned seed) : rng_(seed) {}
-  float uni(float lo, float hi) { return std::uniform_real_distribution<float>(lo, hi)(rng_); }
-  int index(int n) { return std::uniform_int_distribution<int>(0, n - 1)(rng_); }
-  bool chance(float p) { return uni(0.0f, 1.0f) < p; }
-  float logUni(float lo, float hi) { return lo * std::pow(hi / lo, uni(0.0f, 1.0f)); }
-  Vec3 dir() {
-    for (;;) {
-      const Vec3 v{uni(-1, 1), uni(-1, 1), uni(-1, 1)};
-      const float n = v.norm();
-      if (n > 0.1f && n <= 1.0f) return v / n;
-    }
-  }
-  Vec3 perp(const Vec3& u) {
-    for (;;) {
-      const Vec3 w = u.cross(dir());
-      if (w.norm() > 0.1f) return w.normalized();
-    }
-  }
+  using Random::Random;
   // A point of the mesh's surface, at a corner, an edge or inside a face.
   Vec3 onSurface(const TriangleMesh& m) {
     const auto& t = m.triangles[static_cast<std::size_t>(index(m.triangleCount()))];
@@ -343,9 +327,6 @@ class Gen {
     r.r = 0.0f;
     return r;
   }
-
- private:
-  std::mt19937 rng_;
 };
 
 // ---------------------------------------------------------------------------------------
@@ -478,43 +459,33 @@ constexpr int totalShare(int Share::*kind) {
 static_assert(totalShare(&Share::points) >= 10000 && totalShare(&Share::segments) >= 10000 &&
               totalShare(&Share::rects) >= 10000);
 
-TEST(MeshBvhBruteForce, PointQueriesEqualBruteForce) {
+// Every mesh's share of one query kind against brute force; all of them are compared.
+template <class MakeQuery, class Run, class Brute, class OnCore>
+void compareEveryShare(int Share::*kind, unsigned seed, MakeQuery make, Run run, Brute brute,
+                       OnCore on_core, const char* what) {
   int total = 0, expected = 0;
   for (const Share& s : kShares) {
-    const Tally t = compareWithBruteForce(meshNamed(s.mesh), s.points, 11, makePoint, runPoint,
-                                          brutePoint, pointOnCore, "point");
+    const Tally t =
+        compareWithBruteForce(meshNamed(s.mesh), s.*kind, seed, make, run, brute, on_core, what);
     total += t.cases;
-    expected += s.points / kDivisor;
-    std::printf("[ point ] %-11s %5d cases, %5d found, %5d signs checked\n", s.mesh, t.cases,
+    expected += s.*kind / kDivisor;
+    std::printf("[ %s ] %-11s %5d cases, %5d found, %5d signs checked\n", what, s.mesh, t.cases,
                 t.found, t.sign_checked);
   }
   EXPECT_EQ(total, expected);  // all of them: at least 10,000 in Release (static_assert above)
+}
+
+TEST(MeshBvhBruteForce, PointQueriesEqualBruteForce) {
+  compareEveryShare(&Share::points, 11, makePoint, runPoint, brutePoint, pointOnCore, "point");
 }
 
 TEST(MeshBvhBruteForce, SegmentQueriesEqualBruteForce) {
-  int total = 0, expected = 0;
-  for (const Share& s : kShares) {
-    const Tally t = compareWithBruteForce(meshNamed(s.mesh), s.segments, 12, makeSegment,
-                                          runSegment, bruteSegment, segmentOnCore, "segment");
-    total += t.cases;
-    expected += s.segments / kDivisor;
-    std::printf("[ segment ] %-11s %5d cases, %5d found, %5d signs checked\n", s.mesh, t.cases,
-                t.found, t.sign_checked);
-  }
-  EXPECT_EQ(total, expected);  // all of them: at least 10,000 in Release (static_assert above)
+  compareEveryShare(&Share::segments, 12, makeSegment, runSegment, bruteSegment, segmentOnCore,
+                    "segment");
 }
 
 TEST(MeshBvhBruteForce, RectangleQueriesEqualBruteForce) {
-  int total = 0, expected = 0;
-  for (const Share& s : kShares) {
-    const Tally t = compareWithBruteForce(meshNamed(s.mesh), s.rects, 13, makeRect, runRect,
-                                          bruteRect, rectOnCore, "rectangle");
-    total += t.cases;
-    expected += s.rects / kDivisor;
-    std::printf("[ rectangle ] %-11s %5d cases, %5d found, %5d signs checked\n", s.mesh, t.cases,
-                t.found, t.sign_checked);
-  }
-  EXPECT_EQ(total, expected);  // all of them: at least 10,000 in Release (static_assert above)
+  compareEveryShare(&Share::rects, 13, makeRect, runRect, bruteRect, rectOnCore, "rectangle");
 }
 
 // ---------------------------------------------------------------------------------------

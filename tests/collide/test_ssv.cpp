@@ -6,6 +6,7 @@
 // coplanar, zero-length segments, rectangles with hu = 0 and/or hv = 0, touching and
 // crossing cores. Coordinates are in [−1, 1], so absolute tolerances are relative ones.
 
+#include "collide/random.h"
 #include "collide/ssv.h"
 #include "sanitizer.h"
 
@@ -33,27 +34,11 @@ constexpr int kSampleStride = test::kSanitizerDivisor;
 // ---------------------------------------------------------------------------------------
 // random cases
 
-class Gen {
+class Gen : public test::Random {
  public:
-  explicit Gen(unsigned seed) : rng_(seed) {}
+  using Random::Random;
 
-  float uni(float lo, float hi) { return std::uniform_real_distribution<float>(lo, hi)(rng_); }
-  bool chance(float p) { return uni(0.0f, 1.0f) < p; }
   Vec3 point() { return {uni(-1, 1), uni(-1, 1), uni(-1, 1)}; }
-  Vec3 dir() {
-    for (;;) {
-      const Vec3 v = point();
-      const float n = v.norm();
-      if (n > 0.1f && n <= 1.0f) return v / n;
-    }
-  }
-  // A unit vector perpendicular to u.
-  Vec3 perp(const Vec3& u) {
-    for (;;) {
-      const Vec3 w = u.cross(dir());
-      if (w.norm() > 0.1f) return w.normalized();
-    }
-  }
   float radius() { return uni(0.0f, 0.1f); }
 
   PointSSV pointSsv() { return {point(), radius()}; }
@@ -75,9 +60,6 @@ class Gen {
   // A point of the rectangle, at in-plane coordinates (x, y) ∈ [−1, 1]² of its extents.
   Vec3 onRect(const RectSSV& r) { return r.c + uni(-1, 1) * r.hu * r.u + uni(-1, 1) * r.hv * r.v; }
   Vec3 onLine(const LineSSV& l) { return l.a + uni(0, 1) * (l.b - l.a); }
-
- private:
-  std::mt19937 rng_;
 };
 
 using PointLine = std::pair<PointSSV, LineSSV>;
