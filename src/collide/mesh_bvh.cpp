@@ -37,6 +37,18 @@ constexpr double kFeatureTolerance = 1e-6;
 // brute force over every triangle finds. Float arithmetic on coordinates of size s errs by
 // ~1e-6·s at most here; the slack (2·10⁻⁷ m for a head) costs nothing measurable.
 constexpr float kSlackRelative = 4e-6f;
+
+// The float distances that screen a leaf's triangles before the exact ones (blockDistances)
+// err by rounding only: every term is a difference of nearby points or a clamped parameter
+// computed from cross products, so that near parallel edges cost no precision. Measured on
+// the test meshes' 5.4 M screened triangles (grazing and parallel segments included), the
+// largest error was 1.7e-7 m on a query 0.7 m away, 2.6e-8 m within 3 mm of the surface. A
+// triangle is skipped only when its float distance exceeds the bound by more than this
+// allowance, 1e-5 of the coordinates' size (2.5 µm on a head) plus 1e-4 of the segment's
+// length, so the exact search still sees every triangle that can win or tie.
+constexpr float kScreenRelative = 1e-5f;
+constexpr float kScreenLength = 1e-4f;
+
 // The traversal stack. A median split halves the triangles at every level, so the depth is
 // at most ⌈log2(ntri)⌉ + 1 and each level leaves at most one entry on the stack.
 constexpr int kStackSize = 64;
@@ -435,6 +447,7 @@ struct MeshBvh::Query {
   float e[K > 0 ? K : 1][3];
   float radius;  // of the sphere about m holding the core
   float slack;   // rounding allowance of the lower bounds
+  float screen;  // error allowance of the float distances that screen triangles
   Vec3d p, q;    // point: p; segment: p–q
   detail::RectD rect;
 };
@@ -466,6 +479,7 @@ template <typename Q>
 void setSlack(Q& q, float scale) {
   float s = std::max({std::abs(q.m[0]), std::abs(q.m[1]), std::abs(q.m[2])}) + q.radius;
   q.slack = kSlackRelative * (s + scale);
+  q.screen = kScreenRelative * (s + scale) + kScreenLength * 2.0f * q.radius;
 }
 
 }  // namespace
@@ -562,6 +576,122 @@ template <int K>
   return ~_mm_movemask_ps(reinterpret_cast<F4>(far)) & 15;
 }
 
+namespace {
+
+// Four 3-vectors, one per lane (a triangle of a block each); a scalar broadcasts.
+struct V4 {
+  F4 x, y, z;
+};
+V4 sub(const V4& a, const V4& b) {
+  return {a.x - b.x, a.y - b.y, a.z - b.z};
+}
+F4 dot(const V4& a, const V4& b) {
+  return a.x * b.x + a.y * b.y + a.z * b.z;
+}
+V4 cross(const V4& a, const V4& b) {
+  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
+}
+F4 clamp01(F4 t) {
+  t = t > 0.0f ? t : F4{};
+  return t < 1.0f ? t : F4{} + 1.0f;
+}
+
+// Squared distance of point x (one per lane) to the segments s + t·e, t ∈ [0, 1]
+// (ee = e·e; a zero-length segment is its point).
+F4 pointSegment2(const V4& x, const V4& s, const V4& e, F4 ee) {
+  const V4 r = sub(x, s);
+  const F4 t = ee > 0.0f ? clamp01(dot(r, e) / ee) : F4{};
+  const V4 d{r.x - t * e.x, r.y - t * e.y, r.z - t * e.z};
+  return dot(d, d);
+}
+
+// Squared distance of the query segment p + s·dq (the same in every lane; aa = dq·dq,
+// inv_aa its inverse or 0 for a point) to the segments s + t·e (Ericson §5.1.9, float).
+F4 segmentSegment2(const V4& p, const V4& dq, float aa, float inv_aa, const V4& s0, const V4& e) {
+  const V4 r = sub(p, s0);
+  const F4 ee = dot(e, e), b = dot(dq, e), c = dot(dq, r), f = dot(e, r);
+  // s = (b·f − c·ee) / (aa·ee − b²) with both sides as cross products (Lagrange's
+  // identity): n = dq × e, s = −n·(r × e) / n·n. Near parallel, aa·ee − b² cancels to a few
+  // digits in float and s comes out anywhere in [0, 1] (the distance then errs by up to
+  // ~sqrt(ε) of the length); the cross products keep s to ~ε / sin of the angle, which
+  // moves the distance by ~ε of the length only.
+  const V4 n = cross(dq, e), re = cross(r, e);
+  const F4 nn = dot(n, n);
+  F4 s = nn > 1e-14f * aa * ee ? clamp01(-dot(n, re) / nn) : F4{};
+  F4 t = (b * s + f) / ee;
+  const auto lo = t<0.0f, hi = t> 1.0f;
+  s = lo ? clamp01(-c * inv_aa) : hi ? clamp01((b - c) * inv_aa) : s;
+  t = lo ? F4{} : hi ? F4{} + 1.0f : t;
+  // a zero-length edge is its first corner
+  s = ee > 0.0f ? s : clamp01(-c * inv_aa);
+  t = ee > 0.0f ? t : F4{};
+  const V4 d{r.x + s * dq.x - t * e.x, r.y + s * dq.y - t * e.y, r.z + s * dq.z - t * e.z};
+  return dot(d, d);
+}
+
+}  // namespace
+
+template <int K>
+[[gnu::always_inline]] inline void MeshBvh::blockDistances(const Query<K>& q, int block,
+                                                           float out[4]) const {
+  // float distances of the query to the block's four triangles: the least of the
+  // distances to the three edges and, where the triangle has a face, to the face where the
+  // query's point (an endpoint, the crossing of the plane) projects inside it. Every
+  // branch of the closest-point problem is one of these (see segmentTriangle), and each is
+  // continuous where its region ends, so misjudging a region in float costs rounding only.
+  const detail::BvhTriangleCorners& tc = tri_corner_[block];
+  const detail::BvhTriangleBlock& tb = tri_block_[block];
+  V4 v[3], e[3];
+  for (int k = 0; k < 3; ++k) v[k] = {load(tc.x[k]), load(tc.y[k]), load(tc.z[k])};
+  for (int k = 0; k < 3; ++k) e[k] = sub(v[(k + 1) % 3], v[k]);
+  const V4 n{load(tb.nx), load(tb.ny), load(tb.nz)};
+  const F4 nd = load(tb.d);
+  const auto has_face = load(tc.face) > 0.5f;
+  // inside the prism over the face: behind the three edge planes
+  const auto inside = [&](const V4& x) {
+    auto in = has_face;
+    for (int j = 0; j < 3; ++j) {
+      const V4 m{load(tb.mx[j]), load(tb.my[j]), load(tb.mz[j])};
+      in = in & (dot(m, x) - load(tb.mo[j]) <= 0.0f);
+    }
+    return in;
+  };
+  F4 best;
+  if constexpr (K == 0) {
+    const V4 p{F4{} + q.m[0], F4{} + q.m[1], F4{} + q.m[2]};
+    best = pointSegment2(p, v[0], e[0], dot(e[0], e[0]));
+    for (int k = 1; k < 3; ++k) {
+      const F4 d2 = pointSegment2(p, v[k], e[k], dot(e[k], e[k]));
+      best = d2 < best ? d2 : best;
+    }
+    const F4 h = dot(n, p) - nd;
+    best = inside(p) && h * h < best ? h * h : best;
+  } else {
+    static_assert(K == 1, "rectangles are screened by their planes only");
+    const float dx = 2.0f * q.e[0][0], dy = 2.0f * q.e[0][1], dz = 2.0f * q.e[0][2];
+    const V4 a{F4{} + (q.m[0] - q.e[0][0]), F4{} + (q.m[1] - q.e[0][1]),
+               F4{} + (q.m[2] - q.e[0][2])};
+    const V4 b{F4{} + (q.m[0] + q.e[0][0]), F4{} + (q.m[1] + q.e[0][1]),
+               F4{} + (q.m[2] + q.e[0][2])};
+    const V4 d{F4{} + dx, F4{} + dy, F4{} + dz};
+    const float aa = dx * dx + dy * dy + dz * dz;
+    const float inv_aa = aa > 0.0f ? 1.0f / aa : 0.0f;
+    best = segmentSegment2(a, d, aa, inv_aa, v[0], e[0]);
+    for (int k = 1; k < 3; ++k) {
+      const F4 d2 = segmentSegment2(a, d, aa, inv_aa, v[k], e[k]);
+      best = d2 < best ? d2 : best;
+    }
+    const F4 ha = dot(n, a) - nd, hb = dot(n, b) - nd;
+    best = inside(a) && ha * ha < best ? ha * ha : best;
+    best = inside(b) && hb * hb < best ? hb * hb : best;
+    // the segment through the plane, at its crossing point
+    const F4 f = ha / (ha - hb);
+    const V4 x{a.x + f * d.x, a.y + f * d.y, a.z + f * d.z};
+    best = ((ha <= 0.0f) == (hb >= 0.0f)) & (ha != hb) & inside(x) ? F4{} : best;
+  }
+  std::memcpy(out, &best, sizeof best);
+}
+
 template <int K>
 void MeshBvh::exact(const Query<K>& q, int slot, Candidate& c, double limit2) const {
   const float* v = &tri_vertex_[9 * slot];
@@ -630,6 +760,23 @@ bool MeshBvh::search(const Query<K>& q, float max_distance, MeshContact& out, in
     for (int b = begin; b < begin + count; b += 4) {
       const int lanes = (1 << std::min(count - (b - begin), 4)) - 1;
       int near = trianglesNear(q, b >> 2, bound) & lanes;
+      if constexpr (K <= 1) {
+        // the float distances screen the block: its triangles nearest first, each computed
+        // exactly unless its float distance is beyond the bound by more than float's error
+        if (near == 0) continue;
+        float d2[4];
+        blockDistances(q, b >> 2, d2);
+        while (near != 0) {
+          int k = __builtin_ctz(near);
+          for (int m = near & (near - 1); m != 0; m &= m - 1)
+            if (d2[__builtin_ctz(m)] < d2[k]) k = __builtin_ctz(m);
+          const float limit = bound + q.screen;
+          if (!(d2[k] <= limit * limit)) break;  // so are the rest (the bound only shrinks)
+          near &= ~(1 << k);
+          consider(b + k);
+        }
+        continue;
+      }
       while (near != 0) {
         const int k = __builtin_ctz(near);
         const float before = bound;
@@ -946,6 +1093,7 @@ void MeshBvh::build(const TriangleMesh& mesh, int leaf_triangles) {
   tri_vertex_.assign(9 * static_cast<std::size_t>(nslot), 0.0f);
   tri_degenerate_.assign(nslot, 0);
   tri_block_.assign(nslot / 4, detail::BvhTriangleBlock{});
+  tri_corner_.assign(nslot / 4, detail::BvhTriangleCorners{});
   tri_slot_.resize(ntri);
   int base = 0;
   for (detail::BvhVolume& v : nodes) {
@@ -960,6 +1108,13 @@ void MeshBvh::build(const TriangleMesh& mesh, int leaf_triangles) {
       for (int k = 0; k < 3; ++k)
         for (int j = 0; j < 3; ++j) tri_vertex_[9 * s + 3 * k + j] = static_cast<float>(td.p[k][j]);
       fitTriangleBound(td, face_normal_[t], tri_block_[s / 4], s % 4);
+      detail::BvhTriangleCorners& corners = tri_corner_[s / 4];
+      for (int k = 0; k < 3; ++k) {
+        corners.x[k][s % 4] = tri_vertex_[9 * s + 3 * k];
+        corners.y[k][s % 4] = tri_vertex_[9 * s + 3 * k + 1];
+        corners.z[k][s % 4] = tri_vertex_[9 * s + 3 * k + 2];
+      }
+      corners.face[s % 4] = td.degenerate ? 0.0f : 1.0f;
     }
     v.begin = base;
     base += (v.count + 3) / 4 * 4;

@@ -28,8 +28,12 @@
 // skipped only when its lower bound exceeds the best distance so far by more than a rounding
 // slack (4e-6 of the coordinates' size). The triangle distances themselves are exact in
 // double (Ericson §5.1.5 for a point, then a crossing test plus the edge and corner cases for
-// segments and rectangles, see mesh_bvh.cpp). So a query returns exactly what the brute force
-// over every triangle returns, ties going to the lowest triangle index, whatever the hint.
+// segments and rectangles, see mesh_bvh.cpp). For points and segments a leaf's triangles are
+// first screened by their distances in float, four at a time, and only those within the
+// float error allowance of the bound (1e-5 of the coordinates' size plus 1e-4 of the
+// segment's length, ~50× the largest error measured) get the exact distance, nearest first.
+// So a query returns exactly what the brute force over every triangle returns, ties going to
+// the lowest triangle index, whatever the hint.
 //
 // Layout. The hierarchy is built binary (median split of the centroids along their longest
 // spread, rounded to whole leaves so that leaves are full; each node gets its sphere and its
@@ -37,14 +41,17 @@
 // the volumes of four nodes two levels down, as structure of arrays, so that one SIMD step
 // bounds four and a query descends half as many levels. A leaf's triangles sit in blocks of four
 // slots whose bounding planes (the plane and the three edge planes of each) are tested four at a
-// time; only the triangles that pass get the exact distance in double. The search is branch and
+// time; the triangles that pass are screened by float distances (points, segments) and only
+// those that can still win get the exact distance in double. The search is branch and
 // bound, nearest lane first.
 //
 // Cost, built-in head (4608 triangles, 2303 nodes), queries within 10 mm of its surface,
 // measured by bench/bench_mesh_bvh.cpp on the development machine (2 cores, shared, so
-// ±20 %), with last frame's triangle as hint: a point ~0.45 µs (nearest anywhere), ~0.23 µs
-// within 2 mm; a hair segment (5–20 mm) ~1.1–1.6 µs, ~0.57 µs within 2 mm. Without the hint
-// the unbounded queries cost about twice as much; within 2 mm the hint hardly matters.
+// ±20 %), with last frame's triangle as hint: a point ~0.49 µs (nearest anywhere), ~0.20 µs
+// within 2 mm; a hair segment (5–20 mm) ~0.97 µs (1.3 µs lying along the surface), ~0.55 µs
+// within 2 mm. Without the hint the unbounded queries cost 1.5–2 times as much; within 2 mm
+// the hint hardly matters. (Before the float screen, measured the same hour: segments
+// 1.23 µs, 1.39 µs along, 0.68 µs within 2 mm; 2.9 µs without a hint.)
 #include <cstdint>
 #include <vector>
 
@@ -88,6 +95,14 @@ struct alignas(64) BvhQuad {
 struct alignas(64) BvhTriangleBlock {
   float nx[4], ny[4], nz[4], d[4];
   float mx[3][4], my[3][4], mz[3][4], mo[3][4];
+};
+
+/// The corners of four triangles (slots 4b .. 4b + 3), lane k = slot 4b + k, structure of
+/// arrays, for the float distances that screen a block before the exact ones; `face` is 1
+/// for a triangle with a face, 0 for a degenerate one (its edges only) or a pad slot.
+struct alignas(64) BvhTriangleCorners {
+  float x[3][4], y[3][4], z[3][4];
+  float face[4];
 };
 
 }  // namespace detail
@@ -157,6 +172,8 @@ class MeshBvh {
                       float lower[4]) const;
   template <int K>
   int trianglesNear(const Query<K>& q, int block, float bound) const;
+  template <int K>
+  void blockDistances(const Query<K>& q, int block, float d2[4]) const;
   void finish(const Candidate& c, MeshContact& out) const;
   int buildNode(std::vector<detail::BvhVolume>& nodes, int node, int begin, int end,
                 int leaf_triangles, std::vector<int>& order, const std::vector<Vec3d>& centroid,
@@ -167,11 +184,12 @@ class MeshBvh {
   std::vector<detail::BvhQuad> quads_;  // (nquad)
   int node_count_ = 0;                  // nodes of the binary hierarchy
   // triangles in leaf order ("slots"), what the queries read
-  std::vector<float> tri_vertex_;                    // (nslot x 9) the three corners
-  std::vector<std::uint8_t> tri_degenerate_;         // (nslot) 1: its three edges only
-  std::vector<detail::BvhTriangleBlock> tri_block_;  // (nslot / 4) the planes bounding them
-  std::vector<int> tri_index_;                       // (nslot) the mesh's triangle index, -1
-  std::vector<int> tri_slot_;                        // (ntri) the mesh's index -> slot
+  std::vector<float> tri_vertex_;                       // (nslot x 9) the three corners
+  std::vector<std::uint8_t> tri_degenerate_;            // (nslot) 1: its three edges only
+  std::vector<detail::BvhTriangleBlock> tri_block_;     // (nslot / 4) the planes bounding them
+  std::vector<detail::BvhTriangleCorners> tri_corner_;  // (nslot / 4) their corners, SoA
+  std::vector<int> tri_index_;                          // (nslot) the mesh's triangle index, -1
+  std::vector<int> tri_slot_;                           // (ntri) the mesh's index -> slot
   // pseudo-normals, by the mesh's triangle index (edge k runs from corner k to k + 1)
   std::vector<Vec3> face_normal_;               // (ntri) unit, (0, 0, 1) if degenerate
   std::vector<Eigen::Vector3i> tri_edge_;       // (ntri) edge ids of edges 0, 1, 2

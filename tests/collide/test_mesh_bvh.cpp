@@ -488,6 +488,43 @@ TEST(MeshBvhBruteForce, RectangleQueriesEqualBruteForce) {
   compareEveryShare(&Share::rects, 13, makeRect, runRect, bruteRect, rectOnCore, "rectangle");
 }
 
+// The hard cases for the float distances that screen a leaf's triangles (mesh_bvh.cpp,
+// blockDistances): hair-like segments lying along the surface, a hair's breadth above or
+// below it, parallel or nearly parallel to an edge or a face (where float's closest
+// parameters are least certain), and ties between neighbouring triangles. The hierarchy
+// must still return exactly what the brute force returns.
+auto makeGrazing = [](Gen& g, const TriangleMesh& m) {
+  const auto& t = m.triangles[static_cast<std::size_t>(g.index(m.triangleCount()))];
+  const int k = g.index(3);
+  const Vec3 a = m.positions[t[k]], b = m.positions[t[(k + 1) % 3]],
+             c = m.positions[t[(k + 2) % 3]];
+  Vec3 n = (b - a).cross(c - a);
+  n = n.norm() > 0 ? Vec3(n.normalized()) : g.dir();
+  // along an edge, or along the face in a random direction, tilted by up to ~1e-2 rad
+  Vec3 along = g.chance(0.6f) ? Vec3(b - a) : Vec3(g.dir().cross(n));
+  along = along.norm() > 0 ? Vec3(along.normalized()) : g.dir();
+  const float tilt = g.chance(0.3f) ? 0.0f : g.logUni(1e-6f, 1e-2f);
+  along = (along + tilt * g.dir()).normalized();
+  const float w = g.uni(-0.2f, 1.2f);
+  const float height =
+      (g.chance(0.2f) ? -1.0f : 1.0f) * (g.chance(0.1f) ? 0.0f : g.logUni(1e-7f, 3e-3f));
+  const Vec3 start = a + w * (b - a) + height * n;
+  const float len = g.logUni(1e-3f, 0.03f);
+  const float back = g.uni(0, 1) * len;
+  return std::pair<Vec3, Vec3>{start - back * along, start + (len - back) * along};
+};
+
+TEST(MeshBvhBruteForce, GrazingSegmentsEqualBruteForce) {
+  int total = 0;
+  for (const char* mesh : {"head", "box", "icosphere", "open head"}) {
+    const Tally t = compareWithBruteForce(meshNamed(mesh), 2500, 14, makeGrazing, runSegment,
+                                          bruteSegment, segmentOnCore, "grazing segment");
+    total += t.cases;
+    std::printf("[ grazing segment ] %-11s %5d cases, %5d found\n", mesh, t.cases, t.found);
+  }
+  EXPECT_EQ(total, 4 * (2500 / kDivisor));
+}
+
 // ---------------------------------------------------------------------------------------
 // the triangle distances against independent references, one random triangle at a time
 
