@@ -25,6 +25,9 @@ double msSince(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 }
 
+// m: how far behind its surface the head casts its shadow into the opacity layers
+constexpr float kHeadCasterOffset = 0.01f;
+
 // the Frame uniform block of common.glsl (std140: mat4 = 4 vec4, every vec4 16 bytes)
 struct FrameBlock {
   float view_proj[16];
@@ -34,7 +37,7 @@ struct FrameBlock {
   float key_dir[4], key_color[4], fill_dir[4], fill_color[4];
   float root_color[4], tip_color[4], head_color[4];
   float bg_top[4], bg_bottom[4];
-  float spec[4], params[4], shadow[4], view[4], misc[4];
+  float spec[4], params[4], shadow[4], view[4], misc[4], deep[4];
 };
 
 // one Curve / Piece of common.glsl (std430)
@@ -532,6 +535,10 @@ void GlRenderer::Impl::uploadFrame(const DrawList& list, const Eigen::Matrix4f& 
   f.view[3] = static_cast<float>(samples);
   f.misc[0] = list.overlay ? 1.0f : 0.0f;
   f.misc[1] = std::min(desc.strand_width_px, 1.0f);
+  f.deep[0] = static_cast<float>(desc.shadows ? shadow.size() : 1);
+  // the head casts from this far behind its surface (as a share of the layers' depth): the
+  // hair lying on the lit scalp, a few mm in front of it, shares a layer with it otherwise
+  f.deep[1] = desc.shadows ? kHeadCasterOffset / std::max(shadow.depthRange(), 1e-3f) : 0.0f;
   glNamedBufferSubData(ubo, 0, sizeof(FrameBlock), &f);
 
   // bind every stream
@@ -557,6 +564,7 @@ void GlRenderer::Impl::drawShadowPass(const DrawList& list) {
   glBlendFunc(GL_ONE, GL_ONE);
   glDisable(GL_MULTISAMPLE);
   glBindTextureUnit(1, strand_tex);
+  glBindTextureUnit(3, shadow.startTexture());
   if (list.head && head_index_count > 0) {
     glUseProgram(shadow_head);
     glBindVertexArray(head_vao);
@@ -586,7 +594,10 @@ void GlRenderer::Impl::drawMainPass(const DrawList& list) {
     glDisable(GL_MULTISAMPLE);
   glDepthMask(GL_TRUE);
   glClear(GL_DEPTH_BUFFER_BIT);
-  if (desc.shadows) glBindTextureUnit(0, shadow.texture());
+  if (desc.shadows) {
+    glBindTextureUnit(0, shadow.texture());
+    glBindTextureUnit(3, shadow.startTexture());
+  }
   glBindTextureUnit(1, strand_tex);
   // background (no depth), then the coverage-masked and opaque geometry
   glDisable(GL_DEPTH_TEST);
@@ -644,6 +655,7 @@ void GlRenderer::Impl::drawSubframe(const DrawList& list) {
   uploadLayout(list);
   const Eigen::Matrix4f light =
       desc.shadows ? shadow.fit(list) : Eigen::Matrix4f(Eigen::Matrix4f::Identity());
+  if (desc.shadows) shadow.buildStart(*list.geometry, light);
   uploadFrame(list, light);
   sync();
   timings.upload_ms += msSince(t0);

@@ -18,6 +18,13 @@ void OpacityShadowMap::create(int size, int layers) {
   glTextureParameteri(texture_, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
   glTextureParameteri(texture_, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
   glTextureParameteri(texture_, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+  start_size_ = std::max(size_ / 2, 8);
+  glCreateTextures(GL_TEXTURE_2D, 1, &start_);
+  glTextureStorage2D(start_, 1, GL_R32F, start_size_, start_size_);
+  glTextureParameteri(start_, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+  glTextureParameteri(start_, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+  glTextureParameteri(start_, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+  glTextureParameteri(start_, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
   glCreateFramebuffers(1, &fbo_);
   std::array<GLenum, 8> buffers{};
   for (int s = 0; s < slices_; ++s) {
@@ -37,7 +44,8 @@ int OpacityShadowMap::slicesFor(int layers) {
 void OpacityShadowMap::destroy() {
   if (fbo_) glDeleteFramebuffers(1, &fbo_);
   if (texture_) glDeleteTextures(1, &texture_);
-  fbo_ = texture_ = 0;
+  if (start_) glDeleteTextures(1, &start_);
+  fbo_ = texture_ = start_ = 0;
 }
 
 Eigen::Matrix4f OpacityShadowMap::fit(const DrawList& list) {
@@ -79,6 +87,41 @@ Eigen::Matrix4f OpacityShadowMap::fit(const DrawList& list) {
   m(2, 3) = -2.0f * d0 / dm - 1.0f;
   m(3, 3) = 1.0f;
   return m;
+}
+
+void OpacityShadowMap::buildStart(const lod::HairGeometry& g, const Eigen::Matrix4f& light) {
+  const int n = start_size_;
+  const std::size_t texels = static_cast<std::size_t>(n) * n;
+  nearest_.assign(texels, 1.0f);
+  // light clip → [0, 1]: texel coordinates and depth, as the shaders see them
+  const Eigen::Matrix4f m = light;
+  const float h = 0.5f * static_cast<float>(n);
+  const auto add = [&](const float* x, const float* y, const float* z, std::size_t count) {
+    for (std::size_t i = 0; i < count; ++i) {
+      const float u = (m(0, 0) * x[i] + m(0, 1) * y[i] + m(0, 2) * z[i] + m(0, 3) + 1.0f) * h;
+      const float v = (m(1, 0) * x[i] + m(1, 1) * y[i] + m(1, 2) * z[i] + m(1, 3) + 1.0f) * h;
+      const float d = 0.5f * (m(2, 0) * x[i] + m(2, 1) * y[i] + m(2, 2) * z[i] + m(2, 3) + 1.0f);
+      const int iu = std::clamp(static_cast<int>(u), 0, n - 1);
+      const int iv = std::clamp(static_cast<int>(v), 0, n - 1);
+      float& s = nearest_[static_cast<std::size_t>(iv) * n + iu];
+      s = std::min(s, d);
+    }
+  };
+  add(g.px.data(), g.py.data(), g.pz.data(), g.px.size());
+  add(g.sx.data(), g.sy.data(), g.sz.data(), g.sx.size());
+  // each texel: the least of its 3×3 neighbourhood, so that a texel's start (and, with
+  // linear filtering, the start read anywhere in it) lies in front of every point drawn in
+  // it, including a segment or triangle reaching in from a neighbour
+  start_texels_.resize(texels);
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {
+      float s = 1.0f;
+      for (int b = std::max(j - 1, 0); b <= std::min(j + 1, n - 1); ++b)
+        for (int a = std::max(i - 1, 0); a <= std::min(i + 1, n - 1); ++a)
+          s = std::min(s, nearest_[static_cast<std::size_t>(b) * n + a]);
+      start_texels_[static_cast<std::size_t>(j) * n + i] = std::max(s, 0.0f);
+    }
+  glTextureSubImage2D(start_, 0, 0, 0, n, n, GL_RED, GL_FLOAT, start_texels_.data());
 }
 
 void OpacityShadowMap::beginPass() const {

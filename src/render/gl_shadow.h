@@ -5,10 +5,22 @@
 // at most 32 layers). The light's orthographic frustum is fitted each frame to the hair
 // and head across, and to the hair alone in depth: the layers are spent on the hair, and
 // anything nearer the light (the head, say) counts in every layer.
+//
+// The layers start where the hair starts, texel by texel, as in deep opacity maps (Yuksel &
+// Keyser 2008): a start map (size / 2 texels across) holds the depth of the hair nearest
+// the light, the least over the frame's drawn points in each texel and its eight
+// neighbours, so that it never lies behind hair drawn there. Layer boundaries lie behind
+// that start at depths growing with the square of their index (the first 1/layers² of the
+// hair's depth, ~2 mm for 16 layers on a long head of hair; the last ones a few cm), so the
+// fine layers fall where light enters the hair. Fixed layers through the whole depth
+// (Kim & Neumann's) put the hair on the lit crown, ~1 cm deep, into one 3 cm layer: all of
+// it then read the opacity of all of it and the crown came out dark. Built on the CPU from
+// the geometry's points (no extra pass).
 
 #include <epoxy/gl.h>
 
 #include <Eigen/Core>
+#include <vector>
 
 #include "render/draw_list.h"
 
@@ -21,9 +33,13 @@ class OpacityShadowMap {
   void destroy();
   /// Fits the light frustum to the list's bounds; returns world → light clip.
   Eigen::Matrix4f fit(const DrawList& list);
+  /// The start of the layers: the depth (light clip z in [0, 1]) of the geometry's points
+  /// nearest the light per coarse texel, dilated by a texel, uploaded to startTexture().
+  void buildStart(const lod::HairGeometry& geometry, const Eigen::Matrix4f& light);
   /// Binds the framebuffer for the additive pass (viewport, draw buffers, cleared).
   void beginPass() const;
   GLuint texture() const { return texture_; }
+  GLuint startTexture() const { return start_; }
   int layers() const { return layers_; }
   int size() const { return size_; }
   /// Array slices (four layers each) that `layers` layers take.
@@ -36,8 +52,9 @@ class OpacityShadowMap {
   float depthRange() const { return depth_m_; }  // m the layers span, after fit()
 
  private:
-  GLuint texture_ = 0, fbo_ = 0;
-  int size_ = 0, layers_ = 0, slices_ = 0;
+  GLuint texture_ = 0, fbo_ = 0, start_ = 0;
+  int size_ = 0, layers_ = 0, slices_ = 0, start_size_ = 0;
+  std::vector<float> nearest_, start_texels_;  // (start_size²) before and after dilation
   float texel_m_ = 0.0f, depth_m_ = 0.0f;
 };
 

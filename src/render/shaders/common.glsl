@@ -20,6 +20,7 @@ layout(std140, binding = 0) uniform Frame {
   vec4 shadow;    // x layers, y shadow texel size (m), z layer bias, w surface strand density
   vec4 view;      // x width, y height, z strand width (px), w MSAA samples
   vec4 misc;      // x overlay on (0/1), y strand coverage (≤ 1), z accumulate weight
+  vec4 deep;      // x opacity map size (texels), y head caster offset (light depth, [0, 1])
 };
 
 // one rendered strand curve (std430: five scalars, 20 bytes a curve)
@@ -42,22 +43,32 @@ layout(std430, binding = 1) readonly buffer Pieces { Piece pieces[]; };
 
 layout(binding = 0) uniform sampler2DArray opacity_maps;  // 4 layers per array slice
 layout(binding = 1) uniform sampler2D strand_texture;     // rgb brightness, a coverage
+layout(binding = 3) uniform sampler2D shadow_start;       // light depth where the layers start
 
 vec3 overlayColor(uint level) {
   return level == 0u ? vec3(0.9, 0.15, 0.1) : level == 1u ? vec3(0.15, 0.8, 0.15)
                                                           : vec3(0.15, 0.35, 0.95);
 }
 
-// the opacity in front of a world point along the key light (Kim & Neumann 2001): map i
-// holds the opacity of everything nearer the light than boundary (i+1)/layers; between
-// boundaries the opacity is interpolated linearly
+// Where light depth z (in [0, 1] over the hair's depth) falls among the opacity layers at
+// light texture coordinate uv, in layers: boundary i lies ((i + 1) / layers)² of the depth
+// behind the start of the hair there (gl_shadow.h), so the layers are finest where the
+// light enters the hair.
+float layerCoordinate(vec2 uv, float z) {
+  return sqrt(max(z - texture(shadow_start, uv).r, 0.0)) * shadow.x;
+}
+
+// the opacity in front of a world point along the key light (Kim & Neumann 2001, with
+// layers that start at the hair, after Yuksel & Keyser 2008): map i holds the opacity of
+// everything nearer the light than boundary i; between boundaries the opacity is
+// interpolated linearly
 float shadowOpacity(vec3 world) {
   if (params.z < 0.5) return 0.0;
   vec4 lc = light_view_proj * vec4(world, 1.0);
   vec3 l = lc.xyz * 0.5 + 0.5;
   if (any(lessThan(l.xy, vec2(0.0))) || any(greaterThan(l.xy, vec2(1.0)))) return 0.0;
   int layers = int(shadow.x);
-  float z = clamp(l.z, 0.0, 1.0) * float(layers) - shadow.z;
+  float z = layerCoordinate(l.xy, clamp(l.z, 0.0, 1.0)) - shadow.z;
   if (z <= 0.0) return 0.0;
   int i = min(int(floor(z)), layers);
   float f = z - float(i);

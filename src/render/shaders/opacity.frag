@@ -1,7 +1,7 @@
 // Opacity shadow maps in one pass: 4 layers per colour attachment (up to 8 attachments,
 // additive blending). A fragment adds its opacity to every layer whose boundary lies
-// behind it, so layer i holds the opacity of everything nearer the light than
-// (i + 1) / layers of the hair's depth.
+// behind it, so layer i holds the opacity of everything nearer the light than boundary i
+// (((i + 1) / layers)² of the hair's depth behind where the hair starts, common.glsl).
 #if defined(STRAND)
 in VertexData {
   vec3 color;
@@ -48,6 +48,10 @@ void main() {
 #else
   float a = params.w;  // the head is (nearly) opaque
 #endif
-  float k = floor(clamp(gl_FragCoord.z, 0.0, 1.0) * shadow.x);
+  float z = gl_FragCoord.z;
+#if !defined(STRAND) && !defined(SURFACE)
+  z += deep.y;  // the head casts from a little behind its surface (gl_renderer.cpp)
+#endif
+  float k = floor(layerCoordinate(gl_FragCoord.xy / deep.x, clamp(z, 0.0, 1.0)));
   for (int j = 0; j < OPACITY_SLICES; ++j) o[j] = slice(j, k, a);
 }
