@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace hairlod::collide {
 
@@ -59,6 +60,34 @@ CoreDistance lineCores(const Vec3& a0, const Vec3& a1, const Vec3& b0, const Vec
 
 }  // namespace
 
+float separationLowerBound(const HairSegments& s, int a, int b) {
+  // each core: centre c, half extent e1 along the hair, e2 across it (zero for a line)
+  const Vec3 ca(0.5f * (s.ax[a] + s.bx[a]), 0.5f * (s.ay[a] + s.by[a]), 0.5f * (s.az[a] + s.bz[a]));
+  const Vec3 cb(0.5f * (s.ax[b] + s.bx[b]), 0.5f * (s.ay[b] + s.by[b]), 0.5f * (s.az[b] + s.bz[b]));
+  const Vec3 e[4] = {
+      {0.5f * (s.bx[a] - s.ax[a]), 0.5f * (s.by[a] - s.ay[a]), 0.5f * (s.bz[a] - s.az[a])},
+      {s.wx[a], s.wy[a], s.wz[a]},
+      {0.5f * (s.bx[b] - s.ax[b]), 0.5f * (s.by[b] - s.ay[b]), 0.5f * (s.bz[b] - s.az[b])},
+      {s.wx[b], s.wy[b], s.wz[b]}};
+  const Vec3 d = cb - ca;
+  // along a unit axis k the cores' projections lie within Σ|e·k| of their centres', so their
+  // distance is at least |d·k| − Σ|e·k| (k need not be unit: the gap is divided by |k|)
+  float best = -std::numeric_limits<float>::infinity();
+  const auto along = [&](const Vec3& k) {
+    const float kk = k.squaredNorm();
+    if (!(kk > 1e-30f)) return;
+    float gap = std::abs(d.dot(k));
+    for (const Vec3& x : e) gap -= std::abs(x.dot(k));
+    best = std::max(best, gap / std::sqrt(kk));
+  };
+  along(d);
+  along(e[0].cross(e[1]));  // the rectangles' normals (zero for a line: skipped)
+  along(e[2].cross(e[3]));
+  for (int i = 0; i < 2; ++i)
+    for (int j = 2; j < 4; ++j) along(e[i].cross(e[j]));
+  return best;
+}
+
 float coreLineDistance(const Vec3& a0, const Vec3& a1, const Vec3& b0, const Vec3& b1) {
   float s, t;
   if (closestParamsf(a0, a1 - a0, b0, b1 - b0, s, t))
@@ -82,6 +111,9 @@ bool overlapPair(const HairSegments& s, int a, int b, HairContact& c) {
     const float hw = std::sqrt(s.wx[a] * s.wx[a] + s.wy[a] * s.wy[a] + s.wz[a] * s.wz[a]) +
                      std::sqrt(s.wx[b] * s.wx[b] + s.wy[b] * s.wy[b] + s.wz[b] * s.wz[b]);
     if (coreLineDistance(a0, a1, b0, b1) - hw > reach + kFloatSlack) return false;
+    // wide strips pass that bound at a few cm: separating axes decide most apart pairs
+    // before the exact rectangle distances
+    if (separationLowerBound(s, a, b) > reach + kFloatSlack) return false;
     if (ra && rb) {
       d = rectangleRectangle(s.rect(a), s.rect(b));
     } else if (rb) {

@@ -75,6 +75,12 @@ inline bool pairEligible(const HairSegments& s, int a, int b) {
 /// The exact test of one pair: true (and `c` filled) when their volumes overlap.
 bool overlapPair(const HairSegments& s, int a, int b, HairContact& c);
 
+/// A lower bound of the distance between the cores of volumes a and b (segments or strip
+/// rectangles), in float, by separating axes: the line through their centres, the
+/// rectangles' normals and the cross products of the cores' directions. −∞ when none
+/// separates them.
+float separationLowerBound(const HairSegments& s, int a, int b);
+
 /// The distance of two segment cores (float where that is exact enough, else double).
 float coreLineDistance(const Vec3& a0, const Vec3& a1, const Vec3& b0, const Vec3& b1);
 

@@ -148,6 +148,33 @@ TEST(HairGrid, ContactsMatchTheExactVolumeDistance) {
   }
 }
 
+// The separating-axis bound that screens strip pairs before their exact distance is a
+// lower bound of the cores' distance (within float rounding) for every pair of a random
+// scene, and it decides most well-separated pairs.
+TEST(HairGrid, SeparationBoundNeverExceedsTheCoreDistance) {
+  const HairSegments s = randomScene(9, test::underSanitizer(1200, 300), 0.1f, 0.03f);
+  int pairs = 0, separated = 0, far = 0;
+  for (int a = 0; a < s.count; ++a)
+    for (int b = a + 1; b < s.count; ++b) {
+      if (!s.isStrip(a) && !s.isStrip(b)) continue;
+      const CoreDistance exact =
+          s.isStrip(a) && s.isStrip(b) ? rectangleRectangle(s.rect(a), s.rect(b))
+          : s.isStrip(b)               ? segmentRectangle(Vec3(s.ax[a], s.ay[a], s.az[a]),
+                                                          Vec3(s.bx[a], s.by[a], s.bz[a]), s.rect(b))
+                                       : segmentRectangle(Vec3(s.ax[b], s.ay[b], s.az[b]),
+                                                          Vec3(s.bx[b], s.by[b], s.bz[b]), s.rect(a));
+      const float bound = separationLowerBound(s, a, b);
+      ++pairs;
+      EXPECT_LE(bound, exact.distance + 1e-6f) << "pair " << a << ", " << b;
+      if (exact.distance > 0.01f) {
+        ++far;
+        if (bound > 0.5f * exact.distance) ++separated;
+      }
+    }
+  EXPECT_GT(pairs, 1000);
+  EXPECT_GT(separated, far * 9 / 10) << separated << " of " << far << " pairs over 1 cm apart";
+}
+
 TEST(HairGrid, ResultDoesNotDependOnThreads) {
   const HairSegments s = randomScene(7, 4000, 0.12f, 0.03f);
   HairGrid grid;
