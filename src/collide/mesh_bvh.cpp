@@ -619,7 +619,8 @@ F4 segmentSegment2(const V4& p, const V4& dq, float aa, float inv_aa, const V4& 
   const F4 nn = dot(n, n);
   F4 s = nn > 1e-14f * aa * ee ? clamp01(-dot(n, re) / nn) : F4{};
   F4 t = (b * s + f) / ee;
-  const auto lo = t<0.0f, hi = t> 1.0f;
+  const auto lo = t < 0.0f;
+  const auto hi = t > 1.0f;
   s = lo ? clamp01(-c * inv_aa) : hi ? clamp01((b - c) * inv_aa) : s;
   t = lo ? F4{} : hi ? F4{} + 1.0f : t;
   // a zero-length edge is its first corner
@@ -689,6 +690,9 @@ template <int K>
     const V4 x{a.x + f * d.x, a.y + f * d.y, a.z + f * d.z};
     best = ((ha <= 0.0f) == (hb >= 0.0f)) & (ha != hb) & inside(x) ? F4{} : best;
   }
+  // a NaN (never seen; a degenerate case missed) must not skip a triangle: 0 sends it to
+  // the exact test
+  best = best == best ? best : F4{};
   std::memcpy(out, &best, sizeof best);
 }
 
