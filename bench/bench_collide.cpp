@@ -90,16 +90,16 @@ void runCollide(benchmark::State& bs, const Model& m, LodMode mode, int threads,
   if (totals) *totals = t;
 }
 
+// the strand benchmarks' registration: one and two worker threads, 60 timed frames each
+void oneAndTwoThreads(benchmark::internal::Benchmark* b) {
+  b->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseManualTime()->Iterations(60);
+}
+
 void BM_CollideStrands(benchmark::State& bs) {
   runCollide(bs, model(8045), LodMode::Strands, static_cast<int>(bs.range(0)),
              collide::StrandVolumes::Groups);
 }
-BENCHMARK(BM_CollideStrands)
-    ->Arg(1)
-    ->Arg(2)
-    ->Unit(benchmark::kMillisecond)
-    ->UseManualTime()
-    ->Iterations(60);
+BENCHMARK(BM_CollideStrands)->Apply(oneAndTwoThreads);
 
 // the two parts of BM_CollideStrands on their own (the other part off in the timed call,
 // both on in the untimed settling)
@@ -107,23 +107,13 @@ void BM_CollideStrandsHeadOnly(benchmark::State& bs) {
   runCollide(bs, model(8045), LodMode::Strands, static_cast<int>(bs.range(0)),
              collide::StrandVolumes::Groups, nullptr, Parts::HeadOnly);
 }
-BENCHMARK(BM_CollideStrandsHeadOnly)
-    ->Arg(1)
-    ->Arg(2)
-    ->Unit(benchmark::kMillisecond)
-    ->UseManualTime()
-    ->Iterations(60);
+BENCHMARK(BM_CollideStrandsHeadOnly)->Apply(oneAndTwoThreads);
 
 void BM_CollideStrandsHairOnly(benchmark::State& bs) {
   runCollide(bs, model(8045), LodMode::Strands, static_cast<int>(bs.range(0)),
              collide::StrandVolumes::Groups, nullptr, Parts::HairOnly);
 }
-BENCHMARK(BM_CollideStrandsHairOnly)
-    ->Arg(1)
-    ->Arg(2)
-    ->Unit(benchmark::kMillisecond)
-    ->UseManualTime()
-    ->Iterations(60);
+BENCHMARK(BM_CollideStrandsHairOnly)->Apply(oneAndTwoThreads);
 
 void BM_CollideStrandsEach(benchmark::State& bs) {
   runCollide(bs, model(8045), LodMode::Strands, static_cast<int>(bs.range(0)),

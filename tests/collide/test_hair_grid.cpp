@@ -157,12 +157,8 @@ TEST(HairGrid, SeparationBoundNeverExceedsTheCoreDistance) {
   for (int a = 0; a < s.count; ++a)
     for (int b = a + 1; b < s.count; ++b) {
       if (!s.isStrip(a) && !s.isStrip(b)) continue;
-      const CoreDistance exact =
-          s.isStrip(a) && s.isStrip(b) ? rectangleRectangle(s.rect(a), s.rect(b))
-          : s.isStrip(b)               ? segmentRectangle(Vec3(s.ax[a], s.ay[a], s.az[a]),
-                                                          Vec3(s.bx[a], s.by[a], s.bz[a]), s.rect(b))
-                                       : segmentRectangle(Vec3(s.ax[b], s.ay[b], s.az[b]),
-                                                          Vec3(s.bx[b], s.by[b], s.bz[b]), s.rect(a));
+      // a line's rectangle is its segment (zero width)
+      const CoreDistance exact = rectangleRectangle(s.rect(a), s.rect(b));
       const float bound = separationLowerBound(s, a, b);
       ++pairs;
       EXPECT_LE(bound, exact.distance + 1e-6f) << "pair " << a << ", " << b;
