@@ -139,8 +139,7 @@ struct GlRenderer::Impl {
   int width = 0, height = 0, samples = 1;
   RenderTimings timings;
   // programs
-  GLuint background = 0, accumulate = 0, head = 0, surface = 0, shadow_head = 0, shadow_surface = 0,
-         shadow_strand = 0;
+  GLuint background = 0, accumulate = 0, head = 0, surface = 0, shadow_head = 0, shadow_surface = 0;
   // strands: [opaque, coverage-masked] (lines, or ribbons wider than a pixel)
   GLuint strand_lines[2] = {0, 0}, strand_ribbons[2] = {0, 0};
   // framebuffers: multisampled target, resolved image, motion-blur accumulation
@@ -154,7 +153,7 @@ struct GlRenderer::Impl {
   GLuint ubo = 0;
   // vertex arrays and buffers
   GLuint strand_vao = 0, surface_vao = 0, head_vao = 0, empty_vao = 0;
-  Buffer strand_xyz[6], strand_curve, strand_index, strand_shadow_index;
+  Buffer strand_xyz[6], strand_curve, strand_index;
   Buffer surface_xyz[6], surface_piece, surface_uv, surface_index;
   Buffer curve_ssbo, piece_ssbo;
   Buffer head_vertices, head_index;
@@ -163,8 +162,13 @@ struct GlRenderer::Impl {
   // layout caches: what the index and id buffers were built from
   std::vector<int> curve_first_built;
   std::vector<std::pair<const void*, int>> pieces_built;
-  int strand_index_count = 0, strand_shadow_index_count = 0, surface_index_count = 0;
+  int strand_index_count = 0, surface_index_count = 0;
   std::vector<int> curve_index_first;  // per curve: its first main-pass index (curves + 1)
+  // the shadow pass's strand segments (point pairs, on the CPU: OpacityShadowMap::addStrands),
+  // per curve its first pair (curves + 1), and per pair the frame's opacity
+  std::vector<std::uint32_t> shadow_pairs;
+  std::vector<int> curve_shadow_first;
+  std::vector<float> shadow_opacity;
   std::vector<int> piece_index_first;  // per surface piece: its first index (pieces + 1)
   // per frame: the main pass's strand runs ([0] opaque, [1] coverage-masked) and surface
   // runs ([0] strips, two-sided; [1] cluster tubes, back faces culled)
@@ -187,7 +191,7 @@ struct GlRenderer::Impl {
   void uploadFrame(const DrawList& list, const Eigen::Matrix4f& light);
   void uploadHead(const TriangleMesh* mesh);
   void drawSubframe(const DrawList& list);
-  void drawShadowPass(const DrawList& list);
+  void drawShadowPass(const DrawList& list, const Eigen::Matrix4f& light);
   void drawMainPass(const DrawList& list);
   void resolve();
   void sync() const {
@@ -237,16 +241,12 @@ void GlRenderer::Impl::init(int w, int h, const RenderDesc& d) {
   const std::string slices = "#define OPACITY_SLICES " +
                              std::to_string(OpacityShadowMap::slicesFor(d.shadow_layers)) + "\n";
   const std::string surface_fs = slices + "#define SURFACE\n";
-  const std::string strand_fs = slices + "#define STRAND\n";
   shadow_head =
       linkProgram("head shadow", {S{GL_VERTEX_SHADER, k::k_head_vert, shadow_vs},
                                   S{GL_FRAGMENT_SHADER, k::k_opacity_frag, slices.c_str()}});
   shadow_surface =
       linkProgram("surface shadow", {S{GL_VERTEX_SHADER, k::k_surface_vert, shadow_vs},
                                      S{GL_FRAGMENT_SHADER, k::k_opacity_frag, surface_fs.c_str()}});
-  shadow_strand =
-      linkProgram("strand shadow", {S{GL_VERTEX_SHADER, k::k_strand_vert, shadow_vs},
-                                    S{GL_FRAGMENT_SHADER, k::k_opacity_frag, strand_fs.c_str()}});
 
   // framebuffers
   glCreateFramebuffers(1, &msaa_fbo);
@@ -323,9 +323,8 @@ void GlRenderer::Impl::init(int w, int h, const RenderDesc& d) {
 }
 
 void GlRenderer::Impl::destroy() {
-  for (GLuint* p :
-       {&background, &accumulate, &head, &surface, &strand_lines[0], &strand_lines[1],
-        &strand_ribbons[0], &strand_ribbons[1], &shadow_head, &shadow_surface, &shadow_strand})
+  for (GLuint* p : {&background, &accumulate, &head, &surface, &strand_lines[0], &strand_lines[1],
+                    &strand_ribbons[0], &strand_ribbons[1], &shadow_head, &shadow_surface})
     if (*p) glDeleteProgram(*p);
   for (GLuint* p : {&msaa_fbo, &resolve_fbo, &accum_fbo})
     if (*p) glDeleteFramebuffers(1, p);
@@ -338,8 +337,8 @@ void GlRenderer::Impl::destroy() {
   if (ubo) glDeleteBuffers(1, &ubo);
   for (Buffer& b : strand_xyz) b.destroy();
   for (Buffer& b : surface_xyz) b.destroy();
-  for (Buffer* b : {&strand_curve, &strand_index, &strand_shadow_index, &surface_piece, &surface_uv,
-                    &surface_index, &curve_ssbo, &piece_ssbo, &head_vertices, &head_index})
+  for (Buffer* b : {&strand_curve, &strand_index, &surface_piece, &surface_uv, &surface_index,
+                    &curve_ssbo, &piece_ssbo, &head_vertices, &head_index})
     b->destroy();
   shadow.destroy();
 }
@@ -361,10 +360,12 @@ void GlRenderer::Impl::uploadLayout(const DrawList& list) {
     // the subdivision interpolates them). llvmpipe's cost in the shadow pass goes by
     // segments, and the opacity maps are smooth across a texel anyway
     scratch_u32.clear();
-    scratch_u32b.clear();
+    shadow_pairs.clear();
     curve_index_first.resize(static_cast<std::size_t>(nc) + 1);
+    curve_shadow_first.resize(static_cast<std::size_t>(nc) + 1);
     for (int c = 0; c < nc; ++c) {
       curve_index_first[c] = static_cast<int>(scratch_u32.size());
+      curve_shadow_first[c] = static_cast<int>(shadow_pairs.size() / 2);
       const std::uint32_t a = static_cast<std::uint32_t>(g.curve_first[c]);
       const std::uint32_t b = static_cast<std::uint32_t>(g.curve_first[c + 1]);
       if (b - a < 2) continue;
@@ -380,15 +381,14 @@ void GlRenderer::Impl::uploadLayout(const DrawList& list) {
       std::uint32_t s = 2;
       while ((b - a - 1) / (2 * s) >= static_cast<std::uint32_t>(shadow_segments)) s *= 2;
       for (std::uint32_t k = a; k + 1 < b; k += s) {
-        scratch_u32b.push_back(k);
-        scratch_u32b.push_back(std::min(k + s, b - 1));
+        shadow_pairs.push_back(k);
+        shadow_pairs.push_back(std::min(k + s, b - 1));
       }
     }
     curve_index_first[nc] = static_cast<int>(scratch_u32.size());
+    curve_shadow_first[nc] = static_cast<int>(shadow_pairs.size() / 2);
     strand_index.upload(scratch_u32);
     strand_index_count = static_cast<int>(scratch_u32.size());
-    strand_shadow_index.upload(scratch_u32b);
-    strand_shadow_index_count = static_cast<int>(scratch_u32b.size());
     curve_first_built = g.curve_first;
   }
   bool same = pieces_built.size() == g.surfaces.size();
@@ -555,8 +555,21 @@ void GlRenderer::Impl::uploadFrame(const DrawList& list, const Eigen::Matrix4f& 
   glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, piece_ssbo.id);
 }
 
-void GlRenderer::Impl::drawShadowPass(const DrawList& list) {
-  shadow.beginPass();
+void GlRenderer::Impl::drawShadowPass(const DrawList& list, const Eigen::Matrix4f& light) {
+  // the strands on the CPU (each segment adds its curve's opacity, cross-fades weighting
+  // it), then the head and the surfaces drawn additively on top
+  const int nc = list.geometry->curveCount();
+  const bool strands = !shadow_pairs.empty() && nc > 0;
+  if (strands) {
+    shadow_opacity.resize(shadow_pairs.size() / 2);
+    const float strand_opacity = frame.params[1];
+    for (int c = 0; c < nc; ++c)
+      std::fill(shadow_opacity.begin() + curve_shadow_first[c],
+                shadow_opacity.begin() + curve_shadow_first[c + 1],
+                strand_opacity * list.curve_alpha[c]);
+    shadow.addStrands(*list.geometry, light, shadow_pairs, shadow_opacity);
+  }
+  shadow.beginPass(!strands);
   glDisable(GL_DEPTH_TEST);
   glDepthMask(GL_FALSE);
   glEnable(GL_DEPTH_CLAMP);  // casters nearer the light than the hair count in every layer
@@ -574,12 +587,6 @@ void GlRenderer::Impl::drawShadowPass(const DrawList& list) {
     glUseProgram(shadow_surface);
     glBindVertexArray(surface_vao);
     glDrawElements(GL_TRIANGLES, surface_index_count, GL_UNSIGNED_INT, nullptr);
-  }
-  if (strand_shadow_index_count > 0) {
-    glUseProgram(shadow_strand);
-    glBindVertexArray(strand_vao);
-    glVertexArrayElementBuffer(strand_vao, strand_shadow_index.id);
-    glDrawElements(GL_LINES, strand_shadow_index_count, GL_UNSIGNED_INT, nullptr);
   }
   glDisable(GL_BLEND);
   glDisable(GL_DEPTH_CLAMP);
@@ -660,7 +667,7 @@ void GlRenderer::Impl::drawSubframe(const DrawList& list) {
   sync();
   timings.upload_ms += msSince(t0);
   t0 = Clock::now();
-  if (desc.shadows) drawShadowPass(list);
+  if (desc.shadows) drawShadowPass(list, light);
   sync();
   timings.shadow_ms += msSince(t0);
   t0 = Clock::now();

@@ -2,8 +2,9 @@
 // The OpenGL backend (paper §6): draws a DrawList into an image.
 //
 // Passes of one frame:
-//  1. opacity shadow maps from the key light (gl_shadow: Kim & Neumann 2001), all layers
-//     in one additive pass over hair and head;
+//  1. opacity shadow maps from the key light (gl_shadow: Kim & Neumann 2001): the strands'
+//     opacity summed into the layers on the CPU, then the head and the surfaces added in
+//     one additive GL pass (all layers at once);
 //  2. the main pass into a multisampled framebuffer: background gradient, the head (lit,
 //     receiving hair shadows), strip and cluster surfaces (strand texture), strands (lines,
 //     or ribbons wider than a pixel); Kajiya–Kay shading; transparency (surface alpha and

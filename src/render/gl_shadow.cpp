@@ -1,7 +1,15 @@
 #include "render/gl_shadow.h"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <array>
+#include <cmath>
+#include <cstring>
+#if defined(__F16C__)
+#include <immintrin.h>
+#endif
 
 #include "render/gl_context.h"
 
@@ -124,9 +132,185 @@ void OpacityShadowMap::buildStart(const lod::HairGeometry& g, const Eigen::Matri
   glTextureSubImage2D(start_, 0, 0, 0, n, n, GL_RED, GL_FLOAT, start_texels_.data());
 }
 
-void OpacityShadowMap::beginPass() const {
+namespace {
+
+// four non-negative floats → IEEE half (round to nearest; what the RGBA16F maps hold)
+void toHalf4(const float* in, std::uint16_t* out) {
+#if defined(__F16C__)
+  const __m128i h = _mm_cvtps_ph(_mm_loadu_ps(in), _MM_FROUND_TO_NEAREST_INT);
+  _mm_storel_epi64(reinterpret_cast<__m128i*>(out), h);
+#else
+  for (int c = 0; c < 4; ++c) {
+    std::uint32_t b;
+    std::memcpy(&b, &in[c], 4);
+    const std::uint32_t sign = (b >> 16) & 0x8000u;
+    const int e = static_cast<int>((b >> 23) & 0xFF) - 127 + 15;
+    std::uint32_t m = b & 0x7FFFFFu;
+    if (e <= 0) {
+      out[c] = static_cast<std::uint16_t>(sign);  // below half's normal range: zero
+    } else if (e >= 31) {
+      out[c] = static_cast<std::uint16_t>(sign | 0x7BFFu);  // beyond it: the largest half
+    } else {
+      std::uint32_t v = (static_cast<std::uint32_t>(e) << 10) | (m >> 13);
+      const std::uint32_t rest = m & 0x1FFFu;
+      if (rest > 0x1000u || (rest == 0x1000u && (v & 1u))) ++v;  // to nearest, ties to even
+      out[c] = static_cast<std::uint16_t>(sign | std::min(v, 0x7BFFu));
+    }
+  }
+#endif
+}
+
+}  // namespace
+
+void OpacityShadowMap::addStrands(const lod::HairGeometry& g, const Eigen::Matrix4f& m,
+                                  const std::vector<std::uint32_t>& pairs,
+                                  const std::vector<float>& opacity) {
+  const int n = size_, layers = layers_;
+  const std::size_t texels = static_cast<std::size_t>(n) * n;
+  const std::size_t points = g.px.size();
+  // every point in light texel coordinates and depth (depth clamped, as GL_DEPTH_CLAMP does)
+  pu_.resize(points);
+  pv_.resize(points);
+  pd_.resize(points);
+  const float h = 0.5f * static_cast<float>(n);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, points, 8192), [&](const auto& r) {
+    for (std::size_t i = r.begin(); i != r.end(); ++i) {
+      const float x = g.px[i], y = g.py[i], z = g.pz[i];
+      pu_[i] = (m(0, 0) * x + m(0, 1) * y + m(0, 2) * z + m(0, 3) + 1.0f) * h;
+      pv_[i] = (m(1, 0) * x + m(1, 1) * y + m(1, 2) * z + m(1, 3) + 1.0f) * h;
+      const float d = 0.5f * (m(2, 0) * x + m(2, 1) * y + m(2, 2) * z + m(2, 3) + 1.0f);
+      pd_[i] = std::clamp(d, 0.0f, 1.0f);
+    }
+  });
+  // the segments of each band of kRows rows (a segment in every band it reaches)
+  constexpr int kRows = 8;
+  const int bands = (n + kRows - 1) / kRows;
+  const std::size_t segments = std::min(pairs.size() / 2, opacity.size());
+  const auto bandsOf = [&](std::size_t s, int& b0, int& b1) {
+    const std::uint32_t a = pairs[2 * s], b = pairs[2 * s + 1];
+    if (a >= points || b >= points) return false;
+    const float u0 = pu_[a], u1 = pu_[b], v0 = pv_[a], v1 = pv_[b];
+    if (!std::isfinite(u0 + u1 + v0 + v1) || !(opacity[s] > 0.0f)) return false;
+    const float lo = std::min(v0, v1), hi = std::max(v0, v1);
+    if (hi < 0.0f || lo >= static_cast<float>(n)) return false;
+    if (std::max(u0, u1) < 0.0f || std::min(u0, u1) >= static_cast<float>(n)) return false;
+    b0 = static_cast<int>(std::max(lo, 0.0f)) / kRows;
+    b1 = static_cast<int>(std::min(hi, static_cast<float>(n - 1))) / kRows;
+    return true;
+  };
+  band_first_.assign(static_cast<std::size_t>(bands) + 1, 0);
+  for (std::size_t s = 0; s < segments; ++s) {
+    int b0, b1;
+    if (bandsOf(s, b0, b1))
+      for (int b = b0; b <= b1; ++b) ++band_first_[static_cast<std::size_t>(b) + 1];
+  }
+  for (int b = 0; b < bands; ++b) band_first_[b + 1] += band_first_[b];
+  band_segments_.resize(static_cast<std::size_t>(band_first_[bands]));
+  {
+    std::vector<int>& fill = band_first_;  // advanced while filling, restored after
+    for (std::size_t s = 0; s < segments; ++s) {
+      int b0, b1;
+      if (bandsOf(s, b0, b1))
+        for (int b = b0; b <= b1; ++b) band_segments_[fill[b]++] = static_cast<int>(s);
+    }
+    for (int b = bands; b > 0; --b) fill[b] = fill[b - 1];
+    fill[0] = 0;
+  }
+  if (bins_.size() != texels * layers) bins_.assign(texels * layers, 0.0f);
+  half_.resize(texels * slices_ * 4);
+  start_full_.resize(texels);
+  const int ns = start_size_;
+  const float start_scale = static_cast<float>(ns) / static_cast<float>(n);
+  tbb::parallel_for(0, bands, [&](int band) {
+    const int r0 = band * kRows, r1 = std::min(r0 + kRows, n);
+    // the layers' start at texel centres of these rows, filtered as the shaders filter it
+    // (bilinear, clamped to the edge)
+    for (int y = r0; y < r1; ++y) {
+      const float sy = (static_cast<float>(y) + 0.5f) * start_scale - 0.5f;
+      const int y0 = static_cast<int>(std::floor(sy));
+      const float fy = sy - static_cast<float>(y0);
+      const int ya = std::clamp(y0, 0, ns - 1), yb = std::clamp(y0 + 1, 0, ns - 1);
+      for (int x = 0; x < n; ++x) {
+        const float sx = (static_cast<float>(x) + 0.5f) * start_scale - 0.5f;
+        const int x0 = static_cast<int>(std::floor(sx));
+        const float fx = sx - static_cast<float>(x0);
+        const int xa = std::clamp(x0, 0, ns - 1), xb = std::clamp(x0 + 1, 0, ns - 1);
+        const float* ra = &start_texels_[static_cast<std::size_t>(ya) * ns];
+        const float* rb = &start_texels_[static_cast<std::size_t>(yb) * ns];
+        start_full_[static_cast<std::size_t>(y) * n + x] =
+            (1.0f - fy) * ((1.0f - fx) * ra[xa] + fx * ra[xb]) +
+            fy * ((1.0f - fx) * rb[xa] + fx * rb[xb]);
+      }
+    }
+    const float fl = static_cast<float>(layers);
+    const auto deposit = [&](int x, int y, float d, float a) {
+      const float k =
+          std::sqrt(std::max(d - start_full_[static_cast<std::size_t>(y) * n + x], 0.0f)) * fl;
+      if (k < fl)
+        bins_[(static_cast<std::size_t>(y) * n + x) * layers + static_cast<std::size_t>(k)] += a;
+    };
+    const float fn = static_cast<float>(n);
+    for (int i = band_first_[band]; i < band_first_[band + 1]; ++i) {
+      const std::size_t s = static_cast<std::size_t>(band_segments_[i]);
+      std::uint32_t a = pairs[2 * s], b = pairs[2 * s + 1];
+      const float alpha = opacity[s];
+      const float du = pu_[b] - pu_[a], dv = pv_[b] - pv_[a];
+      // a one-pixel line as GL steps it: one texel per column (row) of its major axis,
+      // the columns whose centres lie in [start, end)
+      if (std::abs(du) >= std::abs(dv)) {
+        if (du == 0.0f) continue;
+        if (du < 0.0f) std::swap(a, b);
+        const float ua = pu_[a], va = pv_[a], da = pd_[a];
+        const float span = std::abs(du), slope = (pv_[b] - va) / span,
+                    dslope = (pd_[b] - da) / span;
+        const int c0 = static_cast<int>(std::max(std::ceil(ua - 0.5f), 0.0f));
+        const int c1 = static_cast<int>(std::min(std::ceil(pu_[b] - 0.5f), fn)) - 1;
+        for (int c = c0; c <= c1; ++c) {
+          const float t = static_cast<float>(c) + 0.5f - ua;
+          const float y = std::floor(va + slope * t);
+          if (y < static_cast<float>(r0) || y >= static_cast<float>(r1)) continue;
+          deposit(c, static_cast<int>(y), da + dslope * t, alpha);
+        }
+      } else {
+        if (dv < 0.0f) std::swap(a, b);
+        const float ua = pu_[a], va = pv_[a], da = pd_[a];
+        const float span = std::abs(dv), slope = (pu_[b] - ua) / span,
+                    dslope = (pd_[b] - da) / span;
+        const int c0 = static_cast<int>(std::max(std::ceil(va - 0.5f), static_cast<float>(r0)));
+        const int c1 =
+            static_cast<int>(std::min(std::ceil(pv_[b] - 0.5f), static_cast<float>(r1))) - 1;
+        for (int c = c0; c <= c1; ++c) {
+          const float t = static_cast<float>(c) + 0.5f - va;
+          const float x = std::floor(ua + slope * t);
+          if (x < 0.0f || x >= fn) continue;
+          deposit(static_cast<int>(x), c, da + dslope * t, alpha);
+        }
+      }
+    }
+    // map i: everything in front of boundary i (the layers summed up to i), as RGBA16F
+    // slices of four; the bins are zeroed for the next frame on the way
+    float run[32 + 4];
+    for (int y = r0; y < r1; ++y)
+      for (int x = 0; x < n; ++x) {
+        const std::size_t t = static_cast<std::size_t>(y) * n + x;
+        float* bin = &bins_[t * layers];
+        float sum = 0.0f;
+        for (int k = 0; k < layers; ++k) {
+          sum += bin[k];
+          run[k] = sum;
+          bin[k] = 0.0f;
+        }
+        for (int k = layers; k < slices_ * 4; ++k) run[k] = sum;
+        for (int sl = 0; sl < slices_; ++sl) toHalf4(&run[4 * sl], &half_[(sl * texels + t) * 4]);
+      }
+  });
+  glTextureSubImage3D(texture_, 0, 0, 0, 0, n, n, slices_, GL_RGBA, GL_HALF_FLOAT, half_.data());
+}
+
+void OpacityShadowMap::beginPass(bool clear) const {
   glBindFramebuffer(GL_FRAMEBUFFER, fbo_);
   glViewport(0, 0, size_, size_);
+  if (!clear) return;
   const float zero[4] = {0, 0, 0, 0};
   for (int s = 0; s < slices_; ++s) glClearNamedFramebufferfv(fbo_, GL_COLOR, s, zero);
 }

@@ -16,10 +16,19 @@
 // (Kim & Neumann's) put the hair on the lit crown, ~1 cm deep, into one 3 cm layer: all of
 // it then read the opacity of all of it and the crown came out dark. Built on the CPU from
 // the geometry's points (no extra pass).
+//
+// The strands' opacity is added on the CPU too (addStrands): each segment of the shadow
+// lines is stepped texel by texel as GL steps a one-pixel line (a texel per column of its
+// major axis) and adds its opacity to the layer its depth falls in; a sum over the layers
+// then gives each map everything in front of its boundary. llvmpipe rasterised those
+// lines into four render targets at ~80 ms a frame for the default head; this is a few ms.
+// The head and the strip and cluster surfaces are still drawn by GL, additively on top
+// (beginPass(false)).
 
 #include <epoxy/gl.h>
 
 #include <Eigen/Core>
+#include <cstdint>
 #include <vector>
 
 #include "render/draw_list.h"
@@ -36,8 +45,16 @@ class OpacityShadowMap {
   /// The start of the layers: the depth (light clip z in [0, 1]) of the geometry's points
   /// nearest the light per coarse texel, dilated by a texel, uploaded to startTexture().
   void buildStart(const lod::HairGeometry& geometry, const Eigen::Matrix4f& light);
-  /// Binds the framebuffer for the additive pass (viewport, draw buffers, cleared).
-  void beginPass() const;
+  /// The strands' opacity (after buildStart, with the same `light`): segment i joins points
+  /// pairs[2i] and pairs[2i + 1] of the geometry's curves and adds opacity[i] to each texel
+  /// it crosses, in the layer its depth falls in. Uploads the maps (zero where no segment
+  /// is), which beginPass(false) then keeps. Rows of the map are filled in parallel, each
+  /// by one task in segment order, so the sums do not depend on the thread count.
+  void addStrands(const lod::HairGeometry& geometry, const Eigen::Matrix4f& light,
+                  const std::vector<std::uint32_t>& pairs, const std::vector<float>& opacity);
+  /// Binds the framebuffer for the additive pass (viewport, draw buffers); `clear` zeroes
+  /// the maps first, otherwise they keep what addStrands uploaded.
+  void beginPass(bool clear) const;
   GLuint texture() const { return texture_; }
   GLuint startTexture() const { return start_; }
   int layers() const { return layers_; }
@@ -55,6 +72,13 @@ class OpacityShadowMap {
   GLuint texture_ = 0, fbo_ = 0, start_ = 0;
   int size_ = 0, layers_ = 0, slices_ = 0, start_size_ = 0;
   std::vector<float> nearest_, start_texels_;  // (start_size²) before and after dilation
+  // addStrands' scratch: light texel coordinates and depth of every point; the segments of
+  // each band of rows (counting sort); opacity per texel and layer (texel-major); the maps
+  // as uploaded (RGBA16F slices)
+  std::vector<float> pu_, pv_, pd_, start_full_;  // start_full_: the start per map texel
+  std::vector<int> band_first_, band_segments_;
+  std::vector<float> bins_;
+  std::vector<std::uint16_t> half_;
   float texel_m_ = 0.0f, depth_m_ = 0.0f;
 };
 

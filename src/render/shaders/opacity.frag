@@ -2,13 +2,8 @@
 // additive blending). A fragment adds its opacity to every layer whose boundary lies
 // behind it, so layer i holds the opacity of everything nearer the light than boundary i
 // (((i + 1) / layers)² of the hair's depth behind where the hair starts, common.glsl).
-#if defined(STRAND)
-in VertexData {
-  vec3 color;
-  flat float alpha;
-  flat uint bits;
-} v;
-#elif defined(SURFACE)
+// (The strands' opacity is added on the CPU: OpacityShadowMap::addStrands.)
+#if defined(SURFACE)
 in SurfaceData {
   vec3 world;
   vec2 uv;
@@ -36,10 +31,7 @@ vec4 slice(int j, float k, float a) {
 }
 
 void main() {
-#if defined(STRAND)
-  // a strand adds its opacity to each texel it crosses (cross-fades weight it)
-  float a = params.y * v.alpha;
-#elif defined(SURFACE)
+#if defined(SURFACE)
   // a piece adds, per texel, the opacity of the strands it stands for spread over its
   // width (shadow_opacity), modulated by its strand texture (whose mean coverage it
   // divides out)
@@ -49,7 +41,7 @@ void main() {
   float a = params.w;  // the head is (nearly) opaque
 #endif
   float z = gl_FragCoord.z;
-#if !defined(STRAND) && !defined(SURFACE)
+#if !defined(SURFACE)
   z += deep.y;  // the head casts from a little behind its surface (gl_renderer.cpp)
 #endif
   float k = floor(layerCoordinate(gl_FragCoord.xy / deep.x, clamp(z, 0.0, 1.0)));

@@ -19,11 +19,6 @@ void main() {
   vec3 p = vec3(px, py, pz);
   Curve c = curves[curve];
   v.bits = (curve & 63u) | ((c.flags & 4u) != 0u ? 64u : 0u);
-#ifdef SHADOW_PASS
-  v.color = vec3(0.0);
-  v.alpha = c.alpha;
-  gl_Position = light_view_proj * vec4(p, 1.0);
-#else
   // shaded per point: a strand is a pixel wide and its points a few pixels apart, so
   // per-fragment shading would cost many times as much for the same picture (on
   // llvmpipe a 1-pixel line runs the fragment shader on whole 4×4 blocks); the colour is
@@ -38,5 +33,4 @@ void main() {
   v.color = encodeOutput(shadeHair(p, T, N, base, transmittance(p))).rgb;
   v.alpha = c.alpha * misc.y;
   gl_Position = view_proj * vec4(p, 1.0);
-#endif
 }
