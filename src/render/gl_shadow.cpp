@@ -166,7 +166,6 @@ void OpacityShadowMap::addStrands(const lod::HairGeometry& g, const Eigen::Matri
                                   const std::vector<std::uint32_t>& pairs,
                                   const std::vector<float>& opacity) {
   const int n = size_, layers = layers_;
-  const std::size_t texels = static_cast<std::size_t>(n) * n;
   const std::size_t points = g.px.size();
   // every point in light texel coordinates and depth (depth clamped, as GL_DEPTH_CLAMP does)
   pu_.resize(points);
@@ -216,95 +215,105 @@ void OpacityShadowMap::addStrands(const lod::HairGeometry& g, const Eigen::Matri
     for (int b = bands; b > 0; --b) fill[b] = fill[b - 1];
     fill[0] = 0;
   }
-  if (bins_.size() != texels * layers) bins_.assign(texels * layers, 0.0f);
-  half_.resize(texels * slices_ * 4);
-  start_full_.resize(texels);
+  // rows in groups of kGroup, the bands of a group in parallel, each group uploaded before
+  // the next: the scratch holds one group's rows whatever the map's size
+  constexpr int kGroup = 8 * kRows;
+  const std::size_t group_texels = static_cast<std::size_t>(kGroup) * n;
+  if (bins_.size() != group_texels * layers) bins_.assign(group_texels * layers, 0.0f);
+  half_.resize(group_texels * slices_ * 4);
+  start_full_.resize(group_texels);
   const int ns = start_size_;
   const float start_scale = static_cast<float>(ns) / static_cast<float>(n);
-  tbb::parallel_for(0, bands, [&](int band) {
-    const int r0 = band * kRows, r1 = std::min(r0 + kRows, n);
-    // the layers' start at texel centres of these rows, filtered as the shaders filter it
-    // (bilinear, clamped to the edge)
-    for (int y = r0; y < r1; ++y) {
-      const float sy = (static_cast<float>(y) + 0.5f) * start_scale - 0.5f;
-      const int y0 = static_cast<int>(std::floor(sy));
-      const float fy = sy - static_cast<float>(y0);
-      const int ya = std::clamp(y0, 0, ns - 1), yb = std::clamp(y0 + 1, 0, ns - 1);
-      for (int x = 0; x < n; ++x) {
-        const float sx = (static_cast<float>(x) + 0.5f) * start_scale - 0.5f;
-        const int x0 = static_cast<int>(std::floor(sx));
-        const float fx = sx - static_cast<float>(x0);
-        const int xa = std::clamp(x0, 0, ns - 1), xb = std::clamp(x0 + 1, 0, ns - 1);
-        const float* ra = &start_texels_[static_cast<std::size_t>(ya) * ns];
-        const float* rb = &start_texels_[static_cast<std::size_t>(yb) * ns];
-        start_full_[static_cast<std::size_t>(y) * n + x] =
-            (1.0f - fy) * ((1.0f - fx) * ra[xa] + fx * ra[xb]) +
-            fy * ((1.0f - fx) * rb[xa] + fx * rb[xb]);
-      }
-    }
-    const float fl = static_cast<float>(layers);
-    const auto deposit = [&](int x, int y, float d, float a) {
-      const float k =
-          std::sqrt(std::max(d - start_full_[static_cast<std::size_t>(y) * n + x], 0.0f)) * fl;
-      if (k < fl)
-        bins_[(static_cast<std::size_t>(y) * n + x) * layers + static_cast<std::size_t>(k)] += a;
-    };
-    const float fn = static_cast<float>(n);
-    for (int i = band_first_[band]; i < band_first_[band + 1]; ++i) {
-      const std::size_t s = static_cast<std::size_t>(band_segments_[i]);
-      std::uint32_t a = pairs[2 * s], b = pairs[2 * s + 1];
-      const float alpha = opacity[s];
-      const float du = pu_[b] - pu_[a], dv = pv_[b] - pv_[a];
-      // a one-pixel line as GL steps it: one texel per column (row) of its major axis,
-      // the columns whose centres lie in [start, end)
-      if (std::abs(du) >= std::abs(dv)) {
-        if (du == 0.0f) continue;
-        if (du < 0.0f) std::swap(a, b);
-        const float ua = pu_[a], va = pv_[a], da = pd_[a];
-        const float span = std::abs(du), slope = (pv_[b] - va) / span,
-                    dslope = (pd_[b] - da) / span;
-        const int c0 = static_cast<int>(std::max(std::ceil(ua - 0.5f), 0.0f));
-        const int c1 = static_cast<int>(std::min(std::ceil(pu_[b] - 0.5f), fn)) - 1;
-        for (int c = c0; c <= c1; ++c) {
-          const float t = static_cast<float>(c) + 0.5f - ua;
-          const float y = std::floor(va + slope * t);
-          if (y < static_cast<float>(r0) || y >= static_cast<float>(r1)) continue;
-          deposit(c, static_cast<int>(y), da + dslope * t, alpha);
-        }
-      } else {
-        if (dv < 0.0f) std::swap(a, b);
-        const float ua = pu_[a], va = pv_[a], da = pd_[a];
-        const float span = std::abs(dv), slope = (pu_[b] - ua) / span,
-                    dslope = (pd_[b] - da) / span;
-        const int c0 = static_cast<int>(std::max(std::ceil(va - 0.5f), static_cast<float>(r0)));
-        const int c1 =
-            static_cast<int>(std::min(std::ceil(pv_[b] - 0.5f), static_cast<float>(r1))) - 1;
-        for (int c = c0; c <= c1; ++c) {
-          const float t = static_cast<float>(c) + 0.5f - va;
-          const float x = std::floor(ua + slope * t);
-          if (x < 0.0f || x >= fn) continue;
-          deposit(static_cast<int>(x), c, da + dslope * t, alpha);
+  for (int g0 = 0; g0 < n; g0 += kGroup) {
+    const int g1 = std::min(g0 + kGroup, n);
+    const std::size_t rows = static_cast<std::size_t>(g1 - g0);
+    // a texel of the group's rows in the scratch
+    const auto local = [&](int x, int y) { return static_cast<std::size_t>(y - g0) * n + x; };
+    tbb::parallel_for(g0 / kRows, (g1 + kRows - 1) / kRows, [&](int band) {
+      const int r0 = band * kRows, r1 = std::min(r0 + kRows, n);
+      // the layers' start at texel centres of these rows, filtered as the shaders filter it
+      // (bilinear, clamped to the edge)
+      for (int y = r0; y < r1; ++y) {
+        const float sy = (static_cast<float>(y) + 0.5f) * start_scale - 0.5f;
+        const int y0 = static_cast<int>(std::floor(sy));
+        const float fy = sy - static_cast<float>(y0);
+        const int ya = std::clamp(y0, 0, ns - 1), yb = std::clamp(y0 + 1, 0, ns - 1);
+        for (int x = 0; x < n; ++x) {
+          const float sx = (static_cast<float>(x) + 0.5f) * start_scale - 0.5f;
+          const int x0 = static_cast<int>(std::floor(sx));
+          const float fx = sx - static_cast<float>(x0);
+          const int xa = std::clamp(x0, 0, ns - 1), xb = std::clamp(x0 + 1, 0, ns - 1);
+          const float* ra = &start_texels_[static_cast<std::size_t>(ya) * ns];
+          const float* rb = &start_texels_[static_cast<std::size_t>(yb) * ns];
+          start_full_[local(x, y)] = (1.0f - fy) * ((1.0f - fx) * ra[xa] + fx * ra[xb]) +
+                                     fy * ((1.0f - fx) * rb[xa] + fx * rb[xb]);
         }
       }
-    }
-    // map i: everything in front of boundary i (the layers summed up to i), as RGBA16F
-    // slices of four; the bins are zeroed for the next frame on the way
-    float run[32 + 4];
-    for (int y = r0; y < r1; ++y)
-      for (int x = 0; x < n; ++x) {
-        const std::size_t t = static_cast<std::size_t>(y) * n + x;
-        float* bin = &bins_[t * layers];
-        float sum = 0.0f;
-        for (int k = 0; k < layers; ++k) {
-          sum += bin[k];
-          run[k] = sum;
-          bin[k] = 0.0f;
+      const float fl = static_cast<float>(layers);
+      const auto deposit = [&](int x, int y, float d, float a) {
+        const std::size_t t = local(x, y);
+        const float k = std::sqrt(std::max(d - start_full_[t], 0.0f)) * fl;
+        if (k < fl) bins_[t * layers + static_cast<std::size_t>(k)] += a;
+      };
+      const float fn = static_cast<float>(n);
+      for (int i = band_first_[band]; i < band_first_[band + 1]; ++i) {
+        const std::size_t s = static_cast<std::size_t>(band_segments_[i]);
+        std::uint32_t a = pairs[2 * s], b = pairs[2 * s + 1];
+        const float alpha = opacity[s];
+        const float du = pu_[b] - pu_[a], dv = pv_[b] - pv_[a];
+        // a one-pixel line as GL steps it: one texel per column (row) of its major axis,
+        // the columns whose centres lie in [start, end)
+        if (std::abs(du) >= std::abs(dv)) {
+          if (du == 0.0f) continue;
+          if (du < 0.0f) std::swap(a, b);
+          const float ua = pu_[a], va = pv_[a], da = pd_[a];
+          const float span = std::abs(du), slope = (pv_[b] - va) / span,
+                      dslope = (pd_[b] - da) / span;
+          const int c0 = static_cast<int>(std::max(std::ceil(ua - 0.5f), 0.0f));
+          const int c1 = static_cast<int>(std::min(std::ceil(pu_[b] - 0.5f), fn)) - 1;
+          for (int c = c0; c <= c1; ++c) {
+            const float t = static_cast<float>(c) + 0.5f - ua;
+            const float y = std::floor(va + slope * t);
+            if (y < static_cast<float>(r0) || y >= static_cast<float>(r1)) continue;
+            deposit(c, static_cast<int>(y), da + dslope * t, alpha);
+          }
+        } else {
+          if (dv < 0.0f) std::swap(a, b);
+          const float ua = pu_[a], va = pv_[a], da = pd_[a];
+          const float span = std::abs(dv), slope = (pu_[b] - ua) / span,
+                      dslope = (pd_[b] - da) / span;
+          const int c0 = static_cast<int>(std::max(std::ceil(va - 0.5f), static_cast<float>(r0)));
+          const int c1 =
+              static_cast<int>(std::min(std::ceil(pv_[b] - 0.5f), static_cast<float>(r1))) - 1;
+          for (int c = c0; c <= c1; ++c) {
+            const float t = static_cast<float>(c) + 0.5f - va;
+            const float x = std::floor(ua + slope * t);
+            if (x < 0.0f || x >= fn) continue;
+            deposit(static_cast<int>(x), c, da + dslope * t, alpha);
+          }
         }
-        for (int k = layers; k < slices_ * 4; ++k) run[k] = sum;
-        for (int sl = 0; sl < slices_; ++sl) toHalf4(&run[4 * sl], &half_[(sl * texels + t) * 4]);
       }
-  });
-  glTextureSubImage3D(texture_, 0, 0, 0, 0, n, n, slices_, GL_RGBA, GL_HALF_FLOAT, half_.data());
+      // map i: everything in front of boundary i (the layers summed up to i), as RGBA16F
+      // slices of four; the bins are zeroed for the next frame on the way
+      float run[32 + 4];
+      for (int y = r0; y < r1; ++y)
+        for (int x = 0; x < n; ++x) {
+          const std::size_t t = local(x, y);
+          float* bin = &bins_[t * layers];
+          float sum = 0.0f;
+          for (int k = 0; k < layers; ++k) {
+            sum += bin[k];
+            run[k] = sum;
+            bin[k] = 0.0f;
+          }
+          for (int k = layers; k < slices_ * 4; ++k) run[k] = sum;
+          for (int sl = 0; sl < slices_; ++sl)
+            toHalf4(&run[4 * sl], &half_[(sl * rows * n + t) * 4]);
+        }
+    });
+    glTextureSubImage3D(texture_, 0, 0, g0, 0, n, g1 - g0, slices_, GL_RGBA, GL_HALF_FLOAT,
+                        half_.data());
+  }
 }
 
 void OpacityShadowMap::beginPass(bool clear) const {

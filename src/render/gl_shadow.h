@@ -73,9 +73,10 @@ class OpacityShadowMap {
   int size_ = 0, layers_ = 0, slices_ = 0, start_size_ = 0;
   std::vector<float> nearest_, start_texels_;  // (start_size²) before and after dilation
   // addStrands' scratch: light texel coordinates and depth of every point; the segments of
-  // each band of rows (counting sort); opacity per texel and layer (texel-major); the maps
-  // as uploaded (RGBA16F slices)
-  std::vector<float> pu_, pv_, pd_, start_full_;  // start_full_: the start per map texel
+  // each band of rows (counting sort); for one group of rows at a time (uploaded before the
+  // next, so the scratch does not grow with the map): the layers' start per texel, opacity
+  // per texel and layer (texel-major) and the maps as uploaded (RGBA16F slices)
+  std::vector<float> pu_, pv_, pd_, start_full_;
   std::vector<int> band_first_, band_segments_;
   std::vector<float> bins_;
   std::vector<std::uint16_t> half_;

@@ -42,13 +42,14 @@ void addCurve(lod::HairGeometry& g, std::initializer_list<Vec3> points) {
 // the maps as floats: [layer][texel]
 std::vector<std::vector<float>> readMaps(const OpacityShadowMap& map) {
   const int slices = OpacityShadowMap::slicesFor(map.layers());
-  std::vector<float> rgba(static_cast<std::size_t>(kSize) * kSize * 4 * slices);
+  const std::size_t texels = static_cast<std::size_t>(map.size()) * map.size();
+  std::vector<float> rgba(texels * 4 * slices);
   glGetTextureImage(map.texture(), 0, GL_RGBA, GL_FLOAT, static_cast<GLsizei>(rgba.size() * 4),
                     rgba.data());
-  std::vector<std::vector<float>> out(map.layers(), std::vector<float>(kSize * kSize));
+  std::vector<std::vector<float>> out(map.layers(), std::vector<float>(texels));
   for (int k = 0; k < map.layers(); ++k)
-    for (int t = 0; t < kSize * kSize; ++t)
-      out[k][t] = rgba[(static_cast<std::size_t>(k / 4) * kSize * kSize + t) * 4 + k % 4];
+    for (std::size_t t = 0; t < texels; ++t)
+      out[k][t] = rgba[(static_cast<std::size_t>(k / 4) * texels + t) * 4 + k % 4];
   return out;
 }
 
@@ -135,6 +136,52 @@ TEST(OpacityShadowMap, StrandMapsDoNotDependOnTheThreadCount) {
     for (float v : maps[0][k]) total += v;
   }
   EXPECT_GT(total, 1.0);  // the segments did land
+}
+
+TEST(OpacityShadowMap, EveryTexelCrossedGetsItsSegmentsOpacity) {
+  REQUIRE_CONTEXT();
+  testContext()->makeCurrent();
+  // a map of 200 texels: rows in several upload groups, the last band partial. Segments
+  // anywhere inside it, long and short, steep and flat: the deepest map sums everything, so
+  // its total is each segment's opacity times the texels GL would step it through (the
+  // columns of its major axis whose centres lie in [start, end)), to half-float rounding
+  constexpr int n = 200;
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> at(1.0f, n - 1.0f), len(-40.0f, 40.0f), depth(-0.8f, 0.8f);
+  lod::HairGeometry g;
+  std::vector<std::uint32_t> pairs;
+  std::vector<float> opacity;
+  double expect = 0.0;
+  const auto world = [&](float texel) { return texel / (0.5f * n) - 1.0f; };
+  for (int c = 0; c < 300; ++c) {
+    const float u0 = at(rng), v0 = at(rng);
+    const float u1 = std::clamp(u0 + len(rng), 1.0f, n - 1.0f);
+    const float v1 = std::clamp(v0 + len(rng), 1.0f, n - 1.0f);
+    const auto first = static_cast<std::uint32_t>(g.px.size());
+    addCurve(g, {Vec3(world(u0), world(v0), depth(rng)), Vec3(world(u1), world(v1), depth(rng))});
+    pairs.push_back(first);
+    pairs.push_back(first + 1);
+    const float a = 0.01f * static_cast<float>(1 + c % 5);
+    opacity.push_back(a);
+    // the endpoints as the map sees them (float, as addStrands computes them)
+    const float pu0 = (g.px[first] + 1.0f) * 0.5f * n, pu1 = (g.px[first + 1] + 1.0f) * 0.5f * n;
+    const float pv0 = (g.py[first] + 1.0f) * 0.5f * n, pv1 = (g.py[first + 1] + 1.0f) * 0.5f * n;
+    const bool xmajor = std::abs(pu1 - pu0) >= std::abs(pv1 - pv0);
+    const float lo = xmajor ? std::min(pu0, pu1) : std::min(pv0, pv1);
+    const float hi = xmajor ? std::max(pu0, pu1) : std::max(pv0, pv1);
+    expect += a * (std::ceil(hi - 0.5f) - std::ceil(lo - 0.5f));
+  }
+  const Eigen::Matrix4f light = Eigen::Matrix4f::Identity();
+  OpacityShadowMap map;
+  map.create(n, kLayers);
+  map.buildStart(g, light);
+  map.addStrands(g, light, pairs, opacity);
+  const auto maps = readMaps(map);
+  map.destroy();
+  double total = 0.0;
+  for (float v : maps[kLayers - 1]) total += v;
+  EXPECT_GT(expect, 10.0);
+  EXPECT_NEAR(total, expect, 1e-3 * expect);
 }
 
 }  // namespace
