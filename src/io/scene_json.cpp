@@ -727,7 +727,7 @@ void readRender(Obj o, RenderDesc& r) {
   o.number("surface_strand_density", r.surface_strand_density, {0.05, 10});
   o.flag("shadows", r.shadows);
   o.integer("shadow_layers", r.shadow_layers, 8, 32);
-  o.integer("shadow_map_size", r.shadow_map_size, 64, 8192);
+  o.integer("shadow_map_size", r.shadow_map_size, 64, 4096);
   o.number("strand_opacity", r.strand_opacity, {0, 1});
   if (o.integer("msaa", r.msaa, 1, 4) && r.msaa == 3)
     o.fail("msaa", "expected 1, 2 or 4 samples, got 3");
