@@ -74,7 +74,7 @@ void runRender(benchmark::State& bs, LodMode mode, double time, bool shadows, in
   render::Image image;
   renderer.setSynchronousTimings(by_part);
   renderer.render(list, image);  // shader compilation and first uploads
-  double upload = 0, shadow = 0, draw = 0, resolve = 0, readback = 0;
+  double upload = 0, shadow = 0, draw = 0, resolve = 0, readback = 0, raster = 0;
   for (auto _ : bs) {
     renderer.render(list, image);
     const render::RenderTimings& t = renderer.timings();
@@ -83,6 +83,7 @@ void runRender(benchmark::State& bs, LodMode mode, double time, bool shadows, in
     draw += t.draw_ms;
     resolve += t.resolve_ms;
     readback += t.readback_ms;
+    raster += t.strand_raster_ms;
   }
   const double n = static_cast<double>(bs.iterations());
   bs.counters["segments"] = renderer.timings().strand_segments;
@@ -95,6 +96,8 @@ void runRender(benchmark::State& bs, LodMode mode, double time, bool shadows, in
   bs.counters[std::string("main") + suffix] = draw / n;
   bs.counters[std::string("resolve") + suffix] = resolve / n;
   bs.counters[by_part ? "readback_ms" : "finish_ms"] = readback / n;
+  // the CPU strand path (strand_raster): capture, read-back of what GL drew, rasterising
+  if (renderer.cpuStrands()) bs.counters["cpu_strands_ms"] = raster / n;
 }
 
 void BM_RenderStrands(benchmark::State& bs) {

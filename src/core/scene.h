@@ -204,7 +204,12 @@ struct RenderDesc {
   float shininess_secondary = 30.0f;
   float highlight_shift = 0.08f;  // tangent shift along the normal (R: −, TRT: +)
   // strands and surfaces
-  float strand_width_px = 1.0f;         // drawn width of a strand (≤ 1: lines, else ribbons)
+  float strand_width_px = 1.0f;  // drawn width of a strand (≤ 1: lines, else ribbons)
+  // who rasterises the strands: GL (lines or ribbons), the CPU (render/strand_raster.h, the
+  // same samples; for software GL, whose line rasteriser is the frame's bottleneck), or
+  // auto: the CPU where GL is a software renderer (llvmpipe), GL otherwise
+  enum class StrandRaster : std::uint8_t { Auto, Gl, Cpu };
+  StrandRaster strand_raster = StrandRaster::Auto;
   float surface_strand_density = 1.0f;  // strand lines per strand a cluster or strip stands for
                                         //   in its alpha texture (scaled to its width)
   // opacity shadow maps (Kim & Neumann 2001) from the key light

@@ -724,6 +724,9 @@ void readRender(Obj o, RenderDesc& r) {
   o.number("shininess_secondary", r.shininess_secondary, {1, 10000});
   o.number("highlight_shift", r.highlight_shift, {-1, 1});
   o.number("strand_width_px", r.strand_width_px, {0.25, 16, "pixels"});
+  int raster = static_cast<int>(r.strand_raster);
+  if (o.choice("strand_raster", raster, {"auto", "gl", "cpu"}))
+    r.strand_raster = static_cast<RenderDesc::StrandRaster>(raster);
   o.number("surface_strand_density", r.surface_strand_density, {0.05, 10});
   o.flag("shadows", r.shadows);
   o.integer("shadow_layers", r.shadow_layers, 8, 32);
@@ -938,6 +941,8 @@ Json renderJson(const RenderDesc& r) {
   j["shininess_secondary"] = floatJson(r.shininess_secondary);
   j["highlight_shift"] = floatJson(r.highlight_shift);
   j["strand_width_px"] = floatJson(r.strand_width_px);
+  j["strand_raster"] =
+      std::array<const char*, 3>{"auto", "gl", "cpu"}[static_cast<int>(r.strand_raster)];
   j["surface_strand_density"] = floatJson(r.surface_strand_density);
   j["shadows"] = r.shadows;
   j["shadow_layers"] = r.shadow_layers;

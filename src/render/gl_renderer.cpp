@@ -15,6 +15,7 @@
 #include "render/gl_program.h"
 #include "render/gl_shadow.h"
 #include "render/shaders.h"
+#include "render/strand_raster.h"
 #include "render/strand_texture.h"
 
 namespace hairlod::render {
@@ -142,6 +143,16 @@ struct GlRenderer::Impl {
   GLuint background = 0, accumulate = 0, head = 0, surface = 0, shadow_head = 0, shadow_surface = 0;
   // strands: [opaque, coverage-masked] (lines, or ribbons wider than a pixel)
   GLuint strand_lines[2] = {0, 0}, strand_ribbons[2] = {0, 0};
+  // the CPU strand path (RenderDesc::StrandRaster): the strand vertex shader writes its
+  // points (window position, colour) to capture_buf; StrandRasterizer draws them into the
+  // resolved image read back with its depth (frame_rgba, frame_depth: GL rows, bottom-up)
+  bool cpu_strands = false;
+  GLuint strand_capture = 0, resolve_depth = 0;
+  Buffer capture_buf;
+  StrandRasterizer rasterizer;
+  std::vector<RasterCurve> raster_curves;
+  std::vector<std::uint8_t> frame_rgba;
+  std::vector<float> frame_depth;
   // framebuffers: multisampled target, resolved image, motion-blur accumulation
   GLuint msaa_fbo = 0, msaa_color = 0, msaa_depth = 0;
   GLuint resolve_fbo = 0, resolve_tex = 0;
@@ -194,6 +205,8 @@ struct GlRenderer::Impl {
   void drawShadowPass(const DrawList& list, const Eigen::Matrix4f& light);
   void drawMainPass(const DrawList& list);
   void resolve();
+  void drawCpuStrands(const DrawList& list);
+  void imageOut(Image& out) const;
   void sync() const {
     if (synchronous) glFinish();
   }
@@ -237,6 +250,18 @@ void GlRenderer::Impl::init(int w, int h, const RenderDesc& d) {
                                          S{GL_FRAGMENT_SHADER, k::k_strand_frag, fs}});
   }
   const char* shadow_vs = "#define SHADOW_PASS\n";
+  // the CPU strand path: where GL is a software renderer unless the scene says which, and
+  // only where a vertex shader may write a storage buffer
+  GLint vs_buffers = 0;
+  glGetIntegerv(GL_MAX_VERTEX_SHADER_STORAGE_BLOCKS, &vs_buffers);
+  const std::string gl_renderer = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
+  const bool software = gl_renderer.find("llvmpipe") != std::string::npos ||
+                        gl_renderer.find("softpipe") != std::string::npos;
+  cpu_strands = vs_buffers > 0 && (d.strand_raster == RenderDesc::StrandRaster::Cpu ||
+                                   (d.strand_raster == RenderDesc::StrandRaster::Auto && software));
+  if (cpu_strands)
+    strand_capture = linkProgram(
+        "strand capture", {S{GL_VERTEX_SHADER, k::k_strand_vert, "#define STRAND_CAPTURE\n"}});
   // the opacity pass writes one output per array slice of the maps (four layers each)
   const std::string slices = "#define OPACITY_SLICES " +
                              std::to_string(OpacityShadowMap::slicesFor(d.shadow_layers)) + "\n";
@@ -266,6 +291,12 @@ void GlRenderer::Impl::init(int w, int h, const RenderDesc& d) {
   glTextureParameteri(resolve_tex, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
   glTextureParameteri(resolve_tex, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
   glNamedFramebufferTexture(resolve_fbo, GL_COLOR_ATTACHMENT0, resolve_tex, 0);
+  if (cpu_strands) {
+    // the depth the CPU strands are tested against, resolved (one sample) beside the colour
+    glCreateTextures(GL_TEXTURE_2D, 1, &resolve_depth);
+    glTextureStorage2D(resolve_depth, 1, GL_DEPTH_COMPONENT24, w, h);
+    glNamedFramebufferTexture(resolve_fbo, GL_DEPTH_ATTACHMENT, resolve_depth, 0);
+  }
   if (glCheckNamedFramebufferStatus(resolve_fbo, GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
     throw RenderError("resolve framebuffer is incomplete");
   if (d.motion_blur_subframes > 1) {
@@ -323,14 +354,15 @@ void GlRenderer::Impl::init(int w, int h, const RenderDesc& d) {
 }
 
 void GlRenderer::Impl::destroy() {
-  for (GLuint* p : {&background, &accumulate, &head, &surface, &strand_lines[0], &strand_lines[1],
-                    &strand_ribbons[0], &strand_ribbons[1], &shadow_head, &shadow_surface})
+  for (GLuint* p :
+       {&background, &accumulate, &head, &surface, &strand_lines[0], &strand_lines[1],
+        &strand_ribbons[0], &strand_ribbons[1], &shadow_head, &shadow_surface, &strand_capture})
     if (*p) glDeleteProgram(*p);
   for (GLuint* p : {&msaa_fbo, &resolve_fbo, &accum_fbo})
     if (*p) glDeleteFramebuffers(1, p);
   for (GLuint* p : {&msaa_color, &msaa_depth})
     if (*p) glDeleteRenderbuffers(1, p);
-  for (GLuint* p : {&resolve_tex, &accum_tex, &strand_tex})
+  for (GLuint* p : {&resolve_tex, &accum_tex, &strand_tex, &resolve_depth})
     if (*p) glDeleteTextures(1, p);
   for (GLuint* p : {&strand_vao, &surface_vao, &head_vao, &empty_vao})
     if (*p) glDeleteVertexArrays(1, p);
@@ -338,7 +370,7 @@ void GlRenderer::Impl::destroy() {
   for (Buffer& b : strand_xyz) b.destroy();
   for (Buffer& b : surface_xyz) b.destroy();
   for (Buffer* b : {&strand_curve, &strand_index, &surface_piece, &surface_uv, &surface_index,
-                    &curve_ssbo, &piece_ssbo, &head_vertices, &head_index})
+                    &curve_ssbo, &piece_ssbo, &head_vertices, &head_index, &capture_buf})
     b->destroy();
   shadow.destroy();
 }
@@ -624,7 +656,7 @@ void GlRenderer::Impl::drawMainPass(const DrawList& list) {
     surface_runs[1].draw(GL_TRIANGLES);
     glDisable(GL_CULL_FACE);
   }
-  if (strand_index_count > 0) {
+  if (strand_index_count > 0 && !cpu_strands) {
     const bool ribbons = strand_ribbons[0] != 0;
     const GLenum mode = use_lines_list || ribbons ? GL_LINES : GL_LINE_STRIP;
     glBindVertexArray(strand_vao);
@@ -645,14 +677,84 @@ void GlRenderer::Impl::drawMainPass(const DrawList& list) {
     glBindVertexArray(head_vao);
     glDrawElements(GL_TRIANGLES, head_index_count, GL_UNSIGNED_INT, nullptr);
   }
+  timings.surface_triangles += surface_index_count / 3;
+  if (cpu_strands) return;  // drawCpuStrands counts its own
   timings.strand_segments +=
       use_lines_list ? strand_index_count / 2 : strand_index_count - list.geometry->curveCount();
-  timings.surface_triangles += surface_index_count / 3;
 }
 
 void GlRenderer::Impl::resolve() {
   glBlitNamedFramebuffer(msaa_fbo, resolve_fbo, 0, 0, width, height, 0, 0, width, height,
                          GL_COLOR_BUFFER_BIT, GL_NEAREST);
+}
+
+void GlRenderer::Impl::drawCpuStrands(const DrawList& list) {
+  const lod::HairGeometry& g = *list.geometry;
+  const int np = g.strandPointCount(), nc = g.curveCount();
+  // the strand vertex shader once per point, writing its window position and colour
+  const std::size_t bytes = static_cast<std::size_t>(np) * sizeof(RasterPoint);
+  if (np > 0) {
+    if (!capture_buf.id) glCreateBuffers(1, &capture_buf.id);
+    if (capture_buf.capacity < bytes) {
+      capture_buf.capacity = bytes + bytes / 2;
+      glNamedBufferData(capture_buf.id, static_cast<GLsizeiptr>(capture_buf.capacity), nullptr,
+                        GL_DYNAMIC_READ);
+    }
+    glEnable(GL_RASTERIZER_DISCARD);
+    glUseProgram(strand_capture);
+    glBindVertexArray(strand_vao);
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, capture_buf.id);
+    glDrawArrays(GL_POINTS, 0, np);
+    glDisable(GL_RASTERIZER_DISCARD);
+    glMemoryBarrier(GL_BUFFER_UPDATE_BARRIER_BIT | GL_CLIENT_MAPPED_BUFFER_BARRIER_BIT);
+  }
+  // what GL drew, with its depth (one sample of each pixel's)
+  glBlitNamedFramebuffer(msaa_fbo, resolve_fbo, 0, 0, width, height, 0, 0, width, height,
+                         GL_DEPTH_BUFFER_BIT, GL_NEAREST);
+  const std::size_t pixels = static_cast<std::size_t>(width) * height;
+  frame_rgba.resize(4 * pixels);
+  frame_depth.resize(pixels);
+  glBindFramebuffer(GL_READ_FRAMEBUFFER, resolve_fbo);
+  glPixelStorei(GL_PACK_ALIGNMENT, 1);
+  glReadPixels(0, 0, width, height, GL_RGBA, GL_UNSIGNED_BYTE, frame_rgba.data());
+  glReadPixels(0, 0, width, height, GL_DEPTH_COMPONENT, GL_FLOAT, frame_depth.data());
+  glBindFramebuffer(GL_READ_FRAMEBUFFER, 0);
+  if (np > 0) {
+    raster_curves.resize(static_cast<std::size_t>(nc));
+    const float coverage = std::min(desc.strand_width_px, 1.0f);
+    for (int c = 0; c < nc; ++c)
+      raster_curves[c] = {
+          g.curve_first[c], g.curve_first[c + 1] - g.curve_first[c], list.curve_alpha[c] * coverage,
+          (list.curve_flags[c] & kFlagFadingOut) != 0, static_cast<std::uint32_t>(c) & 63u};
+    const auto* points = static_cast<const RasterPoint*>(
+        glMapNamedBufferRange(capture_buf.id, 0, static_cast<GLsizeiptr>(bytes), GL_MAP_READ_BIT));
+    if (!points) throw RenderError("could not map the captured strand points");
+    rasterizer.draw(points, raster_curves, width, height, samples, desc.strand_width_px,
+                    frame_rgba.data(), frame_depth.data());
+    glUnmapNamedBuffer(capture_buf.id);
+    timings.strand_segments += rasterizer.segments();
+  }
+  // motion blur accumulates the resolved image on GL
+  if (accumulating)
+    glTextureSubImage2D(resolve_tex, 0, 0, 0, width, height, GL_RGBA, GL_UNSIGNED_BYTE,
+                        frame_rgba.data());
+}
+
+void GlRenderer::Impl::imageOut(Image& out) const {
+  // GL's rows run bottom-up; images top-down
+  out.width = width;
+  out.height = height;
+  out.rgb.resize(static_cast<std::size_t>(width) * height * 3);
+  for (int y = 0; y < height; ++y) {
+    const std::uint8_t* src =
+        frame_rgba.data() + static_cast<std::size_t>(height - 1 - y) * width * 4;
+    std::uint8_t* dst = out.rgb.data() + static_cast<std::size_t>(y) * width * 3;
+    for (int x = 0; x < width; ++x) {
+      dst[3 * x] = src[4 * x];
+      dst[3 * x + 1] = src[4 * x + 1];
+      dst[3 * x + 2] = src[4 * x + 2];
+    }
+  }
 }
 
 void GlRenderer::Impl::drawSubframe(const DrawList& list) {
@@ -678,6 +780,11 @@ void GlRenderer::Impl::drawSubframe(const DrawList& list) {
   resolve();
   sync();
   timings.resolve_ms += msSince(t0);
+  if (cpu_strands) {
+    t0 = Clock::now();
+    drawCpuStrands(list);
+    timings.strand_raster_ms += msSince(t0);
+  }
 }
 
 void GlRenderer::Impl::readBack(GLuint fbo, Image& out) {
@@ -718,7 +825,13 @@ void GlRenderer::render(const DrawList& list, Image& out) {
   impl_->timings = RenderTimings{};
   impl_->accumulating = false;
   impl_->drawSubframe(list);
-  impl_->readBack(impl_->resolve_fbo, out);
+  if (impl_->cpu_strands) {
+    const auto t0 = Clock::now();
+    impl_->imageOut(out);
+    impl_->timings.readback_ms += msSince(t0);
+  } else {
+    impl_->readBack(impl_->resolve_fbo, out);
+  }
 }
 
 void GlRenderer::beginFrame() {
@@ -749,7 +862,10 @@ void GlRenderer::addSubframe(const DrawList& list, float weight) {
 }
 
 void GlRenderer::finishFrame(Image& out) {
-  impl_->readBack(impl_->accumulating ? impl_->accum_fbo : impl_->resolve_fbo, out);
+  if (!impl_->accumulating && impl_->cpu_strands)
+    impl_->imageOut(out);
+  else
+    impl_->readBack(impl_->accumulating ? impl_->accum_fbo : impl_->resolve_fbo, out);
   impl_->accumulating = false;
 }
 
@@ -761,6 +877,9 @@ int GlRenderer::height() const {
 }
 const RenderDesc& GlRenderer::desc() const {
   return impl_->desc;
+}
+bool GlRenderer::cpuStrands() const {
+  return impl_->cpu_strands;
 }
 const RenderTimings& GlRenderer::timings() const {
   return impl_->timings;

@@ -10,6 +10,10 @@
 //     or ribbons wider than a pixel); Kajiya–Kay shading; transparency (surface alpha and
 //     cross-fades) as MSAA coverage, so nothing needs sorting;
 //  3. MSAA resolve; with motion blur, sub-frames are accumulated before the read-back.
+// On a software GL (llvmpipe) the strands are drawn on the CPU instead (StrandRasterizer,
+// RenderDesc::strand_raster): the main pass leaves them out, their vertex shader writes
+// the shaded points to a buffer, and they are rasterised by GL's multisample rules into the
+// resolved image read back with its depth.
 // Buffers grow to the largest frame and are reused; what depends only on the layout of
 // the geometry (indices, curve and piece ids, texture coordinates) is rebuilt only when
 // the layout changes.
@@ -27,11 +31,12 @@ namespace hairlod::render {
 /// issuing it cost and the read-back waits for the rest; with synchronous timings
 /// (setSynchronousTimings) every part ends in glFinish, so each is what the part costs.
 struct RenderTimings {
-  double upload_ms = 0.0;    // CPU: copying the frame's buffers to GL
-  double shadow_ms = 0.0;    // the shadow pass
-  double draw_ms = 0.0;      // the main pass
-  double resolve_ms = 0.0;   // the MSAA resolve (and motion-blur accumulation)
-  double readback_ms = 0.0;  // waiting for the frame and reading it back
+  double upload_ms = 0.0;         // CPU: copying the frame's buffers to GL
+  double shadow_ms = 0.0;         // the shadow pass
+  double draw_ms = 0.0;           // the main pass
+  double resolve_ms = 0.0;        // the MSAA resolve (and motion-blur accumulation)
+  double readback_ms = 0.0;       // waiting for the frame and reading it back
+  double strand_raster_ms = 0.0;  // the CPU strand path: capture, read-back and raster
   int strand_segments = 0, surface_triangles = 0;  // drawn in the main pass
 };
 
@@ -55,6 +60,8 @@ class GlRenderer {
   int width() const;
   int height() const;
   const RenderDesc& desc() const;
+  /// Whether the strands are rasterised on the CPU (RenderDesc::strand_raster).
+  bool cpuStrands() const;
   /// Timings of the last frame (summed over its sub-frames).
   const RenderTimings& timings() const;
   /// Ends every part of a frame in glFinish, so timings() splits the frame's cost by part

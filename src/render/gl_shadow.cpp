@@ -11,6 +11,7 @@
 #include <immintrin.h>
 #endif
 
+#include "render/bands.h"
 #include "render/gl_context.h"
 
 namespace hairlod::render {
@@ -185,7 +186,8 @@ void OpacityShadowMap::addStrands(const lod::HairGeometry& g, const Eigen::Matri
   constexpr int kRows = 8;
   const int bands = (n + kRows - 1) / kRows;
   const std::size_t segments = std::min(pairs.size() / 2, opacity.size());
-  const auto bandsOf = [&](std::size_t s, int& b0, int& b1) {
+  const auto rowsOf = [&](int i, int& lo_row, int& hi_row) {
+    const std::size_t s = static_cast<std::size_t>(i);
     const std::uint32_t a = pairs[2 * s], b = pairs[2 * s + 1];
     if (a >= points || b >= points) return false;
     const float u0 = pu_[a], u1 = pu_[b], v0 = pv_[a], v1 = pv_[b];
@@ -193,28 +195,11 @@ void OpacityShadowMap::addStrands(const lod::HairGeometry& g, const Eigen::Matri
     const float lo = std::min(v0, v1), hi = std::max(v0, v1);
     if (hi < 0.0f || lo >= static_cast<float>(n)) return false;
     if (std::max(u0, u1) < 0.0f || std::min(u0, u1) >= static_cast<float>(n)) return false;
-    b0 = static_cast<int>(std::max(lo, 0.0f)) / kRows;
-    b1 = static_cast<int>(std::min(hi, static_cast<float>(n - 1))) / kRows;
+    lo_row = static_cast<int>(std::max(lo, 0.0f));
+    hi_row = static_cast<int>(std::min(hi, static_cast<float>(n - 1)));
     return true;
   };
-  band_first_.assign(static_cast<std::size_t>(bands) + 1, 0);
-  for (std::size_t s = 0; s < segments; ++s) {
-    int b0, b1;
-    if (bandsOf(s, b0, b1))
-      for (int b = b0; b <= b1; ++b) ++band_first_[static_cast<std::size_t>(b) + 1];
-  }
-  for (int b = 0; b < bands; ++b) band_first_[b + 1] += band_first_[b];
-  band_segments_.resize(static_cast<std::size_t>(band_first_[bands]));
-  {
-    std::vector<int>& fill = band_first_;  // advanced while filling, restored after
-    for (std::size_t s = 0; s < segments; ++s) {
-      int b0, b1;
-      if (bandsOf(s, b0, b1))
-        for (int b = b0; b <= b1; ++b) band_segments_[fill[b]++] = static_cast<int>(s);
-    }
-    for (int b = bands; b > 0; --b) fill[b] = fill[b - 1];
-    fill[0] = 0;
-  }
+  binByBands(static_cast<int>(segments), bands, kRows, rowsOf, band_first_, band_segments_);
   // rows in groups of kGroup, the bands of a group in parallel, each group uploaded before
   // the next: the scratch holds one group's rows whatever the map's size
   constexpr int kGroup = 8 * kRows;

@@ -150,6 +150,7 @@ void expectSameScene(const SceneDesc& a, const SceneDesc& b) {
   EXPECT_EQ(a.render.shininess_secondary, b.render.shininess_secondary);
   EXPECT_EQ(a.render.highlight_shift, b.render.highlight_shift);
   EXPECT_EQ(a.render.strand_width_px, b.render.strand_width_px);
+  EXPECT_EQ(a.render.strand_raster, b.render.strand_raster);
   EXPECT_EQ(a.render.surface_strand_density, b.render.surface_strand_density);
   EXPECT_EQ(a.render.shadows, b.render.shadows);
   EXPECT_EQ(a.render.shadow_layers, b.render.shadow_layers);
@@ -305,6 +306,7 @@ SceneDesc nonDefaultScene() {
   s.render.motion_blur_subframes = 5;
   s.render.overlay = true;
   s.render.strand_width_px = 1.5f;
+  s.render.strand_raster = RenderDesc::StrandRaster::Cpu;
   return s;
 }
 
@@ -672,6 +674,7 @@ TEST(SceneJsonErrors, RenderFields) {
   expectError(R"({"render": {"background_top": [2, 0, 0]}})", "render.background_top[0]",
               "[0, 1]");
   expectError(R"({"render": {"msa": 4}})", "render.msa", "unknown field");
+  expectError(R"({"render": {"strand_raster": "gpu"}})", "render.strand_raster", "cpu");
 }
 
 TEST(SceneJsonErrors, TopLevelNotObject) {

@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <string>
@@ -201,6 +202,29 @@ TEST(GlRenderer, MotionBlurOfAStillSceneIsTheFrame) {
   for (int k = 0; k < 4; ++k) r.addSubframe(t.list, 0.25f);
   r.finishFrame(blurred);
   EXPECT_GT(ssim(one, blurred), 0.97);
+}
+
+TEST(GlRenderer, CpuStrandsLookLikeGlStrands) {
+  REQUIRE_CONTEXT();
+  // the same frame with the strands rasterised by GL and by the CPU (strand_raster): the
+  // CPU path follows GL's sample rules, so the two pictures agree
+  Image im[2];
+  for (int k = 0; k < 2; ++k) {
+    SceneDesc d = tinySceneDesc(128);
+    d.render.strand_raster = k ? RenderDesc::StrandRaster::Cpu : RenderDesc::StrandRaster::Gl;
+    TinyScene t;
+    prepare(t, d, LodMode::Strands);
+    GlRenderer r(*testContext(), t.model.scene.render, 128, 128);
+    EXPECT_EQ(r.cpuStrands(), k == 1);
+    const lod::CameraView camera = lod::evaluateCamera(t.model.scene.camera, 0.0);
+    lod::buildGeometry(t.model, t.state, camera, t.tables, t.geometry);
+    buildDrawList(t.model, t.state, t.geometry, camera, t.list);
+    r.render(t.list, im[k]);
+    EXPECT_GT(r.timings().strand_segments, 100);
+  }
+  const double s = ssim(im[0], im[1]);
+  EXPECT_GE(s, 0.97) << "SSIM GL against CPU strands: " << s;
+  std::printf("SSIM of GL against CPU strands: %.4f\n", s);
 }
 
 TEST(GlRenderer, OddSizeAndAbsurdSizeAreRefused) {

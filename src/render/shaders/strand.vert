@@ -9,6 +9,10 @@ layout(location = 4) in float ty;
 layout(location = 5) in float tz;
 layout(location = 6) in uint curve;
 
+#ifdef STRAND_CAPTURE
+layout(std430, binding = 2) writeonly buffer Captured { vec4 captured[]; };
+#endif
+
 out VertexData {
   vec3 color;       // main pass: shaded and gamma-encoded
   flat float alpha;  // coverage: the cross-fade alpha (× strand coverage in the main pass)
@@ -33,4 +37,12 @@ void main() {
   v.color = encodeOutput(shadeHair(p, T, N, base, transmittance(p))).rgb;
   v.alpha = c.alpha * misc.y;
   gl_Position = view_proj * vec4(p, 1.0);
+#ifdef STRAND_CAPTURE
+  // the CPU rasteriser's input (strand_raster.h, RasterPoint): window x, y, depth and clip
+  // w, then the shaded colour
+  vec4 cp = gl_Position;
+  vec3 ndc = cp.xyz / cp.w;
+  captured[2 * gl_VertexID] = vec4((ndc.xy * 0.5 + 0.5) * view.xy, ndc.z * 0.5 + 0.5, cp.w);
+  captured[2 * gl_VertexID + 1] = vec4(v.color, 0.0);
+#endif
 }
