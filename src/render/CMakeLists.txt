@@ -3,7 +3,7 @@
 file(GLOB HAIRLOD_RENDER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 file(GLOB HAIRLOD_SHADERS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/shaders/*.glsl
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/*.vert ${CMAKE_CURRENT_SOURCE_DIR}/shaders/*.geom
-  ${CMAKE_CURRENT_SOURCE_DIR}/shaders/*.frag)
+  ${CMAKE_CURRENT_SOURCE_DIR}/shaders/*.frag ${CMAKE_CURRENT_SOURCE_DIR}/shaders/*.comp)
 
 # shaders are embedded at build time into a generated header, so nothing is read from the
 # source tree at run time; editing a shader regenerates it

@@ -147,6 +147,7 @@ struct GlRenderer::Impl {
   // points (window position, colour) to capture_buf; StrandRasterizer draws them into the
   // resolved image read back with its depth (frame_rgba, frame_depth: GL rows, bottom-up)
   bool cpu_strands = false;
+  bool cpu_image = false;  // this sub-frame's image is frame_rgba (it had strands to draw)
   GLuint strand_capture = 0, resolve_depth = 0;
   Buffer capture_buf;
   StrandRasterizer rasterizer;
@@ -251,17 +252,18 @@ void GlRenderer::Impl::init(int w, int h, const RenderDesc& d) {
   }
   const char* shadow_vs = "#define SHADOW_PASS\n";
   // the CPU strand path: where GL is a software renderer unless the scene says which, and
-  // only where a vertex shader may write a storage buffer
-  GLint vs_buffers = 0;
-  glGetIntegerv(GL_MAX_VERTEX_SHADER_STORAGE_BLOCKS, &vs_buffers);
+  // only where the capture shader gets its ten storage buffers
+  GLint cs_buffers = 0;
+  glGetIntegerv(GL_MAX_COMPUTE_SHADER_STORAGE_BLOCKS, &cs_buffers);
   const std::string gl_renderer = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
   const bool software = gl_renderer.find("llvmpipe") != std::string::npos ||
                         gl_renderer.find("softpipe") != std::string::npos;
-  cpu_strands = vs_buffers > 0 && (d.strand_raster == RenderDesc::StrandRaster::Cpu ||
-                                   (d.strand_raster == RenderDesc::StrandRaster::Auto && software));
+  cpu_strands =
+      cs_buffers >= 10 && (d.strand_raster == RenderDesc::StrandRaster::Cpu ||
+                           (d.strand_raster == RenderDesc::StrandRaster::Auto && software));
   if (cpu_strands)
-    strand_capture = linkProgram(
-        "strand capture", {S{GL_VERTEX_SHADER, k::k_strand_vert, "#define STRAND_CAPTURE\n"}});
+    strand_capture =
+        linkProgram("strand capture", {S{GL_COMPUTE_SHADER, k::k_strand_capture_comp, ""}});
   // the opacity pass writes one output per array slice of the maps (four layers each)
   const std::string slices = "#define OPACITY_SLICES " +
                              std::to_string(OpacityShadowMap::slicesFor(d.shadow_layers)) + "\n";
@@ -691,23 +693,25 @@ void GlRenderer::Impl::resolve() {
 void GlRenderer::Impl::drawCpuStrands(const DrawList& list) {
   const lod::HairGeometry& g = *list.geometry;
   const int np = g.strandPointCount(), nc = g.curveCount();
-  // the strand vertex shader once per point, writing its window position and colour
+  cpu_image = np > 0;
+  if (!cpu_image) return;  // nothing to draw: the image stays GL's
+  // every point shaded (strand.vert's shading, in a compute shader), with its window
+  // position
   const std::size_t bytes = static_cast<std::size_t>(np) * sizeof(RasterPoint);
-  if (np > 0) {
-    if (!capture_buf.id) glCreateBuffers(1, &capture_buf.id);
-    if (capture_buf.capacity < bytes) {
-      capture_buf.capacity = bytes + bytes / 2;
-      glNamedBufferData(capture_buf.id, static_cast<GLsizeiptr>(capture_buf.capacity), nullptr,
-                        GL_DYNAMIC_READ);
-    }
-    glEnable(GL_RASTERIZER_DISCARD);
-    glUseProgram(strand_capture);
-    glBindVertexArray(strand_vao);
-    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, capture_buf.id);
-    glDrawArrays(GL_POINTS, 0, np);
-    glDisable(GL_RASTERIZER_DISCARD);
-    glMemoryBarrier(GL_BUFFER_UPDATE_BARRIER_BIT | GL_CLIENT_MAPPED_BUFFER_BARRIER_BIT);
+  if (!capture_buf.id) glCreateBuffers(1, &capture_buf.id);
+  if (capture_buf.capacity < bytes) {
+    capture_buf.capacity = bytes + bytes / 2;
+    glNamedBufferData(capture_buf.id, static_cast<GLsizeiptr>(capture_buf.capacity), nullptr,
+                      GL_DYNAMIC_READ);
   }
+  glUseProgram(strand_capture);
+  glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, capture_buf.id);
+  for (GLuint a = 0; a < 6; ++a)
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 3 + a, strand_xyz[a].id);
+  glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 9, strand_curve.id);
+  glUniform1ui(0, static_cast<GLuint>(np));
+  glDispatchCompute((static_cast<GLuint>(np) + 63) / 64, 1, 1);
+  glMemoryBarrier(GL_BUFFER_UPDATE_BARRIER_BIT | GL_CLIENT_MAPPED_BUFFER_BARRIER_BIT);
   // what GL drew, with its depth (one sample of each pixel's)
   glBlitNamedFramebuffer(msaa_fbo, resolve_fbo, 0, 0, width, height, 0, 0, width, height,
                          GL_DEPTH_BUFFER_BIT, GL_NEAREST);
@@ -719,21 +723,19 @@ void GlRenderer::Impl::drawCpuStrands(const DrawList& list) {
   glReadPixels(0, 0, width, height, GL_RGBA, GL_UNSIGNED_BYTE, frame_rgba.data());
   glReadPixels(0, 0, width, height, GL_DEPTH_COMPONENT, GL_FLOAT, frame_depth.data());
   glBindFramebuffer(GL_READ_FRAMEBUFFER, 0);
-  if (np > 0) {
-    raster_curves.resize(static_cast<std::size_t>(nc));
-    const float coverage = std::min(desc.strand_width_px, 1.0f);
-    for (int c = 0; c < nc; ++c)
-      raster_curves[c] = {
-          g.curve_first[c], g.curve_first[c + 1] - g.curve_first[c], list.curve_alpha[c] * coverage,
-          (list.curve_flags[c] & kFlagFadingOut) != 0, static_cast<std::uint32_t>(c) & 63u};
-    const auto* points = static_cast<const RasterPoint*>(
-        glMapNamedBufferRange(capture_buf.id, 0, static_cast<GLsizeiptr>(bytes), GL_MAP_READ_BIT));
-    if (!points) throw RenderError("could not map the captured strand points");
-    rasterizer.draw(points, raster_curves, width, height, samples, desc.strand_width_px,
-                    frame_rgba.data(), frame_depth.data());
-    glUnmapNamedBuffer(capture_buf.id);
-    timings.strand_segments += rasterizer.segments();
-  }
+  raster_curves.resize(static_cast<std::size_t>(nc));
+  const float coverage = std::min(desc.strand_width_px, 1.0f);
+  for (int c = 0; c < nc; ++c)
+    raster_curves[c] = {g.curve_first[c], g.curve_first[c + 1] - g.curve_first[c],
+                        list.curve_alpha[c] * coverage, (list.curve_flags[c] & kFlagFadingOut) != 0,
+                        static_cast<std::uint32_t>(c) & 63u};
+  const auto* points = static_cast<const RasterPoint*>(
+      glMapNamedBufferRange(capture_buf.id, 0, static_cast<GLsizeiptr>(bytes), GL_MAP_READ_BIT));
+  if (!points) throw RenderError("could not map the captured strand points");
+  rasterizer.draw(points, raster_curves, width, height, samples, desc.strand_width_px,
+                  frame_rgba.data(), frame_depth.data());
+  glUnmapNamedBuffer(capture_buf.id);
+  timings.strand_segments += rasterizer.segments();
   // motion blur accumulates the resolved image on GL
   if (accumulating)
     glTextureSubImage2D(resolve_tex, 0, 0, 0, width, height, GL_RGBA, GL_UNSIGNED_BYTE,
@@ -825,7 +827,7 @@ void GlRenderer::render(const DrawList& list, Image& out) {
   impl_->timings = RenderTimings{};
   impl_->accumulating = false;
   impl_->drawSubframe(list);
-  if (impl_->cpu_strands) {
+  if (impl_->cpu_image) {
     const auto t0 = Clock::now();
     impl_->imageOut(out);
     impl_->timings.readback_ms += msSince(t0);
@@ -862,7 +864,7 @@ void GlRenderer::addSubframe(const DrawList& list, float weight) {
 }
 
 void GlRenderer::finishFrame(Image& out) {
-  if (!impl_->accumulating && impl_->cpu_strands)
+  if (!impl_->accumulating && impl_->cpu_image)
     impl_->imageOut(out);
   else
     impl_->readBack(impl_->accumulating ? impl_->accum_fbo : impl_->resolve_fbo, out);

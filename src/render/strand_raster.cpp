@@ -215,8 +215,11 @@ void StrandRasterizer::draw(const RasterPoint* pts, const std::vector<RasterCurv
       const float mlo = std::min(ma, mb), mhi = std::max(ma, mb);
       const int m_lim = xmajor ? width : height;
       const int n_lo = xmajor ? r0 : 0, n_hi = xmajor ? r1 - 1 : width - 1;
-      int m0 = static_cast<int>(std::floor(std::max(mlo - hw, 0.0f)));
-      int m1 = static_cast<int>(std::floor(std::min(mhi + hw, static_cast<float>(m_lim - 1))));
+      // the rectangle's ends are square to it: they reach past the ends' major coordinate
+      // by the half width times the direction's minor part
+      const float reach = hw * (xmajor ? std::abs(uy) : std::abs(ux));
+      int m0 = static_cast<int>(std::floor(std::max(mlo - reach, 0.0f)));
+      int m1 = static_cast<int>(std::floor(std::min(mhi + reach, static_cast<float>(m_lim - 1))));
       if (!xmajor) {
         m0 = std::max(m0, r0);
         m1 = std::min(m1, r1 - 1);

@@ -55,7 +55,7 @@ vec3 overlayColor(uint level) {
 // behind the start of the hair there (gl_shadow.h), so the layers are finest where the
 // light enters the hair.
 float layerCoordinate(vec2 uv, float z) {
-  return sqrt(max(z - texture(shadow_start, uv).r, 0.0)) * shadow.x;
+  return sqrt(max(z - textureLod(shadow_start, uv, 0.0).r, 0.0)) * shadow.x;
 }
 
 // the opacity in front of a world point along the key light (Kim & Neumann 2001, with
@@ -73,9 +73,9 @@ float shadowOpacity(vec3 world) {
   int i = min(int(floor(z)), layers);
   float f = z - float(i);
   float o0 = 0.0, o1 = 0.0;
-  if (i > 0) o0 = texture(opacity_maps, vec3(l.xy, float((i - 1) / 4)))[(i - 1) % 4];
+  if (i > 0) o0 = textureLod(opacity_maps, vec3(l.xy, float((i - 1) / 4)), 0.0)[(i - 1) % 4];
   int j = min(i, layers - 1);
-  o1 = texture(opacity_maps, vec3(l.xy, float(j / 4)))[j % 4];
+  o1 = textureLod(opacity_maps, vec3(l.xy, float(j / 4)), 0.0)[j % 4];
   return mix(o0, o1, i >= layers ? 0.0 : f);
 }
 
@@ -146,4 +146,20 @@ int coverageMask(float alpha, bool fading_out, float salt) {
 
 vec4 encodeOutput(vec3 linear) {
   return vec4(pow(clamp(linear, 0.0, 1.0), vec3(1.0 / 2.2)), 1.0);
+}
+
+// A strand point's colour, shaded and gamma-encoded (strand.vert, and strand_capture.comp
+// for the CPU strand path): root to tip colour, the strand's brightness, the overlay, then
+// Kajiya–Kay on the normal facing the viewer across the strand (a strand has no surface
+// normal), shadowed. Shaded per point: a strand is a pixel wide and its points a few pixels
+// apart, so per-fragment shading would cost many times as much for the same picture (on
+// llvmpipe a 1-pixel line runs the fragment shader on whole 4×4 blocks).
+vec3 strandPointColor(uint point, vec3 p, vec3 tangent, Curve c) {
+  float u = float(point - c.first) / float(max(c.count, 2u) - 1u);
+  vec3 base = mix(root_color.rgb, tip_color.rgb, u) * c.brightness;
+  if (misc.x > 0.5) base = mix(base, overlayColor(c.flags & 3u), 0.75);
+  vec3 T = normalize(tangent);
+  vec3 V = normalize(camera_pos.xyz - p);
+  vec3 N = normalize(V - dot(V, T) * T + vec3(1e-6));
+  return encodeOutput(shadeHair(p, T, N, base, transmittance(p))).rgb;
 }
