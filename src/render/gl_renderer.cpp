@@ -143,9 +143,10 @@ struct GlRenderer::Impl {
   GLuint background = 0, accumulate = 0, head = 0, surface = 0, shadow_head = 0, shadow_surface = 0;
   // strands: [opaque, coverage-masked] (lines, or ribbons wider than a pixel)
   GLuint strand_lines[2] = {0, 0}, strand_ribbons[2] = {0, 0};
-  // the CPU strand path (RenderDesc::StrandRaster): the strand vertex shader writes its
-  // points (window position, colour) to capture_buf; StrandRasterizer draws them into the
-  // resolved image read back with its depth (frame_rgba, frame_depth: GL rows, bottom-up)
+  // the CPU strand path (RenderDesc::StrandRaster): strand_capture (a compute shader) writes
+  // the shaded points (window position, colour) to capture_buf; StrandRasterizer draws them
+  // into the resolved image read back with its depth (frame_rgba, frame_depth: GL rows,
+  // bottom-up)
   bool cpu_strands = false;
   bool cpu_image = false;  // this sub-frame's image is frame_rgba (it had strands to draw)
   GLuint strand_capture = 0, resolve_depth = 0;

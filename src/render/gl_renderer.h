@@ -11,8 +11,8 @@
 //     cross-fades) as MSAA coverage, so nothing needs sorting;
 //  3. MSAA resolve; with motion blur, sub-frames are accumulated before the read-back.
 // On a software GL (llvmpipe) the strands are drawn on the CPU instead (StrandRasterizer,
-// RenderDesc::strand_raster): the main pass leaves them out, their vertex shader writes
-// the shaded points to a buffer, and they are rasterised by GL's multisample rules into the
+// RenderDesc::strand_raster): the main pass leaves them out, a compute shader writes the
+// shaded points to a buffer, and they are rasterised by GL's multisample rules into the
 // resolved image read back with its depth.
 // Buffers grow to the largest frame and are reused; what depends only on the layout of
 // the geometry (indices, curve and piece ids, texture coordinates) is rebuilt only when

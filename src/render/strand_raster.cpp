@@ -1,6 +1,5 @@
 #include "render/strand_raster.h"
 
-#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
@@ -77,12 +76,6 @@ inline bool any4(v4i m) {
 #endif
 }
 
-// one band's samples: colour (RGBA8) and depth, four slots per pixel
-struct BandSamples {
-  std::vector<std::uint32_t> color;
-  std::vector<float> depth;
-};
-
 }  // namespace
 
 void StrandRasterizer::draw(const RasterPoint* pts, const std::vector<RasterCurve>& curves,
@@ -132,10 +125,9 @@ void StrandRasterizer::draw(const RasterPoint* pts, const std::vector<RasterCurv
                                 cv.salt};
       });
 
-  static tbb::enumerable_thread_specific<BandSamples> scratch;
   tbb::parallel_for(0, bands, [&](int band) {
     const int r0 = band * kBandRows, r1 = std::min(r0 + kBandRows, height);
-    BandSamples& bs = scratch.local();
+    BandSamples& bs = band_samples_.local();
     // four sample slots a pixel whatever the count (the unused ones are never covered)
     const std::size_t n = static_cast<std::size_t>(r1 - r0) * width * 4;
     if (bs.color.size() < n) {

@@ -19,6 +19,8 @@
 // Rows go in bands of kBandRows, in parallel; each band draws its segments in curve order,
 // so the image does not depend on the thread count. No allocation once the scratch has
 // grown.
+#include <tbb/enumerable_thread_specific.h>
+
 #include <cstdint>
 #include <vector>
 
@@ -68,6 +70,12 @@ class StrandRasterizer {
   };
   std::vector<int> band_first_;
   std::vector<Record> band_records_;
+  // per thread: one band's samples, colour (RGBA8) and depth, four slots a pixel
+  struct BandSamples {
+    std::vector<std::uint32_t> color;
+    std::vector<float> depth;
+  };
+  tbb::enumerable_thread_specific<BandSamples> band_samples_;
   int segments_ = 0;
 };
 
