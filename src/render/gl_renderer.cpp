@@ -256,7 +256,8 @@ void GlRenderer::Impl::init(int w, int h, const RenderDesc& d) {
   // only where the capture shader gets its ten storage buffers
   GLint cs_buffers = 0;
   glGetIntegerv(GL_MAX_COMPUTE_SHADER_STORAGE_BLOCKS, &cs_buffers);
-  const std::string gl_renderer = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
+  const auto* renderer_name = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
+  const std::string gl_renderer = renderer_name ? renderer_name : "";
   const bool software = gl_renderer.find("llvmpipe") != std::string::npos ||
                         gl_renderer.find("softpipe") != std::string::npos;
   cpu_strands =
@@ -392,8 +393,8 @@ void GlRenderer::Impl::uploadLayout(const DrawList& list) {
     strand_curve.upload(scratch_u32);
     // main pass: every segment; the shadow pass: every s-th point, s ≥ 2 the largest power
     // of two that leaves shadow_segments segments (at depth d ≥ 1 and 20 nodes, every node:
-    // the subdivision interpolates them). llvmpipe's cost in the shadow pass goes by
-    // segments, and the opacity maps are smooth across a texel anyway
+    // the subdivision interpolates them): the opacity maps are smooth across a texel, and
+    // the CPU's cost for them goes by texels crossed
     scratch_u32.clear();
     shadow_pairs.clear();
     curve_index_first.resize(static_cast<std::size_t>(nc) + 1);

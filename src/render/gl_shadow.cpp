@@ -142,21 +142,8 @@ void toHalf4(const float* in, std::uint16_t* out) {
   _mm_storel_epi64(reinterpret_cast<__m128i*>(out), h);
 #else
   for (int c = 0; c < 4; ++c) {
-    std::uint32_t b;
-    std::memcpy(&b, &in[c], 4);
-    const std::uint32_t sign = (b >> 16) & 0x8000u;
-    const int e = static_cast<int>((b >> 23) & 0xFF) - 127 + 15;
-    std::uint32_t m = b & 0x7FFFFFu;
-    if (e <= 0) {
-      out[c] = static_cast<std::uint16_t>(sign);  // below half's normal range: zero
-    } else if (e >= 31) {
-      out[c] = static_cast<std::uint16_t>(sign | 0x7BFFu);  // beyond it: the largest half
-    } else {
-      std::uint32_t v = (static_cast<std::uint32_t>(e) << 10) | (m >> 13);
-      const std::uint32_t rest = m & 0x1FFFu;
-      if (rest > 0x1000u || (rest == 0x1000u && (v & 1u))) ++v;  // to nearest, ties to even
-      out[c] = static_cast<std::uint16_t>(sign | std::min(v, 0x7BFFu));
-    }
+    const _Float16 v = static_cast<_Float16>(in[c]);
+    std::memcpy(&out[c], &v, sizeof v);
   }
 #endif
 }
