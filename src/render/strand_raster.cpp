@@ -76,6 +76,45 @@ inline bool any4(v4i m) {
 #endif
 }
 
+// Clips segment a → b to the box [lo, hi] (Liang–Barsky, in double), its depth and colour
+// interpolated to the new ends: an end far off the image (near the camera plane) would
+// otherwise leave float too few digits at the pixels. Returns false when nothing is left.
+template <class End>
+bool clipToBox(End& a, End& b, double xlo, double xhi, double ylo, double yhi) {
+  const double dx = static_cast<double>(b.x) - a.x, dy = static_cast<double>(b.y) - a.y;
+  double t0 = 0.0, t1 = 1.0;
+  const auto edge = [&](double p, double q) {  // p·t ≤ q
+    if (p == 0.0) return q >= 0.0;
+    const double t = q / p;
+    if (p < 0.0) {
+      if (t > t1) return false;
+      t0 = std::max(t0, t);
+    } else {
+      if (t < t0) return false;
+      t1 = std::min(t1, t);
+    }
+    return true;
+  };
+  if (!edge(-dx, a.x - xlo) || !edge(dx, xhi - a.x) || !edge(-dy, a.y - ylo) ||
+      !edge(dy, yhi - a.y))
+    return false;
+  const End a0 = a, b0 = b;
+  const auto at = [&](double t, End& out) {
+    const auto mix = [t](float u, float v) {
+      return static_cast<float>(static_cast<double>(u) + t * (static_cast<double>(v) - u));
+    };
+    out.x = mix(a0.x, b0.x);
+    out.y = mix(a0.y, b0.y);
+    out.z = mix(a0.z, b0.z);
+    out.r = mix(a0.r, b0.r);
+    out.g = mix(a0.g, b0.g);
+    out.b = mix(a0.b, b0.b);
+  };
+  if (t0 > 0.0) at(t0, a);
+  if (t1 < 1.0) at(t1, b);
+  return true;
+}
+
 }  // namespace
 
 void StrandRasterizer::draw(const RasterPoint* pts, const std::vector<RasterCurve>& curves,
@@ -120,15 +159,25 @@ void StrandRasterizer::draw(const RasterPoint* pts, const std::vector<RasterCurv
         const RasterPoint& a = pts[seg_point_[i]];
         const RasterPoint& b = pts[seg_point_[i] + 1];
         const RasterCurve& cv = curves[seg_curve_[i]];
-        band_records_[place] = {a.x,    a.y, a.z, a.r, a.g, a.b,      b.x,
-                                b.y,    b.z, b.r, b.g, b.b, cv.alpha, cv.fading_out ? 1u : 0u,
-                                cv.salt};
+        Record& rec = band_records_[place];
+        rec = {{a.x, a.y, a.z, a.r, a.g, a.b},
+               {b.x, b.y, b.z, b.r, b.g, b.b},
+               cv.alpha,
+               cv.fading_out ? 1u : 0u,
+               cv.salt};
+        const float m = hw + 2.0f;
+        const auto off = [&](const Record::End& e) {
+          return !(e.x >= -m && e.x <= fw + m && e.y >= -m && e.y <= fh + m);
+        };
+        if ((off(rec.a) || off(rec.b)) && !clipToBox(rec.a, rec.b, -m, fw + m, -m, fh + m))
+          rec.b = rec.a;  // nothing on the image: a zero-length segment, skipped
       });
 
   tbb::parallel_for(0, bands, [&](int band) {
     const int r0 = band * kBandRows, r1 = std::min(r0 + kBandRows, height);
     BandSamples& bs = band_samples_.local();
-    // four sample slots a pixel whatever the count (the unused ones are never covered)
+    // four sample slots a pixel whatever the count (with fewer samples the spare slots are
+    // drawn into but never resolved)
     const std::size_t n = static_cast<std::size_t>(r1 - r0) * width * 4;
     if (bs.color.size() < n) {
       bs.color.resize(n);
@@ -162,7 +211,7 @@ void StrandRasterizer::draw(const RasterPoint* pts, const std::vector<RasterCurv
       const bool z_inside = a.z >= 0.0f && a.z <= 1.0f && b.z >= 0.0f && b.z <= 1.0f;
       const bool masked = rec.alpha < 1.0f;
       const float salt = static_cast<float>(rec.salt);
-      // one pixel: the samples inside the rectangle (t along it in [0, 1), within hw
+      // one pixel: the samples inside the rectangle (t along it in (0, 1), within hw
       // across), in front of the depth there, and in the pixel's mask take the segment
       const auto pixel = [&](int x, int y) {
         const unsigned mask =
@@ -220,8 +269,11 @@ void StrandRasterizer::draw(const RasterPoint* pts, const std::vector<RasterCurv
         const float e0 = std::clamp(static_cast<float>(m), mlo, mhi);
         const float e1 = std::clamp(static_cast<float>(m + 1), mlo, mhi);
         const float c0 = na + slope * (e0 - ma), c1 = na + slope * (e1 - ma);
-        const int q0 = std::max(static_cast<int>(std::floor(std::min(c0, c1) - ext)), n_lo);
-        const int q1 = std::min(static_cast<int>(std::floor(std::max(c0, c1) + ext)), n_hi);
+        // clamped as floats first: an end far off the image must not overflow the int
+        const int q0 = static_cast<int>(std::floor(std::clamp(
+            std::min(c0, c1) - ext, static_cast<float>(n_lo), static_cast<float>(n_hi + 1))));
+        const int q1 = static_cast<int>(std::floor(std::clamp(
+            std::max(c0, c1) + ext, static_cast<float>(n_lo - 1), static_cast<float>(n_hi))));
         for (int q = q0; q <= q1; ++q) {
           if (xmajor)
             pixel(m, q);

@@ -100,6 +100,22 @@ TEST(StrandRasterizer, MaskedCurvesCoverTheirShareAndFadesComplementEachOther) {
   EXPECT_GT(both, 0.99);
 }
 
+TEST(StrandRasterizer, EndsFarOffTheImageAreClipped) {
+  // a segment from far outside to inside (an end near the camera plane lands far away):
+  // it is drawn where it crosses the image, nothing else, and no coordinate overflows
+  Canvas c(16, 16);
+  const std::vector<RasterPoint> pts = {point(-3e9f, 8.0f + 3e8f, 0.5f), point(12.0f, 8.0f, 0.5f),
+                                        point(1e30f, -1e30f, 0.5f), point(4.0f, 4.0f, 0.5f)};
+  const std::vector<RasterCurve> curves = {{0, 2, 1.0f, false, 0}, {2, 2, 1.0f, false, 1}};
+  StrandRasterizer r;
+  r.draw(pts.data(), curves, c.w, c.h, 4, 1.0f, c.rgba.data(), c.depth.data());
+  int lit = 0;
+  for (int y = 0; y < c.h; ++y)
+    for (int x = 0; x < c.w; ++x) lit += c.red(x, y) > 0;
+  EXPECT_GT(lit, 5);
+  EXPECT_LT(lit, 80);
+}
+
 TEST(StrandRasterizer, DoesNotDependOnTheThreadCount) {
   std::mt19937 rng(5);
   std::uniform_real_distribution<float> at(-4.0f, 100.0f), z(0.0f, 1.0f), col(0.0f, 1.0f);
