@@ -11,7 +11,7 @@
 namespace hairlod::render {
 
 struct ShaderStage {
-  GLenum type;          // GL_VERTEX_SHADER, GL_GEOMETRY_SHADER, GL_FRAGMENT_SHADER, GL_COMPUTE_SHADER
+  GLenum type;  // GL_VERTEX_SHADER, GL_GEOMETRY_SHADER, GL_FRAGMENT_SHADER, GL_COMPUTE_SHADER
   const char* source;   // an embedded shader (render/shaders.h)
   const char* defines;  // e.g. "#define SHADOW_PASS\n", or ""
 };
