@@ -141,7 +141,8 @@ struct GlRenderer::Impl {
   RenderTimings timings;
   // programs
   GLuint background = 0, accumulate = 0, head = 0, surface = 0, shadow_head = 0, shadow_surface = 0;
-  // strands: [opaque, coverage-masked] (lines, or ribbons wider than a pixel)
+  // strands: [opaque, coverage-masked] (lines, or ribbons wider than a pixel; not built for
+  // the CPU strand path)
   GLuint strand_lines[2] = {0, 0}, strand_ribbons[2] = {0, 0};
   // the CPU strand path (RenderDesc::StrandRaster): strand_capture (a compute shader) writes
   // the shaded points (window position, colour) to capture_buf; StrandRasterizer draws them
@@ -153,8 +154,8 @@ struct GlRenderer::Impl {
   Buffer capture_buf;
   StrandRasterizer rasterizer;
   std::vector<RasterCurve> raster_curves;
-  std::vector<std::uint8_t> frame_rgba;
   std::vector<float> frame_depth;
+  std::vector<std::uint8_t> frame_rgba;  // every read-back lands here first (readColor)
   // framebuffers: multisampled target, resolved image, motion-blur accumulation
   GLuint msaa_fbo = 0, msaa_color = 0, msaa_depth = 0;
   GLuint resolve_fbo = 0, resolve_tex = 0;
@@ -191,7 +192,6 @@ struct GlRenderer::Impl {
   // scratch (kept between frames)
   std::vector<std::uint32_t> scratch_u32, scratch_u32b;
   std::vector<float> scratch_f;
-  std::vector<std::uint8_t> readback_rows;
   std::vector<CurveRecord> curves;
   std::vector<PieceRecord> pieces;
   FrameBlock frame{};
@@ -204,14 +204,14 @@ struct GlRenderer::Impl {
   void uploadFrame(const DrawList& list, const Eigen::Matrix4f& light);
   void uploadHead(const TriangleMesh* mesh);
   void drawSubframe(const DrawList& list);
-  void drawShadowPass(const DrawList& list, const Eigen::Matrix4f& light);
+  void drawShadowPass(const DrawList& list);
   void drawMainPass(const DrawList& list);
   void resolve();
   void drawCpuStrands(const DrawList& list);
-  void imageOut(Image& out) const;
   void sync() const {
     if (synchronous) glFinish();
   }
+  void readColor(GLuint fbo);  // fbo's colour into frame_rgba (GL rows, RGBA8)
   void readBack(GLuint fbo, Image& out);
 };
 
@@ -240,18 +240,6 @@ void GlRenderer::Impl::init(int w, int h, const RenderDesc& d) {
       "head", {S{GL_VERTEX_SHADER, k::k_head_vert, ""}, S{GL_FRAGMENT_SHADER, k::k_head_frag, ""}});
   surface = linkProgram("surface", {S{GL_VERTEX_SHADER, k::k_surface_vert, ""},
                                     S{GL_FRAGMENT_SHADER, k::k_surface_frag, ""}});
-  const char* opaque_fs = "#define STRAND_OPAQUE\n";
-  for (int masked = 0; masked < 2; ++masked) {
-    const char* fs = masked ? "" : opaque_fs;
-    strand_lines[masked] = linkProgram("strand", {S{GL_VERTEX_SHADER, k::k_strand_vert, ""},
-                                                  S{GL_FRAGMENT_SHADER, k::k_strand_frag, fs}});
-    if (d.strand_width_px > 1.0f)
-      strand_ribbons[masked] =
-          linkProgram("strand ribbons", {S{GL_VERTEX_SHADER, k::k_strand_vert, ""},
-                                         S{GL_GEOMETRY_SHADER, k::k_strand_geom, ""},
-                                         S{GL_FRAGMENT_SHADER, k::k_strand_frag, fs}});
-  }
-  const char* shadow_vs = "#define SHADOW_PASS\n";
   // the CPU strand path: where GL is a software renderer unless the scene says which, and
   // only where the capture shader gets its ten storage buffers
   GLint cs_buffers = 0;
@@ -266,6 +254,19 @@ void GlRenderer::Impl::init(int w, int h, const RenderDesc& d) {
   if (cpu_strands)
     strand_capture =
         linkProgram("strand capture", {S{GL_COMPUTE_SHADER, k::k_strand_capture_comp, ""}});
+  // GL's strand lines (not needed when the CPU draws the strands)
+  const char* opaque_fs = "#define STRAND_OPAQUE\n";
+  for (int masked = 0; masked < 2 && !cpu_strands; ++masked) {
+    const char* fs = masked ? "" : opaque_fs;
+    strand_lines[masked] = linkProgram("strand", {S{GL_VERTEX_SHADER, k::k_strand_vert, ""},
+                                                  S{GL_FRAGMENT_SHADER, k::k_strand_frag, fs}});
+    if (d.strand_width_px > 1.0f)
+      strand_ribbons[masked] =
+          linkProgram("strand ribbons", {S{GL_VERTEX_SHADER, k::k_strand_vert, ""},
+                                         S{GL_GEOMETRY_SHADER, k::k_strand_geom, ""},
+                                         S{GL_FRAGMENT_SHADER, k::k_strand_frag, fs}});
+  }
+  const char* shadow_vs = "#define SHADOW_PASS\n";
   // the opacity pass writes one output per array slice of the maps (four layers each)
   const std::string slices = "#define OPACITY_SLICES " +
                              std::to_string(OpacityShadowMap::slicesFor(d.shadow_layers)) + "\n";
@@ -591,7 +592,7 @@ void GlRenderer::Impl::uploadFrame(const DrawList& list, const Eigen::Matrix4f& 
   glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, piece_ssbo.id);
 }
 
-void GlRenderer::Impl::drawShadowPass(const DrawList& list, const Eigen::Matrix4f& light) {
+void GlRenderer::Impl::drawShadowPass(const DrawList& list) {
   // the strands on the CPU (each segment adds its curve's opacity, cross-fades weighting
   // it), then the head and the surfaces drawn additively on top
   const int nc = list.geometry->curveCount();
@@ -603,7 +604,7 @@ void GlRenderer::Impl::drawShadowPass(const DrawList& list, const Eigen::Matrix4
       std::fill(shadow_opacity.begin() + curve_shadow_first[c],
                 shadow_opacity.begin() + curve_shadow_first[c + 1],
                 strand_opacity * list.curve_alpha[c]);
-    shadow.addStrands(*list.geometry, light, shadow_pairs, shadow_opacity);
+    shadow.addStrands(*list.geometry, shadow_pairs, shadow_opacity);
   }
   shadow.beginPass(!strands);
   glDisable(GL_DEPTH_TEST);
@@ -717,12 +718,9 @@ void GlRenderer::Impl::drawCpuStrands(const DrawList& list) {
   // what GL drew, with its depth (one sample of each pixel's)
   glBlitNamedFramebuffer(msaa_fbo, resolve_fbo, 0, 0, width, height, 0, 0, width, height,
                          GL_DEPTH_BUFFER_BIT, GL_NEAREST);
-  const std::size_t pixels = static_cast<std::size_t>(width) * height;
-  frame_rgba.resize(4 * pixels);
-  frame_depth.resize(pixels);
+  readColor(resolve_fbo);
+  frame_depth.resize(static_cast<std::size_t>(width) * height);
   glBindFramebuffer(GL_READ_FRAMEBUFFER, resolve_fbo);
-  glPixelStorei(GL_PACK_ALIGNMENT, 1);
-  glReadPixels(0, 0, width, height, GL_RGBA, GL_UNSIGNED_BYTE, frame_rgba.data());
   glReadPixels(0, 0, width, height, GL_DEPTH_COMPONENT, GL_FLOAT, frame_depth.data());
   glBindFramebuffer(GL_READ_FRAMEBUFFER, 0);
   raster_curves.resize(static_cast<std::size_t>(nc));
@@ -744,23 +742,6 @@ void GlRenderer::Impl::drawCpuStrands(const DrawList& list) {
                         frame_rgba.data());
 }
 
-void GlRenderer::Impl::imageOut(Image& out) const {
-  // GL's rows run bottom-up; images top-down
-  out.width = width;
-  out.height = height;
-  out.rgb.resize(static_cast<std::size_t>(width) * height * 3);
-  for (int y = 0; y < height; ++y) {
-    const std::uint8_t* src =
-        frame_rgba.data() + static_cast<std::size_t>(height - 1 - y) * width * 4;
-    std::uint8_t* dst = out.rgb.data() + static_cast<std::size_t>(y) * width * 3;
-    for (int x = 0; x < width; ++x) {
-      dst[3 * x] = src[4 * x];
-      dst[3 * x + 1] = src[4 * x + 1];
-      dst[3 * x + 2] = src[4 * x + 2];
-    }
-  }
-}
-
 void GlRenderer::Impl::drawSubframe(const DrawList& list) {
   if (!list.geometry) throw RenderError("draw list without geometry");
   auto t0 = Clock::now();
@@ -773,7 +754,7 @@ void GlRenderer::Impl::drawSubframe(const DrawList& list) {
   sync();
   timings.upload_ms += msSince(t0);
   t0 = Clock::now();
-  if (desc.shadows) drawShadowPass(list, light);
+  if (desc.shadows) drawShadowPass(list);
   sync();
   timings.shadow_ms += msSince(t0);
   t0 = Clock::now();
@@ -791,21 +772,32 @@ void GlRenderer::Impl::drawSubframe(const DrawList& list) {
   }
 }
 
+void GlRenderer::Impl::readColor(GLuint fbo) {
+  frame_rgba.resize(static_cast<std::size_t>(width) * height * 4);
+  glBindFramebuffer(GL_READ_FRAMEBUFFER, fbo);
+  glPixelStorei(GL_PACK_ALIGNMENT, 1);
+  glReadPixels(0, 0, width, height, GL_RGBA, GL_UNSIGNED_BYTE, frame_rgba.data());
+  glBindFramebuffer(GL_READ_FRAMEBUFFER, 0);
+}
+
 void GlRenderer::Impl::readBack(GLuint fbo, Image& out) {
   const auto t0 = Clock::now();
+  // fbo 0: frame_rgba already holds the frame (the CPU strands drew into it)
+  if (fbo) readColor(fbo);
+  // GL's rows run bottom-up; images top-down
   out.width = width;
   out.height = height;
   out.rgb.resize(static_cast<std::size_t>(width) * height * 3);
-  glBindFramebuffer(GL_READ_FRAMEBUFFER, fbo);
-  glPixelStorei(GL_PACK_ALIGNMENT, 1);
-  readback_rows.resize(static_cast<std::size_t>(width) * height * 3);
-  std::uint8_t* rows = readback_rows.data();
-  glReadPixels(0, 0, width, height, GL_RGB, GL_UNSIGNED_BYTE, rows);
-  // GL's rows run bottom-up; images top-down
-  const std::size_t stride = static_cast<std::size_t>(width) * 3;
-  for (int y = 0; y < height; ++y)
-    std::memcpy(out.rgb.data() + stride * y, rows + stride * (height - 1 - y), stride);
-  glBindFramebuffer(GL_READ_FRAMEBUFFER, 0);
+  for (int y = 0; y < height; ++y) {
+    const std::uint8_t* src =
+        frame_rgba.data() + static_cast<std::size_t>(height - 1 - y) * width * 4;
+    std::uint8_t* dst = out.rgb.data() + static_cast<std::size_t>(y) * width * 3;
+    for (int x = 0; x < width; ++x) {
+      dst[3 * x] = src[4 * x];
+      dst[3 * x + 1] = src[4 * x + 1];
+      dst[3 * x + 2] = src[4 * x + 2];
+    }
+  }
   if (glGetError() != GL_NO_ERROR) throw RenderError("OpenGL error while rendering a frame");
   timings.readback_ms += msSince(t0);
 }
@@ -829,13 +821,7 @@ void GlRenderer::render(const DrawList& list, Image& out) {
   impl_->timings = RenderTimings{};
   impl_->accumulating = false;
   impl_->drawSubframe(list);
-  if (impl_->cpu_image) {
-    const auto t0 = Clock::now();
-    impl_->imageOut(out);
-    impl_->timings.readback_ms += msSince(t0);
-  } else {
-    impl_->readBack(impl_->resolve_fbo, out);
-  }
+  impl_->readBack(impl_->cpu_image ? 0 : impl_->resolve_fbo, out);
 }
 
 void GlRenderer::beginFrame() {
@@ -866,11 +852,9 @@ void GlRenderer::addSubframe(const DrawList& list, float weight) {
 }
 
 void GlRenderer::finishFrame(Image& out) {
-  if (!impl_->accumulating && impl_->cpu_image)
-    impl_->imageOut(out);
-  else
-    impl_->readBack(impl_->accumulating ? impl_->accum_fbo : impl_->resolve_fbo, out);
-  impl_->accumulating = false;
+  Impl& m = *impl_;
+  m.readBack(m.accumulating ? m.accum_fbo : m.cpu_image ? 0 : m.resolve_fbo, out);
+  m.accumulating = false;
 }
 
 int GlRenderer::width() const {

@@ -98,26 +98,42 @@ Eigen::Matrix4f OpacityShadowMap::fit(const DrawList& list) {
   return m;
 }
 
+void OpacityShadowMap::project(const Eigen::Matrix4f& m, const float* x, const float* y,
+                               const float* z, std::size_t count) {
+  pu_.resize(count);
+  pv_.resize(count);
+  pd_.resize(count);
+  const float h = 0.5f * static_cast<float>(size_);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, count, 8192), [&](const auto& r) {
+    for (std::size_t i = r.begin(); i != r.end(); ++i) {
+      pu_[i] = (m(0, 0) * x[i] + m(0, 1) * y[i] + m(0, 2) * z[i] + m(0, 3) + 1.0f) * h;
+      pv_[i] = (m(1, 0) * x[i] + m(1, 1) * y[i] + m(1, 2) * z[i] + m(1, 3) + 1.0f) * h;
+      const float d = 0.5f * (m(2, 0) * x[i] + m(2, 1) * y[i] + m(2, 2) * z[i] + m(2, 3) + 1.0f);
+      pd_[i] = std::clamp(d, 0.0f, 1.0f);
+    }
+  });
+}
+
 void OpacityShadowMap::buildStart(const lod::HairGeometry& g, const Eigen::Matrix4f& light) {
   const int n = start_size_;
   const std::size_t texels = static_cast<std::size_t>(n) * n;
   nearest_.assign(texels, 1.0f);
-  // light clip → [0, 1]: texel coordinates and depth, as the shaders see them
-  const Eigen::Matrix4f m = light;
-  const float h = 0.5f * static_cast<float>(n);
-  const auto add = [&](const float* x, const float* y, const float* z, std::size_t count) {
+  // light clip → map texel coordinates and depth, as the shaders see them; a start texel
+  // covers size / start_size of them
+  const float to_start = static_cast<float>(n) / static_cast<float>(size_);
+  const auto add = [&](std::size_t count) {
     for (std::size_t i = 0; i < count; ++i) {
-      const float u = (m(0, 0) * x[i] + m(0, 1) * y[i] + m(0, 2) * z[i] + m(0, 3) + 1.0f) * h;
-      const float v = (m(1, 0) * x[i] + m(1, 1) * y[i] + m(1, 2) * z[i] + m(1, 3) + 1.0f) * h;
-      const float d = 0.5f * (m(2, 0) * x[i] + m(2, 1) * y[i] + m(2, 2) * z[i] + m(2, 3) + 1.0f);
-      const int iu = std::clamp(static_cast<int>(u), 0, n - 1);
-      const int iv = std::clamp(static_cast<int>(v), 0, n - 1);
+      const int iu = std::clamp(static_cast<int>(pu_[i] * to_start), 0, n - 1);
+      const int iv = std::clamp(static_cast<int>(pv_[i] * to_start), 0, n - 1);
       float& s = nearest_[static_cast<std::size_t>(iv) * n + iu];
-      s = std::min(s, d);
+      s = std::min(s, pd_[i]);
     }
   };
-  add(g.px.data(), g.py.data(), g.pz.data(), g.px.size());
-  add(g.sx.data(), g.sy.data(), g.sz.data(), g.sx.size());
+  // the surfaces' vertices, then the strand points (whose projection addStrands keeps)
+  project(light, g.sx.data(), g.sy.data(), g.sz.data(), g.sx.size());
+  add(g.sx.size());
+  project(light, g.px.data(), g.py.data(), g.pz.data(), g.px.size());
+  add(g.px.size());
   // each texel: the least of its 3×3 neighbourhood, so that a texel's start (and, with
   // linear filtering, the start read anywhere in it) lies in front of every point drawn in
   // it, including a segment or triangle reaching in from a neighbour
@@ -150,25 +166,12 @@ void toHalf4(const float* in, std::uint16_t* out) {
 
 }  // namespace
 
-void OpacityShadowMap::addStrands(const lod::HairGeometry& g, const Eigen::Matrix4f& m,
+void OpacityShadowMap::addStrands(const lod::HairGeometry& g,
                                   const std::vector<std::uint32_t>& pairs,
                                   const std::vector<float>& opacity) {
   const int n = size_, layers = layers_;
-  const std::size_t points = g.px.size();
-  // every point in light texel coordinates and depth (depth clamped, as GL_DEPTH_CLAMP does)
-  pu_.resize(points);
-  pv_.resize(points);
-  pd_.resize(points);
-  const float h = 0.5f * static_cast<float>(n);
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, points, 8192), [&](const auto& r) {
-    for (std::size_t i = r.begin(); i != r.end(); ++i) {
-      const float x = g.px[i], y = g.py[i], z = g.pz[i];
-      pu_[i] = (m(0, 0) * x + m(0, 1) * y + m(0, 2) * z + m(0, 3) + 1.0f) * h;
-      pv_[i] = (m(1, 0) * x + m(1, 1) * y + m(1, 2) * z + m(1, 3) + 1.0f) * h;
-      const float d = 0.5f * (m(2, 0) * x + m(2, 1) * y + m(2, 2) * z + m(2, 3) + 1.0f);
-      pd_[i] = std::clamp(d, 0.0f, 1.0f);
-    }
-  });
+  // every point in light texel coordinates and depth, as buildStart projected them
+  const std::size_t points = std::min(g.px.size(), pu_.size());
   // the segments of each band of kRows rows (a segment in every band it reaches)
   constexpr int kRows = 8;
   const int bands = (n + kRows - 1) / kRows;

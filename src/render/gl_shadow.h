@@ -45,13 +45,14 @@ class OpacityShadowMap {
   /// The start of the layers: the depth (light clip z in [0, 1]) of the geometry's points
   /// nearest the light per coarse texel, dilated by a texel, uploaded to startTexture().
   void buildStart(const lod::HairGeometry& geometry, const Eigen::Matrix4f& light);
-  /// The strands' opacity (after buildStart, with the same `light`): segment i joins points
-  /// pairs[2i] and pairs[2i + 1] of the geometry's curves and adds opacity[i] to each texel
-  /// it crosses, in the layer its depth falls in. Uploads the maps (zero where no segment
-  /// is), which beginPass(false) then keeps. Rows of the map are filled in parallel, each
-  /// by one task in segment order, so the sums do not depend on the thread count.
-  void addStrands(const lod::HairGeometry& geometry, const Eigen::Matrix4f& light,
-                  const std::vector<std::uint32_t>& pairs, const std::vector<float>& opacity);
+  /// The strands' opacity, after buildStart of the same geometry (whose projection of the
+  /// strand points it reuses): segment i joins points pairs[2i] and pairs[2i + 1] of the
+  /// geometry's curves and adds opacity[i] to each texel it crosses, in the layer its depth
+  /// falls in. Uploads the maps (zero where no segment is), which beginPass(false) then
+  /// keeps. Rows of the map are filled in parallel, each by one task in segment order, so
+  /// the sums do not depend on the thread count.
+  void addStrands(const lod::HairGeometry& geometry, const std::vector<std::uint32_t>& pairs,
+                  const std::vector<float>& opacity);
   /// Binds the framebuffer for the additive pass (viewport, draw buffers); `clear` zeroes
   /// the maps first, otherwise they keep what addStrands uploaded.
   void beginPass(bool clear) const;
@@ -72,7 +73,11 @@ class OpacityShadowMap {
   GLuint texture_ = 0, fbo_ = 0, start_ = 0;
   int size_ = 0, layers_ = 0, slices_ = 0, start_size_ = 0;
   std::vector<float> nearest_, start_texels_;  // (start_size²) before and after dilation
-  // addStrands' scratch: light texel coordinates and depth of every point; the segments of
+  // points in light map texel coordinates and depth (clamped to [0, 1], as GL_DEPTH_CLAMP
+  // does), in parallel into pu_, pv_, pd_
+  void project(const Eigen::Matrix4f& light, const float* x, const float* y, const float* z,
+               std::size_t count);
+  // pu_, pv_, pd_: the strand points projected (buildStart, kept for addStrands); the segments of
   // each band of rows (counting sort); for one group of rows at a time (uploaded before the
   // next, so the scratch does not grow with the map): the layers' start per texel, opacity
   // per texel and layer (texel-major) and the maps as uploaded (RGBA16F slices)

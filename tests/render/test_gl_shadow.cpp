@@ -70,7 +70,7 @@ TEST(OpacityShadowMap, StrandOpacityLandsInTheTexelsAndLayersItCrosses) {
   map.buildStart(g, light);
   const std::vector<std::uint32_t> pairs = {0, 1, 2, 3};
   const std::vector<float> opacity = {0.125f, 0.5f};
-  map.addStrands(g, light, pairs, opacity);
+  map.addStrands(g, pairs, opacity);
   const auto maps = readMaps(map);
   map.destroy();
   ASSERT_EQ(glGetError(), static_cast<GLenum>(GL_NO_ERROR));
@@ -126,7 +126,7 @@ TEST(OpacityShadowMap, StrandMapsDoNotDependOnTheThreadCount) {
     OpacityShadowMap map;
     map.create(kSize, kLayers);
     map.buildStart(g, light);
-    map.addStrands(g, light, pairs, opacity);
+    map.addStrands(g, pairs, opacity);
     maps[threads - 1] = readMaps(map);
     map.destroy();
   }
@@ -163,7 +163,7 @@ TEST(OpacityShadowMap, EveryTexelCrossedGetsItsSegmentsOpacity) {
     pairs.push_back(first + 1);
     const float a = 0.01f * static_cast<float>(1 + c % 5);
     opacity.push_back(a);
-    // the endpoints as the map sees them (float, as addStrands computes them)
+    // the endpoints as the map sees them (float, as buildStart projects them)
     const float pu0 = (g.px[first] + 1.0f) * 0.5f * n, pu1 = (g.px[first + 1] + 1.0f) * 0.5f * n;
     const float pv0 = (g.py[first] + 1.0f) * 0.5f * n, pv1 = (g.py[first + 1] + 1.0f) * 0.5f * n;
     const bool xmajor = std::abs(pu1 - pu0) >= std::abs(pv1 - pv0);
@@ -175,7 +175,7 @@ TEST(OpacityShadowMap, EveryTexelCrossedGetsItsSegmentsOpacity) {
   OpacityShadowMap map;
   map.create(n, kLayers);
   map.buildStart(g, light);
-  map.addStrands(g, light, pairs, opacity);
+  map.addStrands(g, pairs, opacity);
   const auto maps = readMaps(map);
   map.destroy();
   double total = 0.0;
