@@ -5,7 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
-#if defined(__SSE2__)
+#if defined(__AVX__)
 #include <immintrin.h>
 #endif
 
@@ -54,26 +54,44 @@ std::uint32_t pack(float r, float g, float b) {
   return c(r) | (c(g) << 8) | (c(b) << 16) | (255u << 24);
 }
 
-// four lanes: a pixel's samples (GCC/Clang vector extensions: one SSE register each)
-typedef float v4f __attribute__((vector_size(16)));
-typedef int v4i __attribute__((vector_size(16)));
+// eight lanes: two pixels' four sample slots (GCC/Clang vector extensions: one AVX register
+// each, or two SSE ones)
+typedef float v8f __attribute__((vector_size(32)));
+typedef int v8i __attribute__((vector_size(32)));
 
-inline v4f abs4(v4f v) {
-  v4i bits;
+inline v8f abs8(v8f v) {
+  v8i bits;
   std::memcpy(&bits, &v, sizeof v);
   bits &= 0x7FFFFFFF;
   std::memcpy(&v, &bits, sizeof v);
   return v;
 }
-// whether any lane of a comparison's mask is set
-inline bool any4(v4i m) {
-#if defined(__SSE2__)
-  __m128i r;
+// bit k: lane k of a comparison's mask is set
+inline unsigned movemask8(v8i m) {
+#if defined(__AVX__)
+  __m256 r;
   std::memcpy(&r, &m, sizeof r);
-  return _mm_movemask_epi8(r) != 0;
+  return static_cast<unsigned>(_mm256_movemask_ps(r));
 #else
-  return (m[0] | m[1] | m[2] | m[3]) != 0;
+  unsigned bits = 0;
+  for (int k = 0; k < 8; ++k) bits |= (m[k] < 0 ? 1u : 0u) << k;
+  return bits;
 #endif
+}
+
+// px, the margin by which the rows and columns visited exceed the rectangle's reach as
+// computed in float: they bound the visits only; each sample's own test decides
+constexpr float kReach = 1e-2f;
+constexpr float kHuge = 3.0e38f;
+
+// ⌈v⌉ and ⌊v⌋ clamped to [lo, hi], clamped as floats first: near a side parallel to the
+// rows or columns the bounds are far off the image and must not overflow the int
+int ceilWithin(float v, int lo, int hi) {
+  return static_cast<int>(std::ceil(std::clamp(v, static_cast<float>(lo), static_cast<float>(hi))));
+}
+int floorWithin(float v, int lo, int hi) {
+  return static_cast<int>(
+      std::floor(std::clamp(v, static_cast<float>(lo), static_cast<float>(hi))));
 }
 
 // Clips segment a → b to the box [lo, hi] (Liang–Barsky, in double), its depth and colour
@@ -122,6 +140,10 @@ void StrandRasterizer::draw(const RasterPoint* pts, const std::vector<RasterCurv
                             std::uint8_t* rgba, const float* depth) {
   const SamplePattern& sp = pattern(samples);
   const int S = sp.n;
+  const float sx_min = *std::min_element(sp.x, sp.x + S),
+              sx_max = *std::max_element(sp.x, sp.x + S);
+  const float sy_min = *std::min_element(sp.y, sp.y + S),
+              sy_max = *std::max_element(sp.y, sp.y + S);
   const float hw = 0.5f * std::max(line_width, 1.0f);
   // the segments, curve by curve
   seg_point_.clear();
@@ -177,8 +199,9 @@ void StrandRasterizer::draw(const RasterPoint* pts, const std::vector<RasterCurv
     const int r0 = band * kBandRows, r1 = std::min(r0 + kBandRows, height);
     BandSamples& bs = band_samples_.local();
     // four sample slots a pixel whatever the count (with fewer samples the spare slots are
-    // drawn into but never resolved)
-    const std::size_t n = static_cast<std::size_t>(r1 - r0) * width * 4;
+    // drawn into but never resolved), and one pixel more: a pair at the last column reads
+    // and writes back (unchanged) the slots after it
+    const std::size_t n = (static_cast<std::size_t>(r1 - r0) * width + 1) * 4;
     if (bs.color.size() < n) {
       bs.color.resize(n);
       bs.depth.resize(n);
@@ -195,9 +218,12 @@ void StrandRasterizer::draw(const RasterPoint* pts, const std::vector<RasterCurv
           bs.depth[q + s] = depth[p];
         }
       }
-    const v4f sx = {sp.x[0], sp.x[1], sp.x[2], sp.x[3]};
-    const v4f sy = {sp.y[0], sp.y[1], sp.y[2], sp.y[3]};
-    const unsigned all = (1u << S) - 1u;
+    // two pixels side by side, four sample slots each: lane 4k + s is pixel k's sample s
+    const v8f sx = {sp.x[0],     sp.x[1],     sp.x[2],     sp.x[3],
+                    sp.x[0] + 1, sp.x[1] + 1, sp.x[2] + 1, sp.x[3] + 1};
+    const v8f sy = {sp.y[0], sp.y[1], sp.y[2], sp.y[3], sp.y[0], sp.y[1], sp.y[2], sp.y[3]};
+    const v8i lane_bit = {1, 2, 4, 8, 1, 2, 4, 8};
+    const v8i upper = {0, 0, 0, 0, -1, -1, -1, -1};
     for (int i = band_first_[band]; i < band_first_[band + 1]; ++i) {
       const Record& rec = band_records_[i];
       const Record::End& a = rec.a;
@@ -211,74 +237,87 @@ void StrandRasterizer::draw(const RasterPoint* pts, const std::vector<RasterCurv
       const bool z_inside = a.z >= 0.0f && a.z <= 1.0f && b.z >= 0.0f && b.z <= 1.0f;
       const bool masked = rec.alpha < 1.0f;
       const float salt = static_cast<float>(rec.salt);
-      // one pixel: the samples inside the rectangle (t along it in (0, 1), within hw
-      // across), in front of the depth there, and in the pixel's mask take the segment
-      const auto pixel = [&](int x, int y) {
-        const unsigned mask =
-            masked ? coverageMask(rec.alpha, rec.fading_out != 0, salt,
-                                  static_cast<float>(x) + 0.5f, static_cast<float>(y) + 0.5f, S)
-                   : all;
-        if (!mask) return;
-        const v4f rx = sx + (static_cast<float>(x) - a.x);
-        const v4f ry = sy + (static_cast<float>(y) - a.y);
-        // t along the segment, centred: inside for t ∈ (0, 1), i.e. |t − ½| < ½
-        const v4f tm = rx * tx + ry * ty - 0.5f;
-        const v4f across = ry * ux - rx * uy;
-        const v4f z = (a.z + 0.5f * dz) + tm * dz;
-        const std::size_t q = (static_cast<std::size_t>(y - r0) * width + x) * 4;
-        v4f d;
-        std::memcpy(&d, &bs.depth[q], sizeof d);
-        v4i in = (abs4(tm) < 0.5f) & (abs4(across) <= hw) & (z < d);
-        if (!z_inside) in &= (z >= 0.0f) & (z <= 1.0f);
-        if (masked) in &= (v4i{1, 2, 4, 8} & static_cast<int>(mask)) != 0;
-        if (!any4(in)) return;
-        // the colour at the pixel centre, once (GL shades a fragment once per pixel)
-        const float cx = static_cast<float>(x) + 0.5f - a.x,
-                    cy = static_cast<float>(y) + 0.5f - a.y;
-        const float tc = std::clamp((cx * ux + cy * uy) * inv_len, 0.0f, 1.0f);
-        const std::uint32_t color =
-            pack(a.r + tc * (b.r - a.r), a.g + tc * (b.g - a.g), a.b + tc * (b.b - a.b));
-        const v4f nd = in ? z : d;
-        std::memcpy(&bs.depth[q], &nd, sizeof nd);
-        v4i c;
-        std::memcpy(&c, &bs.color[q], sizeof c);
-        const v4i nc = in ? v4i{} + static_cast<int>(color) : c;
-        std::memcpy(&bs.color[q], &nc, sizeof nc);
-      };
-      // step the major axis; across it, the rows (columns) the rectangle reaches over the
-      // pixel's span: the centre line there (clamped to the segment) ± the rectangle's half
-      // width measured along the minor axis
-      const bool xmajor = std::abs(dx) >= std::abs(dy);
-      const float ma = xmajor ? a.x : a.y, mb = xmajor ? b.x : b.y;
-      const float na = xmajor ? a.y : a.x, nb = xmajor ? b.y : b.x;
-      const float slope = (nb - na) / (mb - ma);
-      const float ext = hw * len / std::abs(mb - ma);
-      const float mlo = std::min(ma, mb), mhi = std::max(ma, mb);
-      const int m_lim = xmajor ? width : height;
-      const int n_lo = xmajor ? r0 : 0, n_hi = xmajor ? r1 - 1 : width - 1;
-      // the rectangle's ends are square to it: they reach past the ends' major coordinate
-      // by the half width times the direction's minor part
-      const float reach = hw * (xmajor ? std::abs(uy) : std::abs(ux));
-      int m0 = static_cast<int>(std::floor(std::max(mlo - reach, 0.0f)));
-      int m1 = static_cast<int>(std::floor(std::min(mhi + reach, static_cast<float>(m_lim - 1))));
-      if (!xmajor) {
-        m0 = std::max(m0, r0);
-        m1 = std::min(m1, r1 - 1);
-      }
-      for (int m = m0; m <= m1; ++m) {
-        const float e0 = std::clamp(static_cast<float>(m), mlo, mhi);
-        const float e1 = std::clamp(static_cast<float>(m + 1), mlo, mhi);
-        const float c0 = na + slope * (e0 - ma), c1 = na + slope * (e1 - ma);
-        // clamped as floats first: an end far off the image must not overflow the int
-        const int q0 = static_cast<int>(std::floor(std::clamp(
-            std::min(c0, c1) - ext, static_cast<float>(n_lo), static_cast<float>(n_hi + 1))));
-        const int q1 = static_cast<int>(std::floor(std::clamp(
-            std::max(c0, c1) + ext, static_cast<float>(n_lo - 1), static_cast<float>(n_hi))));
-        for (int q = q0; q <= q1; ++q) {
-          if (xmajor)
-            pixel(m, q);
-          else
-            pixel(q, m);
+      // the rows whose samples the rectangle can reach (within the band): its corners'
+      const float ylo = std::min(a.y, b.y) - hw * std::abs(ux);
+      const float yhi = std::max(a.y, b.y) + hw * std::abs(ux);
+      const int y0 = ceilWithin(ylo - sy_max - kReach, r0, r1);
+      const int y1 = floorWithin(yhi - sy_min + kReach, r0 - 1, r1 - 1);
+      // across a row (height a.y + s): the sides bound x to a.x + s·ux/uy ± hw/|uy|, the
+      // ends to a.x − s·uy/ux + [0, len]/ux (ordered); a side or end parallel to the rows
+      // bounds the heights instead
+      const bool side_x = std::abs(uy) > 1e-6f, end_x = std::abs(ux) > 1e-6f;
+      const float side_slope = side_x ? ux / uy : 0.0f;
+      const float side_half = side_x ? hw / std::abs(uy) : 0.0f;
+      const float hw_y = hw + kReach;
+      const float end_slope = end_x ? uy / ux : 0.0f;
+      const float end_lo = end_x ? std::min(0.0f, len / ux) : 0.0f;
+      const float end_hi = end_x ? std::max(0.0f, len / ux) : 0.0f;
+      const float end_ylo = std::min(0.0f, dy) - kReach, end_yhi = std::max(0.0f, dy) + kReach;
+      for (int y = y0; y <= y1; ++y) {
+        // the columns: within the bounds that each pair of the rectangle's sides sets at
+        // the row's lowest and highest samples (both linear in the height, so the slice of
+        // the strip lies between their extremes there)
+        const float s0 = static_cast<float>(y) + sy_min - kReach - a.y;
+        const float s1 = static_cast<float>(y) + sy_max + kReach - a.y;
+        float xlo = -kHuge, xhi = kHuge;
+        if (side_x) {  // |across| ≤ hw: x within hw / |uy| of the centre line
+          const float c0 = a.x + s0 * side_slope, c1 = a.x + s1 * side_slope;
+          xlo = std::min(c0, c1) - side_half;
+          xhi = std::max(c0, c1) + side_half;
+        } else if (s0 > hw_y || s1 < -hw_y) {
+          continue;
+        }
+        if (end_x) {  // 0 < t < 1: x between the ends' lines
+          const float e0 = a.x - s0 * end_slope, e1 = a.x - s1 * end_slope;
+          xlo = std::max(xlo, std::min(e0, e1) + end_lo);
+          xhi = std::min(xhi, std::max(e0, e1) + end_hi);
+        } else if (s1 < end_ylo || s0 > end_yhi) {
+          continue;
+        }
+        if (!(xlo <= xhi)) continue;
+        const int x0 = ceilWithin(xlo - sx_max - kReach, 0, width);
+        const int x1 = floorWithin(xhi - sx_min + kReach, -1, width - 1);
+        const v8f ry = sy + (static_cast<float>(y) - a.y);
+        const v8f ry_t = ry * ty - 0.5f, ry_u = ry * ux;
+        for (int x = x0; x <= x1; x += 2) {
+          // pixels x and x + 1 (the second's lanes masked off past the image's edge)
+          const v8f rx = sx + (static_cast<float>(x) - a.x);
+          // t along the segment, centred: inside for t ∈ (0, 1), i.e. |t − ½| < ½
+          const v8f tm = rx * tx + ry_t;
+          const v8f across = ry_u - rx * uy;
+          const v8f z = (a.z + 0.5f * dz) + tm * dz;
+          const std::size_t q = (static_cast<std::size_t>(y - r0) * width + x) * 4;
+          v8f d;
+          std::memcpy(&d, &bs.depth[q], sizeof d);
+          v8i in = (abs8(tm) < 0.5f) & (abs8(across) <= hw) & (z < d);
+          if (x + 1 >= width) in &= ~upper;
+          if (!z_inside) in &= (z >= 0.0f) & (z <= 1.0f);
+          if (masked) {
+            const auto maskAt = [&](int px) {
+              return static_cast<int>(coverageMask(rec.alpha, rec.fading_out != 0, salt,
+                                                   static_cast<float>(px) + 0.5f,
+                                                   static_cast<float>(y) + 0.5f, S));
+            };
+            const int m0 = maskAt(x), m1 = x + 1 < width ? maskAt(x + 1) : 0;
+            in &= (lane_bit & (upper ? v8i{} + m1 : v8i{} + m0)) != 0;
+          }
+          const unsigned hits = movemask8(in);
+          if (!hits) continue;
+          // the colour at each pixel's centre, once (GL shades a fragment once per pixel)
+          const auto colorAt = [&](int px) {
+            const float ccx = static_cast<float>(px) + 0.5f - a.x,
+                        ccy = static_cast<float>(y) + 0.5f - a.y;
+            const float tc = std::clamp((ccx * ux + ccy * uy) * inv_len, 0.0f, 1.0f);
+            return static_cast<int>(
+                pack(a.r + tc * (b.r - a.r), a.g + tc * (b.g - a.g), a.b + tc * (b.b - a.b)));
+          };
+          const int c0 = hits & 0x0Fu ? colorAt(x) : 0, c1 = hits & 0xF0u ? colorAt(x + 1) : 0;
+          const v8f nd = in ? z : d;
+          std::memcpy(&bs.depth[q], &nd, sizeof nd);
+          v8i c;
+          std::memcpy(&c, &bs.color[q], sizeof c);
+          const v8i nc = in ? (upper ? v8i{} + c1 : v8i{} + c0) : c;
+          std::memcpy(&bs.color[q], &nc, sizeof nc);
         }
       }
     }

@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
 
+#include <cmath>
 #include <random>
 #include <vector>
 
@@ -114,6 +115,57 @@ TEST(StrandRasterizer, EndsFarOffTheImageAreClipped) {
     for (int x = 0; x < c.w; ++x) lit += c.red(x, y) > 0;
   EXPECT_GT(lit, 5);
   EXPECT_LT(lit, 80);
+}
+
+TEST(StrandRasterizer, CoversWhatEverySampleTestedOnItsOwnWouldCover) {
+  // random segments (any direction, 1–4 px wide, ends on and off the image), each drawn
+  // alone, against every sample of every pixel tested in double by GL's rule (inside the
+  // rectangle: 0 < t < 1 along, |across| ≤ half width). Pixels with a sample within 1e-3 px
+  // of the rectangle's boundary are left out: there float and double may round apart.
+  struct Pattern {
+    int n;
+    double x[4], y[4];
+  };
+  const Pattern patterns[3] = {{1, {0.5}, {0.5}},
+                               {2, {0.75, 0.25}, {0.75, 0.25}},
+                               {4, {0.375, 0.875, 0.125, 0.625}, {0.125, 0.375, 0.625, 0.875}}};
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> at(-6.0f, 46.0f), width(1.0f, 4.0f);
+  StrandRasterizer r;
+  int compared = 0, covered = 0;
+  for (int k = 0; k < 3000; ++k) {
+    const Pattern& sp = patterns[k % 3];
+    RasterPoint p0 = point(at(rng), at(rng), 0.5f), p1 = point(at(rng), at(rng), 0.5f);
+    if (k % 4 == 0) p1 = point(p0.x + at(rng) * 0.1f, p0.y + at(rng) * 0.1f, 0.5f);  // short
+    if (k % 7 == 0) p1.y = p0.y;                                                     // along a row
+    if (k % 11 == 0) p1.x = p0.x;  // along a column
+    const float lw = k % 5 == 0 ? 1.0f : width(rng);
+    Canvas c(40, 40);
+    const std::vector<RasterPoint> pts = {p0, p1};
+    r.draw(pts.data(), {{0, 2, 1.0f, false, 0}}, c.w, c.h, sp.n, lw, c.rgba.data(), c.depth.data());
+    const double dx = static_cast<double>(p1.x) - p0.x, dy = static_cast<double>(p1.y) - p0.y;
+    const double len = std::sqrt(dx * dx + dy * dy), hw = 0.5 * lw;
+    for (int y = 0; y < c.h; ++y)
+      for (int x = 0; x < c.w; ++x) {
+        int want = 0;
+        bool near_edge = false;
+        for (int s = 0; s < sp.n && len > 1e-3; ++s) {
+          const double rx = x + sp.x[s] - p0.x, ry = y + sp.y[s] - p0.y;
+          const double along = (rx * dx + ry * dy) / len, across = (ry * dx - rx * dy) / len;
+          near_edge |= std::abs(along) < 1e-3 || std::abs(along - len) < 1e-3 ||
+                       std::abs(std::abs(across) - hw) < 1e-3;
+          want += along > 0.0 && along < len && std::abs(across) <= hw;
+        }
+        if (near_edge) continue;
+        // the resolved red is the covered share of the samples, rounded
+        const int got = (c.red(x, y) * sp.n + 127) / 255;
+        ASSERT_EQ(got, want) << "case " << k << " pixel " << x << "," << y;
+        ++compared;
+        covered += want > 0;
+      }
+  }
+  EXPECT_GT(compared, 3000 * 1500);
+  EXPECT_GT(covered, 20000);
 }
 
 TEST(StrandRasterizer, DoesNotDependOnTheThreadCount) {
