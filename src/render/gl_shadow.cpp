@@ -189,7 +189,8 @@ void OpacityShadowMap::addStrands(const lod::HairGeometry& g,
     hi_row = static_cast<int>(std::min(hi, static_cast<float>(n - 1)));
     return true;
   };
-  binByBands(static_cast<int>(segments), bands, kRows, rowsOf, band_first_, band_segments_);
+  binByBands(static_cast<int>(segments), bands, kRows, rowsOf, band_first_, band_counts_,
+             band_segments_);
   // rows in groups of kGroup, the bands of a group in parallel, each group uploaded before
   // the next: the scratch holds one group's rows whatever the map's size
   constexpr int kGroup = 8 * kRows;

@@ -82,7 +82,7 @@ class OpacityShadowMap {
   // next, so the scratch does not grow with the map): the layers' start per texel, opacity
   // per texel and layer (texel-major) and the maps as uploaded (RGBA16F slices)
   std::vector<float> pu_, pv_, pd_, start_full_;
-  std::vector<int> band_first_, band_segments_;
+  std::vector<int> band_first_, band_segments_, band_counts_;
   std::vector<float> bins_;
   std::vector<std::uint16_t> half_;
   float texel_m_ = 0.0f, depth_m_ = 0.0f;

@@ -171,11 +171,11 @@ void StrandRasterizer::draw(const RasterPoint* pts, const std::vector<RasterCurv
     hi = static_cast<int>(std::min(y1, fh - 1.0f));
     return true;
   };
-  // each band's segments as records in its own run, gathered walking the points in order
-  // (the bands read them in order; reading the points themselves from each band missed the
-  // cache on every segment)
+  // each band's segments as records in its own run, in segment order, gathered in chunks of
+  // segments walking the points in order (the bands read the records in order; reading the
+  // points themselves from each band missed the cache on every segment)
   binByBands(
-      segments_, bands, kBandRows, rows, band_first_,
+      segments_, bands, kBandRows, rows, band_first_, band_counts_,
       [&](int n) { band_records_.resize(static_cast<std::size_t>(n)); },
       [&](int i, int place) {
         const RasterPoint& a = pts[seg_point_[i]];

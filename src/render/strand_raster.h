@@ -68,7 +68,7 @@ class StrandRasterizer {
     float alpha;
     std::uint32_t fading_out, salt;
   };
-  std::vector<int> band_first_;
+  std::vector<int> band_first_, band_counts_;
   std::vector<Record> band_records_;
   // per thread: one band's samples, colour (RGBA8) and depth, four slots a pixel
   struct BandSamples {
