@@ -189,8 +189,16 @@ void OpacityShadowMap::addStrands(const lod::HairGeometry& g,
     hi_row = static_cast<int>(std::min(hi, static_cast<float>(n - 1)));
     return true;
   };
-  binByBands(static_cast<int>(segments), bands, kRows, rowsOf, band_first_, band_counts_,
-             band_segments_);
+  // gathered walking the segments in order (read from each band, the points missed the
+  // cache on every segment)
+  binByBands(
+      static_cast<int>(segments), bands, kRows, rowsOf, band_first_, band_counts_,
+      [&](int count) { band_segments_.resize(static_cast<std::size_t>(count)); },
+      [&](int i, int place) {
+        const std::size_t s = static_cast<std::size_t>(i);
+        const std::uint32_t a = pairs[2 * s], b = pairs[2 * s + 1];
+        band_segments_[place] = {{pu_[a], pu_[b]}, {pv_[a], pv_[b]}, {pd_[a], pd_[b]}, opacity[s]};
+      });
   // rows in groups of kGroup, the bands of a group in parallel, each group uploaded before
   // the next: the scratch holds one group's rows whatever the map's size
   constexpr int kGroup = 8 * kRows;
@@ -233,20 +241,19 @@ void OpacityShadowMap::addStrands(const lod::HairGeometry& g,
       };
       const float fn = static_cast<float>(n);
       for (int i = band_first_[band]; i < band_first_[band + 1]; ++i) {
-        const std::size_t s = static_cast<std::size_t>(band_segments_[i]);
-        std::uint32_t a = pairs[2 * s], b = pairs[2 * s + 1];
-        const float alpha = opacity[s];
-        const float du = pu_[b] - pu_[a], dv = pv_[b] - pv_[a];
+        const BandSegment& seg = band_segments_[i];
+        const float alpha = seg.opacity;
+        const float du = seg.u[1] - seg.u[0], dv = seg.v[1] - seg.v[0];
         // a one-pixel line as GL steps it: one texel per column (row) of its major axis,
         // the columns whose centres lie in [start, end)
         if (std::abs(du) >= std::abs(dv)) {
           if (du == 0.0f) continue;
-          if (du < 0.0f) std::swap(a, b);
-          const float ua = pu_[a], va = pv_[a], da = pd_[a];
-          const float span = std::abs(du), slope = (pv_[b] - va) / span,
-                      dslope = (pd_[b] - da) / span;
+          const int a = du < 0.0f ? 1 : 0, b = 1 - a;
+          const float ua = seg.u[a], va = seg.v[a], da = seg.d[a];
+          const float span = std::abs(du), slope = (seg.v[b] - va) / span,
+                      dslope = (seg.d[b] - da) / span;
           const int c0 = static_cast<int>(std::max(std::ceil(ua - 0.5f), 0.0f));
-          const int c1 = static_cast<int>(std::min(std::ceil(pu_[b] - 0.5f), fn)) - 1;
+          const int c1 = static_cast<int>(std::min(std::ceil(seg.u[b] - 0.5f), fn)) - 1;
           for (int c = c0; c <= c1; ++c) {
             const float t = static_cast<float>(c) + 0.5f - ua;
             const float y = std::floor(va + slope * t);
@@ -254,13 +261,13 @@ void OpacityShadowMap::addStrands(const lod::HairGeometry& g,
             deposit(c, static_cast<int>(y), da + dslope * t, alpha);
           }
         } else {
-          if (dv < 0.0f) std::swap(a, b);
-          const float ua = pu_[a], va = pv_[a], da = pd_[a];
-          const float span = std::abs(dv), slope = (pu_[b] - ua) / span,
-                      dslope = (pd_[b] - da) / span;
+          const int a = dv < 0.0f ? 1 : 0, b = 1 - a;
+          const float ua = seg.u[a], va = seg.v[a], da = seg.d[a];
+          const float span = std::abs(dv), slope = (seg.u[b] - ua) / span,
+                      dslope = (seg.d[b] - da) / span;
           const int c0 = static_cast<int>(std::max(std::ceil(va - 0.5f), static_cast<float>(r0)));
           const int c1 =
-              static_cast<int>(std::min(std::ceil(pv_[b] - 0.5f), static_cast<float>(r1))) - 1;
+              static_cast<int>(std::min(std::ceil(seg.v[b] - 0.5f), static_cast<float>(r1))) - 1;
           for (int c = c0; c <= c1; ++c) {
             const float t = static_cast<float>(c) + 0.5f - va;
             const float x = std::floor(ua + slope * t);

@@ -78,11 +78,17 @@ class OpacityShadowMap {
   void project(const Eigen::Matrix4f& light, const float* x, const float* y, const float* z,
                std::size_t count);
   // pu_, pv_, pd_: the strand points projected (buildStart, kept for addStrands); the segments of
-  // each band of rows (counting sort); for one group of rows at a time (uploaded before the
-  // next, so the scratch does not grow with the map): the layers' start per texel, opacity
-  // per texel and layer (texel-major) and the maps as uploaded (RGBA16F slices)
+  // each band of rows (counting sort), as the bands read them; for one group of rows at a time
+  // (uploaded before the next, so the scratch does not grow with the map): the layers' start
+  // per texel, opacity per texel and layer (texel-major) and the maps as uploaded (RGBA16F
+  // slices)
   std::vector<float> pu_, pv_, pd_, start_full_;
-  std::vector<int> band_first_, band_segments_, band_counts_;
+  struct BandSegment {
+    float u[2], v[2], d[2];  // its ends in texels and light depth
+    float opacity;
+  };
+  std::vector<int> band_first_, band_counts_;
+  std::vector<BandSegment> band_segments_;
   std::vector<float> bins_;
   std::vector<std::uint16_t> half_;
   float texel_m_ = 0.0f, depth_m_ = 0.0f;
