@@ -11,6 +11,10 @@
 //    read-back (the sum is a little above the frame: the parts no longer overlap).
 // Each iteration is one frame: upload, shadow pass, main pass, resolve and read-back. PNG
 // encoding and writing are not in it (the app's render_output does them after the frame).
+//  - BM_StrandRasterizer: the CPU strand rasteriser alone (render/strand_raster.h, no GL)
+//    on BM_RenderStrands' strands, projected and coloured on the CPU, over an empty image
+//    at 1280×720 with 4 samples: binning and bands, the part of the CPU strand path that is
+//    ours (GL's capture and read-back are not in it).
 
 #include <benchmark/benchmark.h>
 
@@ -18,12 +22,14 @@
 #include <cstdlib>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "io/scene_json.h"
 #include "lod/geometry.h"
 #include "render/draw_list.h"
 #include "render/gl_context.h"
 #include "render/gl_renderer.h"
+#include "render/strand_raster.h"
 #include "sim/step.h"
 #include "style/model_builder.h"
 
@@ -124,6 +130,49 @@ void BM_RenderClustersByPart(benchmark::State& bs) {
 void BM_RenderStripsFarByPart(benchmark::State& bs) {
   runRender(bs, LodMode::Strips, 8.0, true, 4, true);
 }
+void BM_StrandRasterizer(benchmark::State& bs) {
+  const Model model = style::buildModel(SceneDesc{});
+  Controls controls = Controls::fromScene(model.scene);
+  controls.lod_mode = LodMode::Strands;
+  State state = sim::makeState(model, controls);
+  for (int i = 0; i < 3; ++i) sim::step(model, state, controls, 1.0 / 30.0);
+  lod::GeometryTables tables;
+  tables.build(model);
+  const lod::CameraView camera = lod::evaluateCamera(model.scene.camera, 0.0);
+  lod::HairGeometry g;
+  lod::buildGeometry(model, state, camera, tables, g);
+  constexpr int kW = 1280, kH = 720;
+  const Eigen::Matrix4f vp = render::viewProjection(camera);
+  std::vector<render::RasterPoint> pts(static_cast<std::size_t>(g.strandPointCount()));
+  std::vector<render::RasterCurve> curves(static_cast<std::size_t>(g.curveCount()));
+  for (int c = 0; c < g.curveCount(); ++c) {
+    const int first = g.curve_first[c], count = g.curve_first[c + 1] - first;
+    curves[c] = {first, count, 1.0f, false, static_cast<std::uint32_t>(c) & 63u};
+    for (int k = first; k < first + count; ++k) {
+      const Eigen::Vector4f clip = vp * Eigen::Vector4f(g.px[k], g.py[k], g.pz[k], 1.0f);
+      render::RasterPoint& p = pts[k];
+      p.x = (clip.x() / clip.w() * 0.5f + 0.5f) * kW;
+      p.y = (clip.y() / clip.w() * 0.5f + 0.5f) * kH;
+      p.z = clip.z() / clip.w() * 0.5f + 0.5f;
+      p.w = clip.w();
+      const float u = static_cast<float>(k - first) / static_cast<float>(std::max(count - 1, 1));
+      p.r = 0.3f + 0.5f * u;
+      p.g = 0.2f + 0.3f * u;
+      p.b = 0.1f;
+    }
+  }
+  const std::vector<std::uint8_t> clear_rgba(static_cast<std::size_t>(kW) * kH * 4, 0);
+  const std::vector<float> depth(static_cast<std::size_t>(kW) * kH, 1.0f);
+  std::vector<std::uint8_t> rgba;
+  render::StrandRasterizer raster;
+  for (auto _ : bs) {
+    rgba = clear_rgba;
+    raster.draw(pts.data(), curves, kW, kH, 4, 1.0f, rgba.data(), depth.data());
+  }
+  bs.counters["segments"] = raster.segments();
+}
+
+BENCHMARK(BM_StrandRasterizer)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
 BENCHMARK(BM_RenderStrands)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
 BENCHMARK(BM_RenderClusters)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
 BENCHMARK(BM_RenderStripsFar)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);

@@ -69,6 +69,10 @@ struct DrawList {
   int pieceCount() const { return static_cast<int>(piece_alpha.size()); }
 };
 
+/// World → clip coordinates of `camera` (GL's conventions: the camera looks down −z, depth
+/// −1 at the near plane and 1 at the far one).
+Eigen::Matrix4f viewProjection(const lod::CameraView& camera);
+
 /// The overlay colour of a level: strip red, cluster green, strand blue.
 Vec3 overlayColor(Level level);
 

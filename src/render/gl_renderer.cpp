@@ -62,24 +62,6 @@ void put(float* dst, const Vec3& v, float w = 0.0f) {
   dst[3] = w;
 }
 
-Eigen::Matrix4f viewProjection(const lod::CameraView& c) {
-  Eigen::Matrix4f view = Eigen::Matrix4f::Identity();
-  view.row(0).head<3>() = c.right.transpose();
-  view.row(1).head<3>() = c.up.transpose();
-  view.row(2).head<3>() = -c.forward.transpose();
-  view(0, 3) = -c.right.dot(c.position);
-  view(1, 3) = -c.up.dot(c.position);
-  view(2, 3) = c.forward.dot(c.position);
-  const float n = c.near, f = c.far;
-  Eigen::Matrix4f proj = Eigen::Matrix4f::Zero();
-  proj(0, 0) = 1.0f / c.tan_half_x;
-  proj(1, 1) = 1.0f / c.tan_half_y;
-  proj(2, 2) = -(f + n) / (f - n);
-  proj(2, 3) = -2.0f * f * n / (f - n);
-  proj(3, 2) = -1.0f;
-  return proj * view;
-}
-
 // a GL buffer that grows (to 1.5× what is asked) and is refilled with glNamedBufferSubData
 struct Buffer {
   GLuint id = 0;

@@ -231,7 +231,7 @@ void StrandRasterizer::draw(const RasterPoint* pts, const std::vector<RasterCurv
       const float dx = b.x - a.x, dy = b.y - a.y;
       const float len = std::sqrt(dx * dx + dy * dy);
       if (!(len > 1e-6f)) continue;  // no rectangle: GL draws nothing either
-      const float ux = dx / len, uy = dy / len, inv_len = 1.0f / len, dz = b.z - a.z;
+      const float inv_len = 1.0f / len, ux = dx * inv_len, uy = dy * inv_len, dz = b.z - a.z;
       const float tx = ux * inv_len, ty = uy * inv_len;
       // both ends within the depth range: so is every sample between (no per-sample clip)
       const bool z_inside = a.z >= 0.0f && a.z <= 1.0f && b.z >= 0.0f && b.z <= 1.0f;
@@ -246,12 +246,11 @@ void StrandRasterizer::draw(const RasterPoint* pts, const std::vector<RasterCurv
       // ends to a.x − s·uy/ux + [0, len]/ux (ordered); a side or end parallel to the rows
       // bounds the heights instead
       const bool side_x = std::abs(uy) > 1e-6f, end_x = std::abs(ux) > 1e-6f;
-      const float side_slope = side_x ? ux / uy : 0.0f;
-      const float side_half = side_x ? hw / std::abs(uy) : 0.0f;
+      const float inv_uy = side_x ? 1.0f / uy : 0.0f, inv_ux = end_x ? 1.0f / ux : 0.0f;
+      const float side_slope = ux * inv_uy, side_half = hw * std::abs(inv_uy);
       const float hw_y = hw + kReach;
-      const float end_slope = end_x ? uy / ux : 0.0f;
-      const float end_lo = end_x ? std::min(0.0f, len / ux) : 0.0f;
-      const float end_hi = end_x ? std::max(0.0f, len / ux) : 0.0f;
+      const float end_slope = uy * inv_ux;
+      const float end_lo = std::min(0.0f, len * inv_ux), end_hi = std::max(0.0f, len * inv_ux);
       const float end_ylo = std::min(0.0f, dy) - kReach, end_yhi = std::max(0.0f, dy) + kReach;
       for (int y = y0; y <= y1; ++y) {
         // the columns: within the bounds that each pair of the rectangle's sides sets at
