@@ -142,23 +142,17 @@ void BM_StrandRasterizer(benchmark::State& bs) {
   lod::HairGeometry g;
   lod::buildGeometry(model, state, camera, tables, g);
   constexpr int kW = 1280, kH = 720;
-  const Eigen::Matrix4f vp = render::viewProjection(camera);
-  std::vector<render::RasterPoint> pts(static_cast<std::size_t>(g.strandPointCount()));
+  std::vector<render::RasterPoint> pts;
+  render::projectToWindow(render::viewProjection(camera), g.px.data(), g.py.data(), g.pz.data(),
+                          static_cast<std::size_t>(g.strandPointCount()), kW, kH, pts);
+  std::vector<std::uint32_t> colors(pts.size());
   std::vector<render::RasterCurve> curves(static_cast<std::size_t>(g.curveCount()));
   for (int c = 0; c < g.curveCount(); ++c) {
     const int first = g.curve_first[c], count = g.curve_first[c + 1] - first;
     curves[c] = {first, count, 1.0f, false, static_cast<std::uint32_t>(c) & 63u};
     for (int k = first; k < first + count; ++k) {
-      const Eigen::Vector4f clip = vp * Eigen::Vector4f(g.px[k], g.py[k], g.pz[k], 1.0f);
-      render::RasterPoint& p = pts[k];
-      p.x = (clip.x() / clip.w() * 0.5f + 0.5f) * kW;
-      p.y = (clip.y() / clip.w() * 0.5f + 0.5f) * kH;
-      p.z = clip.z() / clip.w() * 0.5f + 0.5f;
-      p.w = clip.w();
       const float u = static_cast<float>(k - first) / static_cast<float>(std::max(count - 1, 1));
-      p.r = 0.3f + 0.5f * u;
-      p.g = 0.2f + 0.3f * u;
-      p.b = 0.1f;
+      colors[k] = render::packColor(0.3f + 0.5f * u, 0.2f + 0.3f * u, 0.1f);
     }
   }
   const std::vector<std::uint8_t> clear_rgba(static_cast<std::size_t>(kW) * kH * 4, 0);
@@ -167,7 +161,7 @@ void BM_StrandRasterizer(benchmark::State& bs) {
   render::StrandRasterizer raster;
   for (auto _ : bs) {
     rgba = clear_rgba;
-    raster.draw(pts.data(), curves, kW, kH, 4, 1.0f, rgba.data(), depth.data());
+    raster.draw(pts.data(), colors.data(), curves, kW, kH, 4, 1.0f, rgba.data(), depth.data());
   }
   bs.counters["segments"] = raster.segments();
 }

@@ -127,15 +127,16 @@ struct GlRenderer::Impl {
   // the CPU strand path)
   GLuint strand_lines[2] = {0, 0}, strand_ribbons[2] = {0, 0};
   // the CPU strand path (RenderDesc::StrandRaster): strand_capture (a compute shader) writes
-  // the shaded points (window position, colour) to capture_buf; StrandRasterizer draws them
-  // into the resolved image read back with its depth (frame_rgba, frame_depth: GL rows,
-  // bottom-up)
+  // the points' shaded colours to capture_buf while the CPU projects them (raster_points);
+  // StrandRasterizer draws them into the resolved image read back with its depth
+  // (frame_rgba, frame_depth: GL rows, bottom-up)
   bool cpu_strands = false;
   bool cpu_image = false;  // this sub-frame's image is frame_rgba (it had strands to draw)
   GLuint strand_capture = 0, resolve_depth = 0;
   Buffer capture_buf;
   StrandRasterizer rasterizer;
   std::vector<RasterCurve> raster_curves;
+  std::vector<RasterPoint> raster_points;
   std::vector<float> frame_depth;
   std::vector<std::uint8_t> frame_rgba;  // every read-back lands here first (readColor)
   // framebuffers: multisampled target, resolved image, motion-blur accumulation
@@ -680,9 +681,9 @@ void GlRenderer::Impl::drawCpuStrands(const DrawList& list) {
   const int np = g.strandPointCount(), nc = g.curveCount();
   cpu_image = np > 0;
   if (!cpu_image) return;  // nothing to draw: the image stays GL's
-  // every point shaded (strand.vert's shading, in a compute shader), with its window
-  // position
-  const std::size_t bytes = static_cast<std::size_t>(np) * sizeof(RasterPoint);
+  // every point shaded (strand.vert's shading, in a compute shader) while the CPU puts it
+  // in window coordinates
+  const std::size_t bytes = static_cast<std::size_t>(np) * sizeof(std::uint32_t);
   if (!capture_buf.id) glCreateBuffers(1, &capture_buf.id);
   if (capture_buf.capacity < bytes) {
     capture_buf.capacity = bytes + bytes / 2;
@@ -697,6 +698,8 @@ void GlRenderer::Impl::drawCpuStrands(const DrawList& list) {
   glUniform1ui(0, static_cast<GLuint>(np));
   glDispatchCompute((static_cast<GLuint>(np) + 63) / 64, 1, 1);
   glMemoryBarrier(GL_BUFFER_UPDATE_BARRIER_BIT | GL_CLIENT_MAPPED_BUFFER_BARRIER_BIT);
+  projectToWindow(viewProjection(list.camera), g.px.data(), g.py.data(), g.pz.data(),
+                  static_cast<std::size_t>(np), width, height, raster_points);
   // what GL drew, with its depth (one sample of each pixel's)
   glBlitNamedFramebuffer(msaa_fbo, resolve_fbo, 0, 0, width, height, 0, 0, width, height,
                          GL_DEPTH_BUFFER_BIT, GL_NEAREST);
@@ -711,11 +714,11 @@ void GlRenderer::Impl::drawCpuStrands(const DrawList& list) {
     raster_curves[c] = {g.curve_first[c], g.curve_first[c + 1] - g.curve_first[c],
                         list.curve_alpha[c] * coverage, (list.curve_flags[c] & kFlagFadingOut) != 0,
                         static_cast<std::uint32_t>(c) & 63u};
-  const auto* points = static_cast<const RasterPoint*>(
+  const auto* colors = static_cast<const std::uint32_t*>(
       glMapNamedBufferRange(capture_buf.id, 0, static_cast<GLsizeiptr>(bytes), GL_MAP_READ_BIT));
-  if (!points) throw RenderError("could not map the captured strand points");
-  rasterizer.draw(points, raster_curves, width, height, samples, desc.strand_width_px,
-                  frame_rgba.data(), frame_depth.data());
+  if (!colors) throw RenderError("could not map the captured strand colours");
+  rasterizer.draw(raster_points.data(), colors, raster_curves, width, height, samples,
+                  desc.strand_width_px, frame_rgba.data(), frame_depth.data());
   glUnmapNamedBuffer(capture_buf.id);
   timings.strand_segments += rasterizer.segments();
   // motion blur accumulates the resolved image on GL

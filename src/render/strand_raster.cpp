@@ -1,5 +1,6 @@
 #include "render/strand_raster.h"
 
+#include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
@@ -47,9 +48,14 @@ unsigned coverageMask(float alpha, bool fading_out, float salt, float px, float 
   return ((m << rot) | (m >> (S - rot))) & all;
 }
 
-std::uint32_t pack(float r, float g, float b) {
+// channel k (0 red, 1 green, 2 blue) of a packed colour, 0..255
+float channel(std::uint32_t color, int k) {
+  return static_cast<float>(color >> (8 * k) & 0xFFu);
+}
+// red, green, blue in 0..255 packed, opaque
+std::uint32_t pack255(float r, float g, float b) {
   const auto c = [](float v) {
-    return static_cast<std::uint32_t>(std::clamp(v, 0.0f, 1.0f) * 255.0f + 0.5f);
+    return static_cast<std::uint32_t>(std::clamp(v, 0.0f, 255.0f) + 0.5f);
   };
   return c(r) | (c(g) << 8) | (c(b) << 16) | (255u << 24);
 }
@@ -124,9 +130,9 @@ bool clipToBox(End& a, End& b, double xlo, double xhi, double ylo, double yhi) {
     out.x = mix(a0.x, b0.x);
     out.y = mix(a0.y, b0.y);
     out.z = mix(a0.z, b0.z);
-    out.r = mix(a0.r, b0.r);
-    out.g = mix(a0.g, b0.g);
-    out.b = mix(a0.b, b0.b);
+    out.color = pack255(mix(channel(a0.color, 0), channel(b0.color, 0)),
+                        mix(channel(a0.color, 1), channel(b0.color, 1)),
+                        mix(channel(a0.color, 2), channel(b0.color, 2)));
   };
   if (t0 > 0.0) at(t0, a);
   if (t1 < 1.0) at(t1, b);
@@ -135,9 +141,23 @@ bool clipToBox(End& a, End& b, double xlo, double xhi, double ylo, double yhi) {
 
 }  // namespace
 
-void StrandRasterizer::draw(const RasterPoint* pts, const std::vector<RasterCurve>& curves,
-                            int width, int height, int samples, float line_width,
-                            std::uint8_t* rgba, const float* depth) {
+void projectToWindow(const Eigen::Matrix4f& m, const float* x, const float* y, const float* z,
+                     std::size_t count, int width, int height, std::vector<RasterPoint>& out) {
+  out.resize(count);
+  const float hx = 0.5f * static_cast<float>(width), hy = 0.5f * static_cast<float>(height);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, count, 8192), [&](const auto& r) {
+    for (std::size_t i = r.begin(); i != r.end(); ++i) {
+      const Eigen::Vector4f c = m * Eigen::Vector4f(x[i], y[i], z[i], 1.0f);
+      const float inv_w = 1.0f / c.w();
+      out[i] = {(c.x() * inv_w + 1.0f) * hx, (c.y() * inv_w + 1.0f) * hy,
+                c.z() * inv_w * 0.5f + 0.5f, c.w()};
+    }
+  });
+}
+
+void StrandRasterizer::draw(const RasterPoint* pts, const std::uint32_t* colors,
+                            const std::vector<RasterCurve>& curves, int width, int height,
+                            int samples, float line_width, std::uint8_t* rgba, const float* depth) {
   const SamplePattern& sp = pattern(samples);
   const int S = sp.n;
   const float sx_min = *std::min_element(sp.x, sp.x + S),
@@ -178,12 +198,13 @@ void StrandRasterizer::draw(const RasterPoint* pts, const std::vector<RasterCurv
       segments_, bands, kBandRows, rows, band_first_, band_counts_,
       [&](int n) { band_records_.resize(static_cast<std::size_t>(n)); },
       [&](int i, int place) {
-        const RasterPoint& a = pts[seg_point_[i]];
-        const RasterPoint& b = pts[seg_point_[i] + 1];
+        const int k = seg_point_[i];
+        const RasterPoint& a = pts[k];
+        const RasterPoint& b = pts[k + 1];
         const RasterCurve& cv = curves[seg_curve_[i]];
         Record& rec = band_records_[place];
-        rec = {{a.x, a.y, a.z, a.r, a.g, a.b},
-               {b.x, b.y, b.z, b.r, b.g, b.b},
+        rec = {{a.x, a.y, a.z, colors[k]},
+               {b.x, b.y, b.z, colors[k + 1]},
                cv.alpha,
                cv.fading_out ? 1u : 0u,
                cv.salt};
@@ -237,6 +258,9 @@ void StrandRasterizer::draw(const RasterPoint* pts, const std::vector<RasterCurv
       const bool z_inside = a.z >= 0.0f && a.z <= 1.0f && b.z >= 0.0f && b.z <= 1.0f;
       const bool masked = rec.alpha < 1.0f;
       const float salt = static_cast<float>(rec.salt);
+      const float ar = channel(a.color, 0), ag = channel(a.color, 1), ab = channel(a.color, 2);
+      const float dr = channel(b.color, 0) - ar, dg = channel(b.color, 1) - ag,
+                  db = channel(b.color, 2) - ab;
       // the rows whose samples the rectangle can reach (within the band): its corners'
       const float ylo = std::min(a.y, b.y) - hw * std::abs(ux);
       const float yhi = std::max(a.y, b.y) + hw * std::abs(ux);
@@ -307,8 +331,7 @@ void StrandRasterizer::draw(const RasterPoint* pts, const std::vector<RasterCurv
             const float ccx = static_cast<float>(px) + 0.5f - a.x,
                         ccy = static_cast<float>(y) + 0.5f - a.y;
             const float tc = std::clamp((ccx * ux + ccy * uy) * inv_len, 0.0f, 1.0f);
-            return static_cast<int>(
-                pack(a.r + tc * (b.r - a.r), a.g + tc * (b.g - a.g), a.b + tc * (b.b - a.b)));
+            return static_cast<int>(pack255(ar + tc * dr, ag + tc * dg, ab + tc * db));
           };
           const int c0 = hits & 0x0Fu ? colorAt(x) : 0, c1 = hits & 0xF0u ? colorAt(x + 1) : 0;
           const v8f nd = in ? z : d;

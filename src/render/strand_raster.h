@@ -21,19 +21,35 @@
 // grown.
 #include <tbb/enumerable_thread_specific.h>
 
+#include <Eigen/Core>
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
 namespace hairlod::render {
 
 /// A strand point as the rasteriser reads it: window coordinates (pixels, rows bottom-up as
-/// GL has them), window depth z in [0, 1], and its shaded colour (gamma-encoded, 0..1).
-/// w ≤ 0: behind the camera (its segments are not drawn). Eight floats: the layout the
-/// capture shader writes.
+/// GL has them), window depth z in [0, 1] and clip w (w ≤ 0: behind the camera, its
+/// segments are not drawn). Its colour comes beside it (draw's `colors`).
 struct RasterPoint {
   float x = 0, y = 0, z = 0, w = 1;
-  float r = 0, g = 0, b = 0, unused = 0;
 };
+
+/// Points (world x, y, z arrays of `count`) in the window coordinates of clip transform
+/// `view_proj` and a width × height viewport, as GL's viewport transform puts them (depth
+/// range [0, 1]); in parallel, into `out`.
+void projectToWindow(const Eigen::Matrix4f& view_proj, const float* x, const float* y,
+                     const float* z, std::size_t count, int width, int height,
+                     std::vector<RasterPoint>& out);
+
+/// A colour as the capture shader packs it (packUnorm4x8, gamma-encoded): red in the low
+/// byte, then green and blue.
+inline std::uint32_t packColor(float r, float g, float b) {
+  const auto c = [](float v) {
+    return static_cast<std::uint32_t>((v < 0.0f ? 0.0f : v > 1.0f ? 1.0f : v) * 255.0f + 0.5f);
+  };
+  return c(r) | (c(g) << 8) | (c(b) << 16);
+}
 
 /// One curve: points [first, first + count) of the point array.
 struct RasterCurve {
@@ -50,9 +66,11 @@ class StrandRasterizer {
   /// Draws `curves` into `rgba` (width × height pixels, RGBA8, rows bottom-up) whose
   /// per-pixel window depth is `depth` (the same layout, one float a pixel), with `samples`
   /// (1, 2 or 4) samples a pixel and lines `line_width` pixels wide (at least 1: thinner
-  /// strands come as alpha). Segments join consecutive points of a curve.
-  void draw(const RasterPoint* points, const std::vector<RasterCurve>& curves, int width,
-            int height, int samples, float line_width, std::uint8_t* rgba, const float* depth);
+  /// strands come as alpha). Segments join consecutive points of a curve; point k's
+  /// colour is colors[k] (packColor's layout).
+  void draw(const RasterPoint* points, const std::uint32_t* colors,
+            const std::vector<RasterCurve>& curves, int width, int height, int samples,
+            float line_width, std::uint8_t* rgba, const float* depth);
 
   /// Segments drawn by the last draw (those with both ends in front of the camera).
   int segments() const { return segments_; }
@@ -63,7 +81,8 @@ class StrandRasterizer {
   // a segment as the bands read it
   struct Record {
     struct End {
-      float x, y, z, r, g, b;
+      float x, y, z;
+      std::uint32_t color;  // packColor's layout
     } a, b;
     float alpha;
     std::uint32_t fading_out, salt;

@@ -28,14 +28,13 @@ struct Canvas {
   int red(int x, int y) const { return rgba[4 * (static_cast<std::size_t>(y) * w + x)]; }
 };
 
-RasterPoint point(float x, float y, float z, float r = 1.0f) {
-  RasterPoint p;
-  p.x = x;
-  p.y = y;
-  p.z = z;
-  p.w = 1.0f;
-  p.r = r;
-  return p;
+RasterPoint point(float x, float y, float z) {
+  return {x, y, z, 1.0f};
+}
+
+// a colour for each of n points: pure red
+std::vector<std::uint32_t> red(std::size_t n) {
+  return std::vector<std::uint32_t>(n, packColor(1.0f, 0.0f, 0.0f));
 }
 
 TEST(StrandRasterizer, CoversTheSamplesInsideItsRectangle) {
@@ -46,7 +45,8 @@ TEST(StrandRasterizer, CoversTheSamplesInsideItsRectangle) {
   const std::vector<RasterPoint> pts = {point(2.0f, 8.0f, 0.5f), point(12.0f, 8.0f, 0.5f)};
   const std::vector<RasterCurve> curves = {{0, 2, 1.0f, false, 0}};
   StrandRasterizer r;
-  r.draw(pts.data(), curves, c.w, c.h, 4, 1.0f, c.rgba.data(), c.depth.data());
+  r.draw(pts.data(), red(pts.size()).data(), curves, c.w, c.h, 4, 1.0f, c.rgba.data(),
+         c.depth.data());
   EXPECT_EQ(r.segments(), 1);
   for (int y = 0; y < c.h; ++y)
     for (int x = 0; x < c.w; ++x) {
@@ -56,7 +56,8 @@ TEST(StrandRasterizer, CoversTheSamplesInsideItsRectangle) {
   // one sample a pixel (at its centre): the line's pixels are row 8's (y = 8.5 is on the
   // rectangle's edge, inside) and row 7's centre at 7.5 is on the other edge: both in
   Canvas one(16, 16);
-  r.draw(pts.data(), curves, one.w, one.h, 1, 1.0f, one.rgba.data(), one.depth.data());
+  r.draw(pts.data(), red(pts.size()).data(), curves, one.w, one.h, 1, 1.0f, one.rgba.data(),
+         one.depth.data());
   int lit = 0;
   for (int y = 0; y < one.h; ++y)
     for (int x = 0; x < one.w; ++x) lit += one.red(x, y) == 255;
@@ -73,7 +74,8 @@ TEST(StrandRasterizer, HiddenWhereTheImageIsNearer) {
                                         point(0.0f, 11.5f, 0.2f), point(16.0f, 11.5f, 0.2f)};
   const std::vector<RasterCurve> curves = {{0, 2, 1.0f, false, 0}, {2, 2, 1.0f, false, 1}};
   StrandRasterizer r;
-  r.draw(pts.data(), curves, c.w, c.h, 4, 1.0f, c.rgba.data(), c.depth.data());
+  r.draw(pts.data(), red(pts.size()).data(), curves, c.w, c.h, 4, 1.0f, c.rgba.data(),
+         c.depth.data());
   for (int x = 0; x < c.w; ++x) {
     EXPECT_EQ(c.red(x, 4), x < 8 ? 0 : 255) << x;
     EXPECT_EQ(c.red(x, 11), 255) << x;
@@ -87,7 +89,8 @@ TEST(StrandRasterizer, MaskedCurvesCoverTheirShareAndFadesComplementEachOther) {
   const auto cover = [](std::vector<RasterCurve> curves, std::vector<RasterPoint> pts) {
     Canvas c(32, 32);
     StrandRasterizer r;
-    r.draw(pts.data(), curves, c.w, c.h, 4, 40.0f, c.rgba.data(), c.depth.data());
+    r.draw(pts.data(), red(pts.size()).data(), curves, c.w, c.h, 4, 40.0f, c.rgba.data(),
+           c.depth.data());
     double sum = 0.0;
     for (int y = 0; y < c.h; ++y)
       for (int x = 0; x < c.w; ++x) sum += c.red(x, y) / 255.0;
@@ -109,7 +112,8 @@ TEST(StrandRasterizer, EndsFarOffTheImageAreClipped) {
                                         point(1e30f, -1e30f, 0.5f), point(4.0f, 4.0f, 0.5f)};
   const std::vector<RasterCurve> curves = {{0, 2, 1.0f, false, 0}, {2, 2, 1.0f, false, 1}};
   StrandRasterizer r;
-  r.draw(pts.data(), curves, c.w, c.h, 4, 1.0f, c.rgba.data(), c.depth.data());
+  r.draw(pts.data(), red(pts.size()).data(), curves, c.w, c.h, 4, 1.0f, c.rgba.data(),
+         c.depth.data());
   int lit = 0;
   for (int y = 0; y < c.h; ++y)
     for (int x = 0; x < c.w; ++x) lit += c.red(x, y) > 0;
@@ -142,7 +146,8 @@ TEST(StrandRasterizer, CoversWhatEverySampleTestedOnItsOwnWouldCover) {
     const float lw = k % 5 == 0 ? 1.0f : width(rng);
     Canvas c(40, 40);
     const std::vector<RasterPoint> pts = {p0, p1};
-    r.draw(pts.data(), {{0, 2, 1.0f, false, 0}}, c.w, c.h, sp.n, lw, c.rgba.data(), c.depth.data());
+    r.draw(pts.data(), red(pts.size()).data(), {{0, 2, 1.0f, false, 0}}, c.w, c.h, sp.n, lw,
+           c.rgba.data(), c.depth.data());
     const double dx = static_cast<double>(p1.x) - p0.x, dy = static_cast<double>(p1.y) - p0.y;
     const double len = std::sqrt(dx * dx + dy * dy), hw = 0.5 * lw;
     for (int y = 0; y < c.h; ++y)
@@ -172,10 +177,14 @@ TEST(StrandRasterizer, DoesNotDependOnTheThreadCount) {
   std::mt19937 rng(5);
   std::uniform_real_distribution<float> at(-4.0f, 100.0f), z(0.0f, 1.0f), col(0.0f, 1.0f);
   std::vector<RasterPoint> pts;
+  std::vector<std::uint32_t> colors;
   std::vector<RasterCurve> curves;
   for (int k = 0; k < 300; ++k) {
     const int first = static_cast<int>(pts.size());
-    for (int i = 0; i < 5; ++i) pts.push_back(point(at(rng), at(rng), z(rng), col(rng)));
+    for (int i = 0; i < 5; ++i) {
+      pts.push_back(point(at(rng), at(rng), z(rng)));
+      colors.push_back(packColor(col(rng), col(rng), col(rng)));
+    }
     curves.push_back(
         {first, 5, k % 3 == 0 ? 0.6f : 1.0f, k % 6 == 0, static_cast<std::uint32_t>(k & 63)});
   }
@@ -184,7 +193,7 @@ TEST(StrandRasterizer, DoesNotDependOnTheThreadCount) {
     tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
     Canvas c(96, 96);
     StrandRasterizer r;
-    r.draw(pts.data(), curves, c.w, c.h, 4, 1.5f, c.rgba.data(), c.depth.data());
+    r.draw(pts.data(), colors.data(), curves, c.w, c.h, 4, 1.5f, c.rgba.data(), c.depth.data());
     images[threads - 1] = c.rgba;
   }
   EXPECT_EQ(images[0], images[1]);
