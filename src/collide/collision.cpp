@@ -242,10 +242,29 @@ SkeletonResult meshesForSkeleton(const SkeletonPool& pool, NodeState& ns, int s,
         // queried. The hint: this segment's triangle last time, else its parent's, else (a
         // root segment) the root segment's of the skeleton before (both near it)
         const int hint = cl.hint[node] >= 0 ? cl.hint[node] : i > 1 ? cl.hint[node - 1] : seed[c];
-        const bool found = i == 1 ? col.bvh->closestToPoint(lb, look, hit, hint)
-                                  : col.bvh->closestToSegment(la, lb, look, hit, hint);
         cl.a[node] = la;
         cl.b[node] = lb;
+        // a segment found clear last time whose parent is clear of the surface this frame
+        // (so its parent end is outside) is first shown clear if it can be: the float
+        // distances bound its distance from below without an exact test, and a segment
+        // farther than its reach from the surface lies wholly on its parent end's side of
+        // it. The rest (and the few this cannot clear) take the exact query. This changes
+        // the cost, never the result.
+        if (i > 1 && parent_clear[c] >= reach && own > -kInf) {
+          float lower;
+          int triangle;
+          if (!col.bvh->segmentClearance(la, lb, look, lower, triangle, hint)) {
+            cl.distance[node] = seen[c] = look;
+            continue;
+          }
+          if (lower >= reach) {
+            cl.hint[node] = triangle;
+            cl.distance[node] = seen[c] = lower;
+            continue;
+          }
+        }
+        const bool found = i == 1 ? col.bvh->closestToPoint(lb, look, hit, hint)
+                                  : col.bvh->closestToSegment(la, lb, look, hit, hint);
         if (!found) {
           cl.distance[node] = seen[c] = look;
           continue;

@@ -19,7 +19,10 @@
 //     Segments that cannot have reached a surface since they were last found clear of it
 //     (a per-segment clearance and the positions it was measured at: distance is
 //     1-Lipschitz, so a segment whose ends moved less than its clearance minus its reach
-//     is still clear) skip the query; this changes the cost, never the result.
+//     is still clear) skip the query; a segment found clear last time whose parent is clear
+//     now is first bounded by the hierarchy's float distances alone (MeshBvh::
+//     segmentClearance), and takes the exact query only if that cannot show it clear. Both
+//     change the cost, never the result.
 //  3. max_penetration: every node of every active skeleton against the true meshes, after
 //     the response (nodes skipped in 2 are provably outside by their clearance).
 #include <array>

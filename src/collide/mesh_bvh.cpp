@@ -727,71 +727,23 @@ void MeshBvh::exact(const Query<K>& q, int slot, Candidate& c, double limit2) co
   }
 }
 
-template <int K>
-bool MeshBvh::search(const Query<K>& q, float max_distance, MeshContact& out, int hint) const {
-  if (empty() || !(max_distance >= 0.0f)) return false;
-  Candidate best;
-  // the bound: the nearest triangle so far, or max_distance, plus the rounding slack
-  float bound = max_distance + q.slack;
-  Candidate c;
-  const auto consider = [&](int slot) {
-    // against a contact (distance 0) only a lower index can win, and only by touching too
-    if (best.d2 == 0.0 && tri_index_[slot] > best.triangle) return;
-    exact(q, slot, c, best.d2);
-    if (better(c, best) && within(c, max_distance)) {
-      best = c;
-      bound = static_cast<float>(std::sqrt(c.d2)) + q.slack;
-    }
-  };
-  // the hint's triangle seeds the bound
-  if (hint >= 0 && hint < triangleCount()) consider(tri_slot_[hint]);
-
-  // the top: its sphere only (PQP's point swept sphere)
+// The branch and bound shared by the searches: the top's sphere only (PQP's point swept
+// sphere), then the quads, four lanes' lower bounds at once; the nearest lane within the
+// bound is taken next, the others wait on the stack, farthest deepest, and are skipped once
+// the bound (which `leaf(begin, count)` lowers as it finds nearer triangles) is below them.
+template <int K, class Leaf>
+void MeshBvh::traverse(const Query<K>& q, const float& bound, const Leaf& leaf) const {
   const float sx = q.m[0] - bounding_sphere_.p.x(), sy = q.m[1] - bounding_sphere_.p.y(),
               sz = q.m[2] - bounding_sphere_.p.z();
   const float reach = bound + bounding_sphere_.r + q.radius;
-  const bool far_away = sx * sx + sy * sy + sz * sz > reach * reach;
-
-  // branch and bound over the quads: the four lanes' bounds at once; the nearest lane within
-  // the bound is taken next, the others wait on the stack, farthest deepest
+  if (sx * sx + sy * sy + sz * sz > reach * reach) return;
   struct Entry {
     int child, begin, count;
     float lower;
   };
   Entry stack[kStackSize];
   int top = 0;
-  const auto leaf = [&](int begin, int count) {
-    for (int b = begin; b < begin + count; b += 4) {
-      const int lanes = (1 << std::min(count - (b - begin), 4)) - 1;
-      int near = trianglesNear(q, b >> 2, bound) & lanes;
-      if constexpr (K <= 1) {
-        // the float distances screen the block: its triangles nearest first, each computed
-        // exactly unless its float distance is beyond the bound by more than float's error
-        if (near == 0) continue;
-        float d2[4];
-        blockDistances(q, b >> 2, d2);
-        while (near != 0) {
-          int k = __builtin_ctz(near);
-          for (int m = near & (near - 1); m != 0; m &= m - 1)
-            if (d2[__builtin_ctz(m)] < d2[k]) k = __builtin_ctz(m);
-          const float limit = bound + q.screen;
-          if (!(d2[k] <= limit * limit)) break;  // so are the rest (the bound only shrinks)
-          near &= ~(1 << k);
-          consider(b + k);
-        }
-        continue;
-      }
-      while (near != 0) {
-        const int k = __builtin_ctz(near);
-        const float before = bound;
-        consider(b + k);
-        near &= near - 1;
-        // a nearer triangle: the rest of the block against the new bound
-        if (bound < before && near != 0) near &= trianglesNear(q, b >> 2, bound);
-      }
-    }
-  };
-  int quad = far_away ? -1 : 0;
+  int quad = 0;
   for (;;) {
     while (quad >= 0) {
       const detail::BvhQuad& n = quads_[quad];
@@ -826,8 +778,108 @@ bool MeshBvh::search(const Query<K>& q, float max_distance, MeshContact& out, in
     }
     if (quad < 0) break;
   }
+}
+
+template <int K>
+bool MeshBvh::search(const Query<K>& q, float max_distance, MeshContact& out, int hint) const {
+  if (empty() || !(max_distance >= 0.0f)) return false;
+  Candidate best;
+  // the bound: the nearest triangle so far, or max_distance, plus the rounding slack
+  float bound = max_distance + q.slack;
+  Candidate c;
+  const auto consider = [&](int slot) {
+    // against a contact (distance 0) only a lower index can win, and only by touching too
+    if (best.d2 == 0.0 && tri_index_[slot] > best.triangle) return;
+    exact(q, slot, c, best.d2);
+    if (better(c, best) && within(c, max_distance)) {
+      best = c;
+      bound = static_cast<float>(std::sqrt(c.d2)) + q.slack;
+    }
+  };
+  // the hint's triangle seeds the bound
+  if (hint >= 0 && hint < triangleCount()) consider(tri_slot_[hint]);
+
+  const auto leaf = [&](int begin, int count) {
+    for (int b = begin; b < begin + count; b += 4) {
+      const int lanes = (1 << std::min(count - (b - begin), 4)) - 1;
+      int near = trianglesNear(q, b >> 2, bound) & lanes;
+      if constexpr (K <= 1) {
+        // the float distances screen the block: its triangles nearest first, each computed
+        // exactly unless its float distance is beyond the bound by more than float's error
+        if (near == 0) continue;
+        float d2[4];
+        blockDistances(q, b >> 2, d2);
+        while (near != 0) {
+          int k = __builtin_ctz(near);
+          for (int m = near & (near - 1); m != 0; m &= m - 1)
+            if (d2[__builtin_ctz(m)] < d2[k]) k = __builtin_ctz(m);
+          const float limit = bound + q.screen;
+          if (!(d2[k] <= limit * limit)) break;  // so are the rest (the bound only shrinks)
+          near &= ~(1 << k);
+          consider(b + k);
+        }
+        continue;
+      }
+      while (near != 0) {
+        const int k = __builtin_ctz(near);
+        const float before = bound;
+        consider(b + k);
+        near &= near - 1;
+        // a nearer triangle: the rest of the block against the new bound
+        if (bound < before && near != 0) near &= trianglesNear(q, b >> 2, bound);
+      }
+    }
+  };
+  traverse(q, bound, leaf);
   if (best.triangle < 0) return false;
   finish(best, out);
+  return true;
+}
+
+// The same branch and bound with the float distances alone: the least of them less their
+// error allowance bounds the exact distance from below. A triangle left unvisited is beyond
+// the bound (a node's, or its planes', lower bound exceeds it, or its float distance exceeds
+// the bound by more than the allowance), and the bound is never below the nearest float
+// distance so far, so it is no nearer than the result.
+template <int K>
+bool MeshBvh::searchLower(const Query<K>& q, float max_distance, float& distance, int& triangle,
+                          int hint) const {
+  static_assert(K <= 1, "rectangles have no float screen");
+  if (empty() || !(max_distance >= 0.0f)) return false;
+  float best2 = std::numeric_limits<float>::infinity();
+  int best_slot = -1;
+  float bound = max_distance + q.slack;
+  const auto take = [&](int slot, float d2) {
+    if (!(d2 < best2)) return;
+    const float d = std::sqrt(d2);
+    if (!(d <= max_distance + q.screen)) return;
+    best2 = d2;
+    best_slot = slot;
+    bound = std::min(bound, d + q.slack);
+  };
+  if (hint >= 0 && hint < triangleCount()) {
+    const int slot = tri_slot_[hint];
+    float d2[4];
+    blockDistances(q, slot >> 2, d2);
+    take(slot, d2[slot & 3]);
+  }
+  const auto leaf = [&](int begin, int count) {
+    for (int b = begin; b < begin + count; b += 4) {
+      const int lanes = (1 << std::min(count - (b - begin), 4)) - 1;
+      int near = trianglesNear(q, b >> 2, bound) & lanes;
+      if (near == 0) continue;
+      float d2[4];
+      blockDistances(q, b >> 2, d2);
+      for (; near != 0; near &= near - 1) {
+        const int k = __builtin_ctz(near);
+        take(b + k, d2[k]);
+      }
+    }
+  };
+  traverse(q, bound, leaf);
+  if (best_slot < 0) return false;
+  distance = std::max(std::sqrt(best2) - q.screen, 0.0f);
+  triangle = tri_index_[best_slot];
   return true;
 }
 
@@ -915,6 +967,14 @@ bool MeshBvh::closestToSegment(const Vec3& a, const Vec3& b, float max_distance,
   segmentQuery(q, a, b);
   setSlack(q, scale_);
   return search(q, max_distance, out, hint);
+}
+
+bool MeshBvh::segmentClearance(const Vec3& a, const Vec3& b, float max_distance, float& distance,
+                               int& triangle, int hint) const {
+  Query<1> q;
+  segmentQuery(q, a, b);
+  setSlack(q, scale_);
+  return searchLower(q, max_distance, distance, triangle, hint);
 }
 
 bool MeshBvh::closestToRectangle(const RectSSV& rect, float max_distance, MeshContact& out,

@@ -139,6 +139,15 @@ class MeshBvh {
   /// The closest points of segment a–b and the mesh within max_distance.
   bool closestToSegment(const Vec3& a, const Vec3& b, float max_distance, MeshContact& out,
                         int hint = -1) const;
+  /// A lower bound of the distance from segment a–b to the mesh surface, from the float
+  /// distances that screen the triangles (each within its error allowance of the exact one)
+  /// and no exact test: for a caller that only needs to know by how much a segment is clear.
+  /// False when no triangle lies within max_distance; else `distance` (≥ 0, at most the
+  /// exact distance, short of it by at most twice the allowance, ~1e-5 of the coordinates)
+  /// and `triangle`, the nearest by the float distances (a hint for the next query). It
+  /// does not tell inside from outside.
+  bool segmentClearance(const Vec3& a, const Vec3& b, float max_distance, float& distance,
+                        int& triangle, int hint = -1) const;
   /// The closest points of a rectangle core (RectSSV without its radius) and the mesh within
   /// max_distance.
   bool closestToRectangle(const RectSSV& rect, float max_distance, MeshContact& out,
@@ -163,6 +172,11 @@ class MeshBvh {
   struct Query;
   template <int K>
   bool search(const Query<K>& q, float max_distance, MeshContact& out, int hint) const;
+  template <int K, class Leaf>
+  void traverse(const Query<K>& q, const float& bound, const Leaf& leaf) const;
+  template <int K>
+  bool searchLower(const Query<K>& q, float max_distance, float& distance, int& triangle,
+                   int hint) const;
   template <int K>
   bool bruteForce(const Query<K>& q, float max_distance, MeshContact& out) const;
   template <int K>

@@ -772,6 +772,49 @@ TEST(MeshBvhContract, HintsNeverChangeResults) {
   EXPECT_EQ(failures, 0);
 }
 
+TEST(MeshBvhContract, SegmentClearanceBoundsTheDistanceFromBelow) {
+  // the float-only clearance against the exact query: never above the exact distance,
+  // short of it by at most twice the screen's allowance (1e-5 of the coordinates' size plus
+  // 1e-4 of the segment's length each: here below 2e-5 m + 2.5e-4 of the length), found
+  // whenever the exact query finds a triangle; random and grazing segments, any hint
+  int cases = 0, found = 0, failures = 0;
+  double worst = 0.0;
+  for (const char* mesh : {"head", "box", "icosphere", "open head"}) {
+    const TestMesh& tm = meshNamed(mesh);
+    Gen g(61);
+    const int ntri = tm.bvh.triangleCount();
+    for (int i = 0; i < 2500 / kDivisor; ++i) {
+      const auto s = i % 2 == 0 ? g.segment(tm.mesh) : makeGrazing(g, tm.mesh);
+      const float bound = g.chance(0.3f) ? kInf : g.logUni(1e-4f, 0.05f);
+      MeshContact exact, nearest;
+      const bool has = tm.bvh.closestToSegment(s.first, s.second, bound, exact);
+      ASSERT_TRUE(tm.bvh.closestToSegment(s.first, s.second, kInf, nearest));
+      for (const int hint : {-1, g.index(ntri), nearest.triangle}) {
+        float lower = -1.0f;
+        int tri = -1;
+        const bool got = tm.bvh.segmentClearance(s.first, s.second, bound, lower, tri, hint);
+        ++cases;
+        bool ok = !has || got;
+        if (got) {
+          ok = ok && lower >= 0.0f && lower <= nearest.distance && tri >= 0 && tri < ntri;
+          if (has) worst = std::max(worst, static_cast<double>(exact.distance - lower));
+          const float slack = 2e-5f + 2.5e-4f * (s.second - s.first).norm();
+          ok = ok && (!has || exact.distance - lower <= slack);
+          found += has;
+        }
+        if (!ok && ++failures <= 5)
+          ADD_FAILURE() << mesh << " case " << i << " hint " << hint << ": exact " << has << " "
+                        << exact.distance << ", clearance " << got << " " << lower;
+      }
+    }
+  }
+  std::printf("[ clearance ] %d cases, %d found, exact − clearance at most %.3g m\n", cases, found,
+              worst);
+  EXPECT_EQ(failures, 0);
+  EXPECT_GE(cases, 4 * 3 * (2500 / kDivisor));
+  EXPECT_GT(found, cases / 4);
+}
+
 TEST(MeshBvhContract, MaxDistanceIsHonoured) {
   const TestMesh& tm = meshNamed("head");
   Gen g(52);
