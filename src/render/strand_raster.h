@@ -16,9 +16,13 @@
 // at the edges of what GL drew (a GL pixel's samples are taken as its resolved colour and
 // one depth).
 //
-// Rows go in bands of kBandRows, in parallel; each band draws its segments in curve order,
-// so the image does not depend on the thread count. No allocation once the scratch has
-// grown.
+// A segment walks the rows its rectangle reaches; across a row, the columns within the
+// bounds its sides and ends set at the row's lowest and highest samples; two pixels'
+// samples are tested as one eight-lane vector. The bounds only limit the visits: each
+// sample's own test decides. Rows go in bands of kBandRows, in parallel, each band reading
+// its segments as records gathered while binning (render/bands.h) and drawing them in curve
+// order, so the image does not depend on the thread count. No allocation once the scratch
+// has grown.
 #include <tbb/enumerable_thread_specific.h>
 
 #include <Eigen/Core>
