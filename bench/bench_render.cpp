@@ -53,6 +53,27 @@ render::GlContext* context() {
   return c.get();
 }
 
+// A frame as the benchmarks draw it: the scene's model with every section at `mode`, three
+// frames simulated, seen from its camera path at `time`.
+struct BenchFrame {
+  Model model;
+  State state;
+  lod::CameraView camera;
+  lod::HairGeometry g;
+};
+BenchFrame benchFrame(const SceneDesc& sc, LodMode mode, double time) {
+  BenchFrame f{style::buildModel(sc), {}, {}, {}};
+  Controls controls = Controls::fromScene(f.model.scene);
+  controls.lod_mode = mode;
+  f.state = sim::makeState(f.model, controls);
+  for (int i = 0; i < 3; ++i) sim::step(f.model, f.state, controls, 1.0 / 30.0);
+  lod::GeometryTables tables;
+  tables.build(f.model);
+  f.camera = lod::evaluateCamera(f.model.scene.camera, time);
+  lod::buildGeometry(f.model, f.state, f.camera, tables, f.g);
+  return f;
+}
+
 void runRender(benchmark::State& bs, LodMode mode, double time, bool shadows, int msaa,
                bool by_part = false) {
   if (!context()) {
@@ -64,18 +85,10 @@ void runRender(benchmark::State& bs, LodMode mode, double time, bool shadows, in
   SceneDesc sc = file ? io::readScene(file) : SceneDesc{};
   sc.render.shadows = shadows;
   sc.render.msaa = msaa;
-  const Model model = style::buildModel(sc);
-  Controls controls = Controls::fromScene(model.scene);
-  controls.lod_mode = mode;
-  State state = sim::makeState(model, controls);
-  for (int i = 0; i < 3; ++i) sim::step(model, state, controls, 1.0 / 30.0);
-  lod::GeometryTables tables;
-  tables.build(model);
-  const lod::CameraView camera = lod::evaluateCamera(model.scene.camera, time);
-  lod::HairGeometry g;
-  lod::buildGeometry(model, state, camera, tables, g);
+  const BenchFrame f = benchFrame(sc, mode, time);
+  const Model& model = f.model;
   render::DrawList list;
-  render::buildDrawList(model, state, g, camera, list);
+  render::buildDrawList(model, f.state, f.g, f.camera, list);
   render::GlRenderer renderer(*context(), model.scene.render, 1280, 720);
   render::Image image;
   renderer.setSynchronousTimings(by_part);
@@ -131,19 +144,11 @@ void BM_RenderStripsFarByPart(benchmark::State& bs) {
   runRender(bs, LodMode::Strips, 8.0, true, 4, true);
 }
 void BM_StrandRasterizer(benchmark::State& bs) {
-  const Model model = style::buildModel(SceneDesc{});
-  Controls controls = Controls::fromScene(model.scene);
-  controls.lod_mode = LodMode::Strands;
-  State state = sim::makeState(model, controls);
-  for (int i = 0; i < 3; ++i) sim::step(model, state, controls, 1.0 / 30.0);
-  lod::GeometryTables tables;
-  tables.build(model);
-  const lod::CameraView camera = lod::evaluateCamera(model.scene.camera, 0.0);
-  lod::HairGeometry g;
-  lod::buildGeometry(model, state, camera, tables, g);
+  const BenchFrame f = benchFrame(SceneDesc{}, LodMode::Strands, 0.0);
+  const lod::HairGeometry& g = f.g;
   constexpr int kW = 1280, kH = 720;
   std::vector<render::RasterPoint> pts;
-  render::projectToWindow(render::viewProjection(camera), g.px.data(), g.py.data(), g.pz.data(),
+  render::projectToWindow(render::viewProjection(f.camera), g.px.data(), g.py.data(), g.pz.data(),
                           static_cast<std::size_t>(g.strandPointCount()), kW, kH, pts);
   std::vector<std::uint32_t> colors(pts.size());
   std::vector<render::RasterCurve> curves(static_cast<std::size_t>(g.curveCount()));

@@ -24,20 +24,19 @@ void binByBands(int items, int bands, int band_rows, const Rows& rows, std::vect
   const int chunks = std::clamp((items + kChunkItems - 1) / kChunkItems, 1, 64);
   const std::size_t stride = static_cast<std::size_t>(bands);
   counts.assign(static_cast<std::size_t>(chunks) * stride, 0);
-  const auto chunkRange = [&](int k, int& begin, int& end) {
-    begin = static_cast<int>(static_cast<long long>(items) * k / chunks);
-    end = static_cast<int>(static_cast<long long>(items) * (k + 1) / chunks);
-  };
-  tbb::parallel_for(0, chunks, [&](int k) {
-    int begin, end;
-    chunkRange(k, begin, end);
-    int* count = counts.data() + static_cast<std::size_t>(k) * stride;
+  // at(i, b, chunk's counts) for every item of chunk k and every band b it reaches, in order
+  const auto walkChunk = [&](int k, const auto& at) {
+    const int begin = static_cast<int>(static_cast<long long>(items) * k / chunks);
+    const int end = static_cast<int>(static_cast<long long>(items) * (k + 1) / chunks);
+    int* chunk = counts.data() + static_cast<std::size_t>(k) * stride;
     for (int i = begin; i < end; ++i) {
       int lo, hi;
       if (rows(i, lo, hi))
-        for (int b = lo / band_rows; b <= hi / band_rows; ++b) ++count[b];
+        for (int b = lo / band_rows; b <= hi / band_rows; ++b) at(i, b, chunk);
     }
-  });
+  };
+  tbb::parallel_for(0, chunks,
+                    [&](int k) { walkChunk(k, [](int, int b, int* count) { ++count[b]; }); });
   // each chunk's first place in each band: band by band, chunk by chunk
   first.assign(stride + 1, 0);
   int place = 0;
@@ -53,14 +52,7 @@ void binByBands(int items, int bands, int band_rows, const Rows& rows, std::vect
   first[stride] = place;
   places(place);
   tbb::parallel_for(0, chunks, [&](int k) {
-    int begin, end;
-    chunkRange(k, begin, end);
-    int* next = counts.data() + static_cast<std::size_t>(k) * stride;
-    for (int i = begin; i < end; ++i) {
-      int lo, hi;
-      if (rows(i, lo, hi))
-        for (int b = lo / band_rows; b <= hi / band_rows; ++b) emit(i, next[b]++);
-    }
+    walkChunk(k, [&](int i, int b, int* next) { emit(i, next[b]++); });
   });
 }
 
