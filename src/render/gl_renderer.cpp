@@ -16,6 +16,7 @@
 #include "render/gl_shadow.h"
 #include "render/shaders.h"
 #include "render/strand_raster.h"
+#include "render/strand_shading.h"
 #include "render/strand_texture.h"
 
 namespace hairlod::render {
@@ -28,18 +29,6 @@ double msSince(Clock::time_point t0) {
 
 // m: how far behind its surface the head casts its shadow into the opacity layers
 constexpr float kHeadCasterOffset = 0.01f;
-
-// the Frame uniform block of common.glsl (std140: mat4 = 4 vec4, every vec4 16 bytes)
-struct FrameBlock {
-  float view_proj[16];
-  float light_view_proj[16];
-  float head_model[16];
-  float camera_pos[4];
-  float key_dir[4], key_color[4], fill_dir[4], fill_color[4];
-  float root_color[4], tip_color[4], head_color[4];
-  float bg_top[4], bg_bottom[4];
-  float spec[4], params[4], shadow[4], view[4], misc[4], deep[4];
-};
 
 // one Curve / Piece of common.glsl (std430)
 struct CurveRecord {
@@ -126,14 +115,16 @@ struct GlRenderer::Impl {
   // strands: [opaque, coverage-masked] (lines, or ribbons wider than a pixel; not built for
   // the CPU strand path)
   GLuint strand_lines[2] = {0, 0}, strand_ribbons[2] = {0, 0};
-  // the CPU strand path (RenderDesc::StrandRaster): strand_capture (a compute shader) writes
-  // the points' shaded colours to capture_buf while the CPU projects them (raster_points);
-  // StrandRasterizer draws them into the resolved image read back with its depth
-  // (frame_rgba, frame_depth: GL rows, bottom-up)
+  // the CPU strand path (RenderDesc::StrandRaster): the points shaded (point_colors, with
+  // the opacity maps read back after the shadow pass) and put in window coordinates
+  // (raster_points) on the CPU; StrandRasterizer draws them into the resolved image read
+  // back with its depth (frame_rgba, frame_depth: GL rows, bottom-up)
   bool cpu_strands = false;
   bool cpu_image = false;  // this sub-frame's image is frame_rgba (it had strands to draw)
-  GLuint strand_capture = 0, resolve_depth = 0;
-  Buffer capture_buf;
+  GLuint resolve_depth = 0;
+  std::vector<ShadingCurve> shading_curves;
+  std::vector<std::uint32_t> point_curve;  // per strand point: its curve (uploadLayout)
+  std::vector<std::uint32_t> point_colors;
   StrandRasterizer rasterizer;
   std::vector<RasterCurve> raster_curves;
   std::vector<RasterPoint> raster_points;
@@ -223,20 +214,13 @@ void GlRenderer::Impl::init(int w, int h, const RenderDesc& d) {
       "head", {S{GL_VERTEX_SHADER, k::k_head_vert, ""}, S{GL_FRAGMENT_SHADER, k::k_head_frag, ""}});
   surface = linkProgram("surface", {S{GL_VERTEX_SHADER, k::k_surface_vert, ""},
                                     S{GL_FRAGMENT_SHADER, k::k_surface_frag, ""}});
-  // the CPU strand path: where GL is a software renderer unless the scene says which, and
-  // only where the capture shader gets its ten storage buffers
-  GLint cs_buffers = 0;
-  glGetIntegerv(GL_MAX_COMPUTE_SHADER_STORAGE_BLOCKS, &cs_buffers);
+  // the CPU strand path: where GL is a software renderer unless the scene says which
   const auto* renderer_name = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
   const std::string gl_renderer = renderer_name ? renderer_name : "";
   const bool software = gl_renderer.find("llvmpipe") != std::string::npos ||
                         gl_renderer.find("softpipe") != std::string::npos;
-  cpu_strands =
-      cs_buffers >= 10 && (d.strand_raster == RenderDesc::StrandRaster::Cpu ||
-                           (d.strand_raster == RenderDesc::StrandRaster::Auto && software));
-  if (cpu_strands)
-    strand_capture =
-        linkProgram("strand capture", {S{GL_COMPUTE_SHADER, k::k_strand_capture_comp, ""}});
+  cpu_strands = d.strand_raster == RenderDesc::StrandRaster::Cpu ||
+                (d.strand_raster == RenderDesc::StrandRaster::Auto && software);
   // GL's strand lines (not needed when the CPU draws the strands)
   const char* opaque_fs = "#define STRAND_OPAQUE\n";
   for (int masked = 0; masked < 2 && !cpu_strands; ++masked) {
@@ -342,9 +326,8 @@ void GlRenderer::Impl::init(int w, int h, const RenderDesc& d) {
 }
 
 void GlRenderer::Impl::destroy() {
-  for (GLuint* p :
-       {&background, &accumulate, &head, &surface, &strand_lines[0], &strand_lines[1],
-        &strand_ribbons[0], &strand_ribbons[1], &shadow_head, &shadow_surface, &strand_capture})
+  for (GLuint* p : {&background, &accumulate, &head, &surface, &strand_lines[0], &strand_lines[1],
+                    &strand_ribbons[0], &strand_ribbons[1], &shadow_head, &shadow_surface})
     if (*p) glDeleteProgram(*p);
   for (GLuint* p : {&msaa_fbo, &resolve_fbo, &accum_fbo})
     if (*p) glDeleteFramebuffers(1, p);
@@ -358,7 +341,7 @@ void GlRenderer::Impl::destroy() {
   for (Buffer& b : strand_xyz) b.destroy();
   for (Buffer& b : surface_xyz) b.destroy();
   for (Buffer* b : {&strand_curve, &strand_index, &surface_piece, &surface_uv, &surface_index,
-                    &curve_ssbo, &piece_ssbo, &head_vertices, &head_index, &capture_buf})
+                    &curve_ssbo, &piece_ssbo, &head_vertices, &head_index})
     b->destroy();
   shadow.destroy();
 }
@@ -370,11 +353,11 @@ void GlRenderer::Impl::uploadLayout(const DrawList& list) {
   if (g.curve_first != curve_first_built) {
     const int nc = g.curveCount();
     // the curve of every point
-    scratch_u32.resize(g.strandPointCount());
+    point_curve.resize(g.strandPointCount());
     for (int c = 0; c < nc; ++c)
-      std::fill(scratch_u32.begin() + g.curve_first[c], scratch_u32.begin() + g.curve_first[c + 1],
+      std::fill(point_curve.begin() + g.curve_first[c], point_curve.begin() + g.curve_first[c + 1],
                 static_cast<std::uint32_t>(c));
-    strand_curve.upload(scratch_u32);
+    strand_curve.upload(point_curve);
     // main pass: every segment; the shadow pass: every s-th point, s ≥ 2 the largest power
     // of two that leaves shadow_segments segments (at depth d ≥ 1 and 20 nodes, every node:
     // the subdivision interpolates them): the opacity maps are smooth across a texel, and
@@ -681,23 +664,16 @@ void GlRenderer::Impl::drawCpuStrands(const DrawList& list) {
   const int np = g.strandPointCount(), nc = g.curveCount();
   cpu_image = np > 0;
   if (!cpu_image) return;  // nothing to draw: the image stays GL's
-  // every point shaded (strand.vert's shading, in a compute shader) while the CPU puts it
-  // in window coordinates
-  const std::size_t bytes = static_cast<std::size_t>(np) * sizeof(std::uint32_t);
-  if (!capture_buf.id) glCreateBuffers(1, &capture_buf.id);
-  if (capture_buf.capacity < bytes) {
-    capture_buf.capacity = bytes + bytes / 2;
-    glNamedBufferData(capture_buf.id, static_cast<GLsizeiptr>(capture_buf.capacity), nullptr,
-                      GL_DYNAMIC_READ);
-  }
-  glUseProgram(strand_capture);
-  glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, capture_buf.id);
-  for (GLuint a = 0; a < 6; ++a)
-    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 3 + a, strand_xyz[a].id);
-  glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 9, strand_curve.id);
-  glUniform1ui(0, static_cast<GLuint>(np));
-  glDispatchCompute((static_cast<GLuint>(np) + 63) / 64, 1, 1);
-  glMemoryBarrier(GL_BUFFER_UPDATE_BARRIER_BIT | GL_CLIENT_MAPPED_BUFFER_BARRIER_BIT);
+  // every point shaded as strand.vert shades it, with the opacity maps as the shadow pass
+  // left them (the head and the surfaces drawn into them by GL), and put in window
+  // coordinates
+  shading_curves.resize(static_cast<std::size_t>(nc));
+  for (int c = 0; c < nc; ++c)
+    shading_curves[c] = {list.curve_brightness[c], list.curve_flags[c], g.curve_first[c],
+                         g.curve_first[c + 1] - g.curve_first[c]};
+  const OpacityMapsView maps = desc.shadows ? shadow.readBack() : OpacityMapsView{};
+  shadeStrandPoints(frame, maps, g.px.data(), g.py.data(), g.pz.data(), g.tx.data(), g.ty.data(),
+                    g.tz.data(), point_curve.data(), shading_curves, np, point_colors);
   projectToWindow(viewProjection(list.camera), g.px.data(), g.py.data(), g.pz.data(),
                   static_cast<std::size_t>(np), width, height, raster_points);
   // what GL drew, with its depth (one sample of each pixel's)
@@ -714,12 +690,8 @@ void GlRenderer::Impl::drawCpuStrands(const DrawList& list) {
     raster_curves[c] = {g.curve_first[c], g.curve_first[c + 1] - g.curve_first[c],
                         list.curve_alpha[c] * coverage, (list.curve_flags[c] & kFlagFadingOut) != 0,
                         static_cast<std::uint32_t>(c) & 63u};
-  const auto* colors = static_cast<const std::uint32_t*>(
-      glMapNamedBufferRange(capture_buf.id, 0, static_cast<GLsizeiptr>(bytes), GL_MAP_READ_BIT));
-  if (!colors) throw RenderError("could not map the captured strand colours");
-  rasterizer.draw(raster_points.data(), colors, raster_curves, width, height, samples,
+  rasterizer.draw(raster_points.data(), point_colors.data(), raster_curves, width, height, samples,
                   desc.strand_width_px, frame_rgba.data(), frame_depth.data());
-  glUnmapNamedBuffer(capture_buf.id);
   timings.strand_segments += rasterizer.segments();
   // motion blur accumulates the resolved image on GL
   if (accumulating)

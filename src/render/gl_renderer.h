@@ -11,9 +11,10 @@
 //     cross-fades) as MSAA coverage, so nothing needs sorting;
 //  3. MSAA resolve; with motion blur, sub-frames are accumulated before the read-back.
 // On a software GL (llvmpipe) the strands are drawn on the CPU instead (StrandRasterizer,
-// RenderDesc::strand_raster): the main pass leaves them out, a compute shader writes the
-// shaded points to a buffer, and they are rasterised by GL's multisample rules into the
-// resolved image read back with its depth.
+// RenderDesc::strand_raster): the main pass leaves them out, the points are shaded on the
+// CPU as the strand shader shades them (render/strand_shading.h, with the opacity maps read
+// back), and they are rasterised by GL's multisample rules into the resolved image read
+// back with its depth.
 // Buffers grow to the largest frame and are reused; what depends only on the layout of
 // the geometry (indices, curve and piece ids, texture coordinates) is rebuilt only when
 // the layout changes.
@@ -36,7 +37,7 @@ struct RenderTimings {
   double draw_ms = 0.0;           // the main pass
   double resolve_ms = 0.0;        // the MSAA resolve (and motion-blur accumulation)
   double readback_ms = 0.0;       // waiting for the frame and reading it back
-  double strand_raster_ms = 0.0;  // the CPU strand path: capture, read-back and raster
+  double strand_raster_ms = 0.0;  // the CPU strand path: shading, read-backs and raster
   int strand_segments = 0, surface_triangles = 0;  // drawn in the main pass
 };
 

@@ -299,6 +299,15 @@ void OpacityShadowMap::addStrands(const lod::HairGeometry& g,
   }
 }
 
+OpacityMapsView OpacityShadowMap::readBack() {
+  const std::size_t values = static_cast<std::size_t>(size_) * size_ * slices_ * 4;
+  readback_.resize(values + 2);  // spare values: the shading reads halves as 32-bit words
+  glGetTextureImage(texture_, 0, GL_RGBA, GL_HALF_FLOAT,
+                    static_cast<GLsizei>(values * sizeof(std::uint16_t)), readback_.data());
+  readback_[values] = readback_[values + 1] = 0;
+  return {size_, layers_, readback_.data(), start_size_, start_texels_.data()};
+}
+
 void OpacityShadowMap::beginPass(bool clear) const {
   glBindFramebuffer(GL_FRAMEBUFFER, fbo_);
   glViewport(0, 0, size_, size_);

@@ -32,6 +32,7 @@
 #include <vector>
 
 #include "render/draw_list.h"
+#include "render/strand_shading.h"
 
 namespace hairlod::render {
 
@@ -53,6 +54,10 @@ class OpacityShadowMap {
   /// the sums do not depend on the thread count.
   void addStrands(const lod::HairGeometry& geometry, const std::vector<std::uint32_t>& pairs,
                   const std::vector<float>& opacity);
+  /// The maps as the shadow pass left them (the strands, the head and the surfaces), read
+  /// back from GL, and the start map: for shading on the CPU (render/strand_shading.h). The
+  /// view holds until the next readBack.
+  OpacityMapsView readBack();
   /// Binds the framebuffer for the additive pass (viewport, draw buffers); `clear` zeroes
   /// the maps first, otherwise they keep what addStrands uploaded.
   void beginPass(bool clear) const;
@@ -90,7 +95,7 @@ class OpacityShadowMap {
   std::vector<int> band_first_, band_counts_;
   std::vector<BandSegment> band_segments_;
   std::vector<float> bins_;
-  std::vector<std::uint16_t> half_;
+  std::vector<std::uint16_t> half_, readback_;
   float texel_m_ = 0.0f, depth_m_ = 0.0f;
 };
 

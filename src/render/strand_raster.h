@@ -46,7 +46,7 @@ void projectToWindow(const Eigen::Matrix4f& view_proj, const float* x, const flo
                      const float* z, std::size_t count, int width, int height,
                      std::vector<RasterPoint>& out);
 
-/// A colour as the capture shader packs it (packUnorm4x8, gamma-encoded): red in the low
+/// A colour as packUnorm4x8 packs it (gamma-encoded; render/strand_shading.h): red in the low
 /// byte, then green and blue.
 inline std::uint32_t packColor(float r, float g, float b) {
   const auto c = [](float v) {

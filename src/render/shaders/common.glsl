@@ -148,8 +148,8 @@ vec4 encodeOutput(vec3 linear) {
   return vec4(pow(clamp(linear, 0.0, 1.0), vec3(1.0 / 2.2)), 1.0);
 }
 
-// A strand point's colour, shaded and gamma-encoded (strand.vert, and strand_capture.comp
-// for the CPU strand path): root to tip colour, the strand's brightness, the overlay, then
+// A strand point's colour, shaded and gamma-encoded (strand.vert; the CPU strand path does
+// the same in render/strand_shading.cpp, which must change with it): root to tip colour, the strand's brightness, the overlay, then
 // Kajiya–Kay on the normal facing the viewer across the strand (a strand has no surface
 // normal), shadowed. Shaded per point: a strand is a pixel wide and its points a few pixels
 // apart, so per-fragment shading would cost many times as much for the same picture (on

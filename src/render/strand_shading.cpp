@@ -1,0 +1,312 @@
+#include "render/strand_shading.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cfloat>
+#include <cmath>
+#include <cstring>
+#if defined(__AVX2__) && defined(__F16C__)
+#include <immintrin.h>
+#endif
+
+namespace hairlod::render {
+
+namespace {
+
+// eight points at a time (GCC/Clang vector extensions: one AVX register each)
+constexpr int kW = 8;
+typedef float v8f __attribute__((vector_size(32)));
+typedef int v8i __attribute__((vector_size(32)));
+
+inline v8f splat(float v) {
+  return v8f{} + v;
+}
+inline v8f vmin(v8f a, v8f b) {
+  return a < b ? a : b;
+}
+inline v8f vmax(v8f a, v8f b) {
+  return a > b ? a : b;
+}
+inline v8f clamp01(v8f v) {
+  return vmin(vmax(v, splat(0.0f)), splat(1.0f));
+}
+inline v8i vclamp(v8i v, int lo, int hi) {
+  v = v < lo ? v8i{} + lo : v;
+  return v > hi ? v8i{} + hi : v;
+}
+// g++ turns these lane loops into packed instructions (-fno-math-errno)
+inline v8f vsqrt(v8f x) {
+  v8f r;
+  for (int l = 0; l < kW; ++l) r[l] = std::sqrt(x[l]);
+  return r;
+}
+inline v8f vfloor(v8f x) {
+  v8f r;
+  for (int l = 0; l < kW; ++l) r[l] = std::floor(x[l]);
+  return r;
+}
+inline v8i toInt(v8f x) {
+  return __builtin_convertvector(x, v8i);
+}
+inline v8f toFloat(v8i x) {
+  return __builtin_convertvector(x, v8f);
+}
+inline v8f bitsToFloat(v8i x) {
+  v8f r;
+  std::memcpy(&r, &x, sizeof r);
+  return r;
+}
+inline v8i floatToBits(v8f x) {
+  v8i r;
+  std::memcpy(&r, &x, sizeof r);
+  return r;
+}
+
+// 2^x (Cephes' exp2f: relative error below 2e-7); 0 below 2^-126
+inline v8f vexp2(v8f x) {
+  const v8i under = x < -126.0f;
+  x = vmin(vmax(x, splat(-126.0f)), splat(126.0f));
+  const v8f n = vfloor(x + 0.5f);
+  const v8f f = x - n;
+  v8f p = splat(1.535336188319500e-4f);
+  p = p * f + 1.339887440266574e-3f;
+  p = p * f + 9.618437357674640e-3f;
+  p = p * f + 5.550332471162809e-2f;
+  p = p * f + 2.402264791363012e-1f;
+  p = p * f + 6.931472028550421e-1f;
+  p = p * f + 1.0f;
+  const v8f r = p * bitsToFloat((toInt(n) + 127) << 23);
+  return under ? v8f{} : r;
+}
+// log2(x) for normal x > 0 (Cephes' logf: ln(1 + t) = t − t²/2 + t³·P(t) for the mantissa
+// 1 + t in [√½, √2))
+inline v8f vlog2(v8f x) {
+  const v8i bits = floatToBits(x);
+  v8i e = ((bits >> 23) & 0xFF) - 127;
+  v8f m = bitsToFloat((bits & 0x7FFFFF) | 0x3F800000);
+  const v8i big = m > 1.41421356f;
+  m = big ? m * 0.5f : m;
+  e = big ? e + 1 : e;
+  const v8f t = m - 1.0f, z = t * t;
+  v8f y = splat(7.0376836292e-2f);
+  y = y * t - 1.1514610310e-1f;
+  y = y * t + 1.1676998740e-1f;
+  y = y * t - 1.2420140846e-1f;
+  y = y * t + 1.4249322787e-1f;
+  y = y * t - 1.6668057665e-1f;
+  y = y * t + 2.0000714765e-1f;
+  y = y * t - 2.4999993993e-1f;
+  y = y * t + 3.3333331174e-1f;
+  const v8f ln = t + (y * t * z - 0.5f * z);
+  return toFloat(e) + ln * 1.44269504088896341f;
+}
+// x^e for x ≥ 0 and e > 0 (0 at x = 0, as GLSL's pow gives on GPUs)
+inline v8f vpow(v8f x, float e) {
+  const v8f r = vexp2(e * vlog2(vmax(x, splat(FLT_MIN))));
+  return x > 0.0f ? r : v8f{};
+}
+
+// 8 floats p[idx] and 8 halves h[idx] as floats (h read as 32-bit words: one spare half at
+// the end)
+inline v8f gatherFloat(const float* p, v8i idx) {
+#if defined(__AVX2__) && defined(__F16C__)
+  return (v8f)_mm256_i32gather_ps(p, (__m256i)idx, 4);
+#else
+  v8f r;
+  for (int l = 0; l < kW; ++l) r[l] = p[idx[l]];
+  return r;
+#endif
+}
+inline v8f gatherHalf(const std::uint16_t* h, v8i idx) {
+#if defined(__AVX2__) && defined(__F16C__)
+  __m256i g = _mm256_i32gather_epi32(reinterpret_cast<const int*>(h), (__m256i)idx, 2);
+  g = _mm256_and_si256(g, _mm256_set1_epi32(0xFFFF));
+  const __m128i packed =
+      _mm_packus_epi32(_mm256_castsi256_si128(g), _mm256_extracti128_si256(g, 1));
+  return (v8f)_mm256_cvtph_ps(packed);
+#else
+  v8f r;
+  for (int l = 0; l < kW; ++l) {
+    _Float16 v;
+    std::memcpy(&v, &h[idx[l]], sizeof v);
+    r[l] = static_cast<float>(v);
+  }
+  return r;
+#endif
+}
+
+// bilinear filtering of an n × n map at texture coordinates (u, v) in [0, 1], clamped to
+// the edge (GL_LINEAR, GL_CLAMP_TO_EDGE): the four texels' indices and the weights
+struct Bilinear {
+  v8i i00, i10, i01, i11;
+  v8f fx, fy;
+  v8f mix(v8f a00, v8f a10, v8f a01, v8f a11) const {
+    return (1.0f - fy) * ((1.0f - fx) * a00 + fx * a10) + fy * ((1.0f - fx) * a01 + fx * a11);
+  }
+};
+Bilinear bilinearAt(v8f u, v8f v, int n) {
+  const float fn = static_cast<float>(n);
+  const v8f su = u * fn - 0.5f, sv = v * fn - 0.5f;
+  const v8f x0 = vfloor(su), y0 = vfloor(sv);
+  const v8i xi = toInt(x0), yi = toInt(y0);
+  const v8i xa = vclamp(xi, 0, n - 1), xb = vclamp(xi + 1, 0, n - 1);
+  const v8i ya = vclamp(yi, 0, n - 1) * n, yb = vclamp(yi + 1, 0, n - 1) * n;
+  return {ya + xa, ya + xb, yb + xa, yb + xb, su - x0, sv - y0};
+}
+
+struct V3 {
+  v8f x, y, z;
+};
+inline v8f dot(const V3& a, const V3& b) {
+  return a.x * b.x + a.y * b.y + a.z * b.z;
+}
+inline v8f dot(const V3& a, const float* b) {
+  return a.x * b[0] + a.y * b[1] + a.z * b[2];
+}
+inline V3 normalized(const V3& a) {
+  const v8f inv = 1.0f / vsqrt(dot(a, a));
+  return {a.x * inv, a.y * inv, a.z * inv};
+}
+
+// common.glsl's shadowOpacity: the opacity in front of world points w along the key light
+v8f shadowOpacity(const FrameBlock& f, const OpacityMapsView& maps, const V3& w) {
+  const float* m = f.light_view_proj;  // column-major
+  const auto row = [&](int r) { return w.x * m[r] + w.y * m[4 + r] + w.z * m[8 + r] + m[12 + r]; };
+  const v8f lu = row(0) * 0.5f + 0.5f, lv = row(1) * 0.5f + 0.5f;
+  const v8f lz = clamp01(row(2) * 0.5f + 0.5f);
+  const v8i inside = (lu >= 0.0f) & (lu <= 1.0f) & (lv >= 0.0f) & (lv <= 1.0f);
+  // where the layers start (layerCoordinate)
+  const Bilinear s = bilinearAt(lu, lv, maps.start_size);
+  const v8f start = s.mix(gatherFloat(maps.start, s.i00), gatherFloat(maps.start, s.i10),
+                          gatherFloat(maps.start, s.i01), gatherFloat(maps.start, s.i11));
+  const int layers = static_cast<int>(f.shadow[0]);
+  const v8f z = vsqrt(vmax(lz - start, splat(0.0f))) * f.shadow[0] - f.shadow[2];
+  const v8f zi = vmin(vfloor(z), splat(static_cast<float>(layers)));
+  const v8i i = toInt(vmax(zi, splat(0.0f)));
+  const v8f frac = z - zi;
+  // layer k of the maps at the four texels (slice k / 4, channel k % 4)
+  const Bilinear b = bilinearAt(lu, lv, maps.size);
+  const int texels = maps.size * maps.size;
+  const auto layer = [&](v8i k) {
+    const v8i base = (k >> 2) * texels;
+    const v8i ch = k & 3;
+    const auto at = [&](v8i t) { return gatherHalf(maps.maps, (base + t) * 4 + ch); };
+    return b.mix(at(b.i00), at(b.i10), at(b.i01), at(b.i11));
+  };
+  const v8f o0 = i > 0 ? layer(vclamp(i - 1, 0, layers - 1)) : v8f{};
+  const v8f o1 = layer(vclamp(i, 0, layers - 1));
+  const v8f mixed = o0 + (o1 - o0) * (i >= layers ? v8f{} : frac);
+  return inside & (z > 0.0f) ? mixed : v8f{};
+}
+
+// common.glsl's kajiyaKay for light direction L and colour `light`: t1 and t2 the tangent
+// shifted toward and away from the normal (the same for every light)
+V3 kajiyaKay(const FrameBlock& f, const V3& T, const V3& V, const V3& N, const V3& t1, const V3& t2,
+             const float* L, const float* light, const V3& base) {
+  const v8f tl = dot(T, L);
+  const v8f diffuse = vsqrt(vmax(1.0f - tl * tl, splat(0.0f)));
+  const V3 H = normalized({V.x + L[0], V.y + L[1], V.z + L[2]});
+  const v8f th1 = dot(t1, H), th2 = dot(t2, H);
+  // pow(sqrt(1 − th²), shininess) = (1 − th²)^(shininess / 2)
+  const v8f s1 = vpow(vmax(1.0f - th1 * th1, splat(0.0f)), 0.5f * f.spec[2]);
+  const v8f s2 = vpow(vmax(1.0f - th2 * th2, splat(0.0f)), 0.5f * f.spec[3]);
+  const v8f nl = dot(N, L);
+  // smoothstep(−0.1, 0.2, nl + 0.3)
+  const v8f st = clamp01((nl + 0.4f) * (1.0f / 0.3f));
+  const v8f facing = st * st * (3.0f - 2.0f * st);
+  const v8f volume = 0.35f + 0.65f * clamp01(nl * 0.5f + 0.5f);
+  const v8f k_diffuse = diffuse * volume + 2.0f * f.spec[1] * s2 * facing;
+  const v8f k_white = f.spec[0] * s1 * facing;
+  return {light[0] * (base.x * k_diffuse + k_white), light[1] * (base.y * k_diffuse + k_white),
+          light[2] * (base.z * k_diffuse + k_white)};
+}
+
+// the GLSL overlayColor of a level
+void overlayColor(std::uint32_t level, float* rgb) {
+  static const float colors[3][3] = {
+      {0.9f, 0.15f, 0.1f}, {0.15f, 0.8f, 0.15f}, {0.15f, 0.35f, 0.95f}};
+  const float* c = colors[std::min(level, 2u)];
+  rgb[0] = c[0];
+  rgb[1] = c[1];
+  rgb[2] = c[2];
+}
+
+}  // namespace
+
+void shadeStrandPoints(const FrameBlock& f, const OpacityMapsView& maps, const float* px,
+                       const float* py, const float* pz, const float* tx, const float* ty,
+                       const float* tz, const std::uint32_t* point_curve,
+                       const std::vector<ShadingCurve>& curves, int count,
+                       std::vector<std::uint32_t>& out) {
+  out.resize(static_cast<std::size_t>(std::max(count, 0)));
+  if (count <= 0) return;
+  const bool shadows = f.params[2] > 0.5f && maps.maps && maps.start && maps.size > 0 &&
+                       maps.start_size > 0 && f.shadow[0] >= 1.0f;
+  const bool overlay = f.misc[0] > 0.5f;
+  const float shift = f.params[0];
+  const int blocks = (count + kW - 1) / kW;
+  tbb::parallel_for(tbb::blocked_range<int>(0, blocks, 256), [&](const auto& range) {
+    for (int blk = range.begin(); blk != range.end(); ++blk) {
+      const int i0 = blk * kW;
+      // the block's points (the last block repeats its last point in the spare lanes)
+      alignas(32) float in[6][kW], base[3][kW];
+      for (int l = 0; l < kW; ++l) {
+        const int k = std::min(i0 + l, count - 1);
+        in[0][l] = px[k];
+        in[1][l] = py[k];
+        in[2][l] = pz[k];
+        in[3][l] = tx[k];
+        in[4][l] = ty[k];
+        in[5][l] = tz[k];
+        // root to tip colour, the strand's brightness, the overlay
+        const ShadingCurve& c = curves[point_curve[k]];
+        const float u =
+            static_cast<float>(k - c.first) / static_cast<float>(std::max(c.count, 2) - 1);
+        float rgb[3], tint[3];
+        for (int a = 0; a < 3; ++a)
+          rgb[a] = (f.root_color[a] + (f.tip_color[a] - f.root_color[a]) * u) * c.brightness;
+        if (overlay) {
+          overlayColor(c.flags & 3u, tint);
+          for (int a = 0; a < 3; ++a) rgb[a] += (tint[a] - rgb[a]) * 0.75f;
+        }
+        for (int a = 0; a < 3; ++a) base[a][l] = rgb[a];
+      }
+      const auto load = [](const float* v) {
+        v8f r;
+        std::memcpy(&r, v, sizeof r);
+        return r;
+      };
+      const V3 P{load(in[0]), load(in[1]), load(in[2])};
+      const V3 B{load(base[0]), load(base[1]), load(base[2])};
+      const V3 T = normalized({load(in[3]), load(in[4]), load(in[5])});
+      const V3 V =
+          normalized({f.camera_pos[0] - P.x, f.camera_pos[1] - P.y, f.camera_pos[2] - P.z});
+      const v8f vt = dot(V, T);
+      const V3 N =
+          normalized({V.x - vt * T.x + 1e-6f, V.y - vt * T.y + 1e-6f, V.z - vt * T.z + 1e-6f});
+      const V3 t1 = normalized({T.x + shift * N.x, T.y + shift * N.y, T.z + shift * N.z});
+      const V3 t2 = normalized(
+          {T.x - 2.0f * shift * N.x, T.y - 2.0f * shift * N.y, T.z - 2.0f * shift * N.z});
+      const v8f transmittance =
+          shadows ? vexp2(shadowOpacity(f, maps, P) * -1.44269504088896341f) : splat(1.0f);
+      const V3 key = kajiyaKay(f, T, V, N, t1, t2, f.key_dir, f.key_color, B);
+      const V3 fill = kajiyaKay(f, T, V, N, t1, t2, f.fill_dir, f.fill_color, B);
+      const float ambient = f.root_color[3];
+      // gamma-encoded, packed as packUnorm4x8 (alpha 1)
+      const auto channel = [&](v8f b, v8f k, v8f fl) {
+        const v8f c = vpow(clamp01(b * ambient + transmittance * k + fl), 1.0f / 2.2f);
+        return toInt(c * 255.0f + 0.5f);
+      };
+      const v8i red = channel(B.x, key.x, fill.x), green = channel(B.y, key.y, fill.y),
+                blue = channel(B.z, key.z, fill.z);
+      const v8i packed = red | (green << 8) | (blue << 16) | static_cast<int>(0xFF000000u);
+      const int n = std::min(kW, count - i0);
+      for (int l = 0; l < n; ++l)
+        out[static_cast<std::size_t>(i0 + l)] = static_cast<std::uint32_t>(packed[l]);
+    }
+  });
+}
+
+}  // namespace hairlod::render
