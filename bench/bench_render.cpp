@@ -14,7 +14,7 @@
 //  - BM_StrandRasterizer: the CPU strand rasteriser alone (render/strand_raster.h, no GL)
 //    on BM_RenderStrands' strands, projected and coloured on the CPU, over an empty image
 //    at 1280×720 with 4 samples: binning and bands, the part of the CPU strand path that is
-//    ours (GL's capture and read-back are not in it).
+//    ours (the shading and the read-backs are not in it).
 
 #include <benchmark/benchmark.h>
 

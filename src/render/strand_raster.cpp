@@ -53,7 +53,7 @@ float channel(std::uint32_t color, int k) {
   return static_cast<float>(color >> (8 * k) & 0xFFu);
 }
 // red, green, blue in 0..255 packed, opaque
-std::uint32_t pack255(float r, float g, float b) {
+[[gnu::always_inline]] inline std::uint32_t pack255(float r, float g, float b) {
   const auto c = [](float v) {
     return static_cast<std::uint32_t>(std::clamp(v, 0.0f, 255.0f) + 0.5f);
   };
@@ -71,6 +71,29 @@ inline v8f abs8(v8f v) {
   bits &= 0x7FFFFFFF;
   std::memcpy(&v, &bits, sizeof v);
   return v;
+}
+inline v8f min8(v8f a, v8f b) {
+  return a < b ? a : b;
+}
+inline v8f max8(v8f a, v8f b) {
+  return a > b ? a : b;
+}
+inline v8f clamp8(v8f v, float lo, float hi) {
+  return min8(max8(v, v8f{} + lo), v8f{} + hi);
+}
+// g++ turns these lane loops into packed instructions (-fno-math-errno)
+inline v8f ceil8(v8f v) {
+  v8f r;
+  for (int k = 0; k < 8; ++k) r[k] = std::ceil(v[k]);
+  return r;
+}
+inline v8f floor8(v8f v) {
+  v8f r;
+  for (int k = 0; k < 8; ++k) r[k] = std::floor(v[k]);
+  return r;
+}
+inline v8i toInt8(v8f v) {
+  return __builtin_convertvector(v, v8i);
 }
 // bit k: lane k of a comparison's mask is set
 inline unsigned movemask8(v8i m) {
@@ -245,6 +268,7 @@ void StrandRasterizer::draw(const RasterPoint* pts, const std::uint32_t* colors,
     const v8f sy = {sp.y[0], sp.y[1], sp.y[2], sp.y[3], sp.y[0], sp.y[1], sp.y[2], sp.y[3]};
     const v8i lane_bit = {1, 2, 4, 8, 1, 2, 4, 8};
     const v8i upper = {0, 0, 0, 0, -1, -1, -1, -1};
+    const v8f row_offset = {0, 1, 2, 3, 4, 5, 6, 7};
     for (int i = band_first_[band]; i < band_first_[band + 1]; ++i) {
       const Record& rec = band_records_[i];
       const Record::End& a = rec.a;
@@ -276,70 +300,78 @@ void StrandRasterizer::draw(const RasterPoint* pts, const std::uint32_t* colors,
       const float end_slope = uy * inv_ux;
       const float end_lo = std::min(0.0f, len * inv_ux), end_hi = std::max(0.0f, len * inv_ux);
       const float end_ylo = std::min(0.0f, dy) - kReach, end_yhi = std::max(0.0f, dy) + kReach;
-      for (int y = y0; y <= y1; ++y) {
-        // the columns: within the bounds that each pair of the rectangle's sides sets at
-        // the row's lowest and highest samples (both linear in the height, so the slice of
-        // the strip lies between their extremes there)
-        const float s0 = static_cast<float>(y) + sy_min - kReach - a.y;
-        const float s1 = static_cast<float>(y) + sy_max + kReach - a.y;
-        float xlo = -kHuge, xhi = kHuge;
+      // the columns, for eight rows at a time: within the bounds that each pair of the
+      // rectangle's sides sets at the row's lowest and highest samples (both linear in the
+      // height, so the slice of the strip lies between their extremes there)
+      for (int yb = y0; yb <= y1; yb += 8) {
+        const v8f s0 = row_offset + (static_cast<float>(yb) + sy_min - kReach - a.y);
+        const v8f s1 = row_offset + (static_cast<float>(yb) + sy_max + kReach - a.y);
+        v8f xlo = v8f{} - kHuge, xhi = v8f{} + kHuge;
+        v8i skip = {};
         if (side_x) {  // |across| ≤ hw: x within hw / |uy| of the centre line
-          const float c0 = a.x + s0 * side_slope, c1 = a.x + s1 * side_slope;
-          xlo = std::min(c0, c1) - side_half;
-          xhi = std::max(c0, c1) + side_half;
-        } else if (s0 > hw_y || s1 < -hw_y) {
-          continue;
+          const v8f c0 = a.x + s0 * side_slope, c1 = a.x + s1 * side_slope;
+          xlo = min8(c0, c1) - side_half;
+          xhi = max8(c0, c1) + side_half;
+        } else {
+          skip |= (s0 > hw_y) | (s1 < -hw_y);
         }
         if (end_x) {  // 0 < t < 1: x between the ends' lines
-          const float e0 = a.x - s0 * end_slope, e1 = a.x - s1 * end_slope;
-          xlo = std::max(xlo, std::min(e0, e1) + end_lo);
-          xhi = std::min(xhi, std::max(e0, e1) + end_hi);
-        } else if (s1 < end_ylo || s0 > end_yhi) {
-          continue;
+          const v8f e0 = a.x - s0 * end_slope, e1 = a.x - s1 * end_slope;
+          xlo = max8(xlo, min8(e0, e1) + end_lo);
+          xhi = min8(xhi, max8(e0, e1) + end_hi);
+        } else {
+          skip |= (s1 < end_ylo) | (s0 > end_yhi);
         }
-        if (!(xlo <= xhi)) continue;
-        const int x0 = ceilWithin(xlo - sx_max - kReach, 0, width);
-        const int x1 = floorWithin(xhi - sx_min + kReach, -1, width - 1);
-        const v8f ry = sy + (static_cast<float>(y) - a.y);
-        const v8f ry_t = ry * ty - 0.5f, ry_u = ry * ux;
-        for (int x = x0; x <= x1; x += 2) {
-          // pixels x and x + 1 (the second's lanes masked off past the image's edge)
-          const v8f rx = sx + (static_cast<float>(x) - a.x);
-          // t along the segment, centred: inside for t ∈ (0, 1), i.e. |t − ½| < ½
-          const v8f tm = rx * tx + ry_t;
-          const v8f across = ry_u - rx * uy;
-          const v8f z = (a.z + 0.5f * dz) + tm * dz;
-          const std::size_t q = (static_cast<std::size_t>(y - r0) * width + x) * 4;
-          v8f d;
-          std::memcpy(&d, &bs.depth[q], sizeof d);
-          v8i in = (abs8(tm) < 0.5f) & (abs8(across) <= hw) & (z < d);
-          if (x + 1 >= width) in &= ~upper;
-          if (!z_inside) in &= (z >= 0.0f) & (z <= 1.0f);
-          if (masked) {
-            const auto maskAt = [&](int px) {
-              return static_cast<int>(coverageMask(rec.alpha, rec.fading_out != 0, salt,
-                                                   static_cast<float>(px) + 0.5f,
-                                                   static_cast<float>(y) + 0.5f, S));
+        skip |= ~(xlo <= xhi);
+        // clamped as floats first: near a side parallel to the rows or columns the bounds
+        // are far off the image and must not overflow the int
+        const v8i cx0 = toInt8(ceil8(clamp8(xlo - sx_max - kReach, 0.0f, fw)));
+        const v8i cx1 = toInt8(floor8(clamp8(xhi - sx_min + kReach, -1.0f, fw - 1.0f)));
+        const int block_rows = std::min(8, y1 - yb + 1);
+        for (int k = 0; k < block_rows; ++k) {
+          if (skip[k]) continue;
+          const int y = yb + k, x0 = cx0[k], x1 = cx1[k];
+          const v8f ry = sy + (static_cast<float>(y) - a.y);
+          const v8f ry_t = ry * ty - 0.5f, ry_u = ry * ux;
+          for (int x = x0; x <= x1; x += 2) {
+            // pixels x and x + 1 (the second's lanes masked off past the image's edge)
+            const v8f rx = sx + (static_cast<float>(x) - a.x);
+            // t along the segment, centred: inside for t ∈ (0, 1), i.e. |t − ½| < ½
+            const v8f tm = rx * tx + ry_t;
+            const v8f across = ry_u - rx * uy;
+            const v8f z = (a.z + 0.5f * dz) + tm * dz;
+            const std::size_t q = (static_cast<std::size_t>(y - r0) * width + x) * 4;
+            v8f d;
+            std::memcpy(&d, &bs.depth[q], sizeof d);
+            v8i in = (abs8(tm) < 0.5f) & (abs8(across) <= hw) & (z < d);
+            if (x + 1 >= width) in &= ~upper;
+            if (!z_inside) in &= (z >= 0.0f) & (z <= 1.0f);
+            if (masked) {
+              const auto maskAt = [&](int px) {
+                return static_cast<int>(coverageMask(rec.alpha, rec.fading_out != 0, salt,
+                                                     static_cast<float>(px) + 0.5f,
+                                                     static_cast<float>(y) + 0.5f, S));
+              };
+              const int m0 = maskAt(x), m1 = x + 1 < width ? maskAt(x + 1) : 0;
+              in &= (lane_bit & (upper ? v8i{} + m1 : v8i{} + m0)) != 0;
+            }
+            const unsigned hits = movemask8(in);
+            if (!hits) continue;
+            // the colour at each pixel's centre, once (GL shades a fragment once per pixel)
+            const auto colorAt = [&](int px) {
+              const float ccx = static_cast<float>(px) + 0.5f - a.x,
+                          ccy = static_cast<float>(y) + 0.5f - a.y;
+              const float tc = std::clamp((ccx * ux + ccy * uy) * inv_len, 0.0f, 1.0f);
+              return static_cast<int>(pack255(ar + tc * dr, ag + tc * dg, ab + tc * db));
             };
-            const int m0 = maskAt(x), m1 = x + 1 < width ? maskAt(x + 1) : 0;
-            in &= (lane_bit & (upper ? v8i{} + m1 : v8i{} + m0)) != 0;
+            const int c0 = hits & 0x0Fu ? colorAt(x) : 0, c1 = hits & 0xF0u ? colorAt(x + 1) : 0;
+            const v8f nd = in ? z : d;
+            std::memcpy(&bs.depth[q], &nd, sizeof nd);
+            v8i c;
+            std::memcpy(&c, &bs.color[q], sizeof c);
+            const v8i nc = in ? (upper ? v8i{} + c1 : v8i{} + c0) : c;
+            std::memcpy(&bs.color[q], &nc, sizeof nc);
           }
-          const unsigned hits = movemask8(in);
-          if (!hits) continue;
-          // the colour at each pixel's centre, once (GL shades a fragment once per pixel)
-          const auto colorAt = [&](int px) {
-            const float ccx = static_cast<float>(px) + 0.5f - a.x,
-                        ccy = static_cast<float>(y) + 0.5f - a.y;
-            const float tc = std::clamp((ccx * ux + ccy * uy) * inv_len, 0.0f, 1.0f);
-            return static_cast<int>(pack255(ar + tc * dr, ag + tc * dg, ab + tc * db));
-          };
-          const int c0 = hits & 0x0Fu ? colorAt(x) : 0, c1 = hits & 0xF0u ? colorAt(x + 1) : 0;
-          const v8f nd = in ? z : d;
-          std::memcpy(&bs.depth[q], &nd, sizeof nd);
-          v8i c;
-          std::memcpy(&c, &bs.color[q], sizeof c);
-          const v8i nc = in ? (upper ? v8i{} + c1 : v8i{} + c0) : c;
-          std::memcpy(&bs.color[q], &nc, sizeof nc);
         }
       }
     }
