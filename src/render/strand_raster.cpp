@@ -64,6 +64,8 @@ float channel(std::uint32_t color, int k) {
 // each, or two SSE ones)
 typedef float v8f __attribute__((vector_size(32)));
 typedef int v8i __attribute__((vector_size(32)));
+typedef float v4f __attribute__((vector_size(16)));
+typedef std::uint32_t v4u __attribute__((vector_size(16)));
 
 inline v8f abs8(v8f v) {
   v8i bits;
@@ -256,11 +258,11 @@ void StrandRasterizer::draw(const RasterPoint* pts, const std::uint32_t* colors,
         const std::size_t p = static_cast<std::size_t>(y) * width + x;
         std::uint32_t c;
         std::memcpy(&c, rgba + 4 * p, 4);
+        const v4u slots = v4u{} + c;
+        const v4f depths = v4f{} + depth[p];
         const std::size_t q = (static_cast<std::size_t>(y - r0) * width + x) * 4;
-        for (int s = 0; s < 4; ++s) {
-          bs.color[q + s] = c;
-          bs.depth[q + s] = depth[p];
-        }
+        std::memcpy(&bs.color[q], &slots, sizeof slots);
+        std::memcpy(&bs.depth[q], &depths, sizeof depths);
       }
     // two pixels side by side, four sample slots each: lane 4k + s is pixel k's sample s
     const v8f sx = {sp.x[0],     sp.x[1],     sp.x[2],     sp.x[3],
@@ -375,17 +377,24 @@ void StrandRasterizer::draw(const RasterPoint* pts, const std::uint32_t* colors,
         }
       }
     }
-    // each pixel: the mean of its samples (GL's resolve)
+    // each pixel: the mean of its samples (GL's resolve); most pixels hold one colour in
+    // every sample (nothing drawn there, or covered whole), which is their mean
+    const unsigned shift = S == 4 ? 2u : S == 2 ? 1u : 0u;
     for (int y = r0; y < r1; ++y)
       for (int x = 0; x < width; ++x) {
         const std::size_t q = (static_cast<std::size_t>(y - r0) * width + x) * 4;
-        unsigned sum[4] = {0, 0, 0, 0};
-        for (int s = 0; s < S; ++s)
-          for (int ch = 0; ch < 4; ++ch) sum[ch] += bs.color[q + s] >> (8 * ch) & 0xFFu;
-        std::uint8_t* px = rgba + 4 * (static_cast<std::size_t>(y) * width + x);
-        for (int ch = 0; ch < 4; ++ch)
-          px[ch] = static_cast<std::uint8_t>((sum[ch] + static_cast<unsigned>(S / 2)) /
-                                             static_cast<unsigned>(S));
+        v4u slots;
+        std::memcpy(&slots, &bs.color[q], sizeof slots);
+        std::uint32_t mean = slots[0];
+        if (S > 1 && (slots[1] != mean || (S > 2 && (slots[2] != mean || slots[3] != mean)))) {
+          mean = 0;
+          for (unsigned ch = 0; ch < 32; ch += 8) {
+            unsigned sum = 0;
+            for (int k = 0; k < S; ++k) sum += slots[k] >> ch & 0xFFu;
+            mean |= ((sum + (1u << shift >> 1)) >> shift) << ch;
+          }
+        }
+        std::memcpy(rgba + 4 * (static_cast<std::size_t>(y) * width + x), &mean, 4);
       }
   });
 }
