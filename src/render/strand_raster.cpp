@@ -6,9 +6,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
-#if defined(__AVX__)
-#include <immintrin.h>
-#endif
 
 #include "render/bands.h"
 
@@ -53,7 +50,7 @@ float channel(std::uint32_t color, int k) {
   return static_cast<float>(color >> (8 * k) & 0xFFu);
 }
 // red, green, blue in 0..255 packed, opaque
-[[gnu::always_inline]] inline std::uint32_t pack255(float r, float g, float b) {
+std::uint32_t pack255(float r, float g, float b) {
   const auto c = [](float v) {
     return static_cast<std::uint32_t>(std::clamp(v, 0.0f, 255.0f) + 0.5f);
   };
@@ -96,18 +93,6 @@ inline v8f floor8(v8f v) {
 }
 inline v8i toInt8(v8f v) {
   return __builtin_convertvector(v, v8i);
-}
-// bit k: lane k of a comparison's mask is set
-inline unsigned movemask8(v8i m) {
-#if defined(__AVX__)
-  __m256 r;
-  std::memcpy(&r, &m, sizeof r);
-  return static_cast<unsigned>(_mm256_movemask_ps(r));
-#else
-  unsigned bits = 0;
-  for (int k = 0; k < 8; ++k) bits |= (m[k] < 0 ? 1u : 0u) << k;
-  return bits;
-#endif
 }
 
 // px, the margin by which the rows and columns visited exceed the rectangle's reach as
@@ -271,6 +256,7 @@ void StrandRasterizer::draw(const RasterPoint* pts, const std::uint32_t* colors,
     const v8i lane_bit = {1, 2, 4, 8, 1, 2, 4, 8};
     const v8i upper = {0, 0, 0, 0, -1, -1, -1, -1};
     const v8f row_offset = {0, 1, 2, 3, 4, 5, 6, 7};
+    const v8f pixel_lane = {0, 0, 0, 0, 1, 1, 1, 1};
     for (int i = band_first_[band]; i < band_first_[band + 1]; ++i) {
       const Record& rec = band_records_[i];
       const Record::End& a = rec.a;
@@ -335,7 +321,14 @@ void StrandRasterizer::draw(const RasterPoint* pts, const std::uint32_t* colors,
           const int y = yb + k, x0 = cx0[k], x1 = cx1[k];
           const v8f ry = sy + (static_cast<float>(y) - a.y);
           const v8f ry_t = ry * ty - 0.5f, ry_u = ry * ux;
-          for (int x = x0; x <= x1; x += 2) {
+          // the colour is taken at each pixel's centre (GL shades a fragment once per
+          // pixel): its parameter along the segment, for pixel x0's lanes and x0 + 1's
+          v8f tc = pixel_lane * tx + ((static_cast<float>(x0) + 0.5f - a.x) * ux +
+                                      (static_cast<float>(y) + 0.5f - a.y) * uy) *
+                                         inv_len;
+          // branch-free: whether a pair draws is unpredictable, so every pair visited
+          // computes its colours and writes back its slots (unchanged where none is covered)
+          for (int x = x0; x <= x1; x += 2, tc += 2.0f * tx) {
             // pixels x and x + 1 (the second's lanes masked off past the image's edge)
             const v8f rx = sx + (static_cast<float>(x) - a.x);
             // t along the segment, centred: inside for t ∈ (0, 1), i.e. |t − ½| < ½
@@ -357,21 +350,17 @@ void StrandRasterizer::draw(const RasterPoint* pts, const std::uint32_t* colors,
               const int m0 = maskAt(x), m1 = x + 1 < width ? maskAt(x + 1) : 0;
               in &= (lane_bit & (upper ? v8i{} + m1 : v8i{} + m0)) != 0;
             }
-            const unsigned hits = movemask8(in);
-            if (!hits) continue;
-            // the colour at each pixel's centre, once (GL shades a fragment once per pixel)
-            const auto colorAt = [&](int px) {
-              const float ccx = static_cast<float>(px) + 0.5f - a.x,
-                          ccy = static_cast<float>(y) + 0.5f - a.y;
-              const float tc = std::clamp((ccx * ux + ccy * uy) * inv_len, 0.0f, 1.0f);
-              return static_cast<int>(pack255(ar + tc * dr, ag + tc * dg, ab + tc * db));
-            };
-            const int c0 = hits & 0x0Fu ? colorAt(x) : 0, c1 = hits & 0xF0u ? colorAt(x + 1) : 0;
+            // the colours as pack255 packs them (the ends' colours and t in [0, 1] keep
+            // every channel within 0..255)
+            const v8f t = clamp8(tc, 0.0f, 1.0f);
+            const v8i red = toInt8(ar + t * dr + 0.5f), green = toInt8(ag + t * dg + 0.5f),
+                      blue = toInt8(ab + t * db + 0.5f);
+            const v8i col = red | (green << 8) | (blue << 16) | static_cast<int>(0xFF000000u);
             const v8f nd = in ? z : d;
             std::memcpy(&bs.depth[q], &nd, sizeof nd);
             v8i c;
             std::memcpy(&c, &bs.color[q], sizeof c);
-            const v8i nc = in ? (upper ? v8i{} + c1 : v8i{} + c0) : c;
+            const v8i nc = in ? col : c;
             std::memcpy(&bs.color[q], &nc, sizeof nc);
           }
         }
