@@ -123,7 +123,6 @@ struct GlRenderer::Impl {
   bool cpu_image = false;  // this sub-frame's image is frame_rgba (it had strands to draw)
   GLuint resolve_depth = 0;
   std::vector<ShadingCurve> shading_curves;
-  std::vector<std::uint32_t> point_curve;  // per strand point: its curve (uploadLayout)
   std::vector<std::uint32_t> point_colors;
   StrandRasterizer rasterizer;
   std::vector<RasterCurve> raster_curves;
@@ -353,11 +352,11 @@ void GlRenderer::Impl::uploadLayout(const DrawList& list) {
   if (g.curve_first != curve_first_built) {
     const int nc = g.curveCount();
     // the curve of every point
-    point_curve.resize(g.strandPointCount());
+    scratch_u32.resize(g.strandPointCount());
     for (int c = 0; c < nc; ++c)
-      std::fill(point_curve.begin() + g.curve_first[c], point_curve.begin() + g.curve_first[c + 1],
+      std::fill(scratch_u32.begin() + g.curve_first[c], scratch_u32.begin() + g.curve_first[c + 1],
                 static_cast<std::uint32_t>(c));
-    strand_curve.upload(point_curve);
+    strand_curve.upload(scratch_u32);
     // main pass: every segment; the shadow pass: every s-th point, s ≥ 2 the largest power
     // of two that leaves shadow_segments segments (at depth d ≥ 1 and 20 nodes, every node:
     // the subdivision interpolates them): the opacity maps are smooth across a texel, and
@@ -673,7 +672,7 @@ void GlRenderer::Impl::drawCpuStrands(const DrawList& list) {
                          g.curve_first[c + 1] - g.curve_first[c]};
   const OpacityMapsView maps = desc.shadows ? shadow.readBack() : OpacityMapsView{};
   shadeStrandPoints(frame, maps, g.px.data(), g.py.data(), g.pz.data(), g.tx.data(), g.ty.data(),
-                    g.tz.data(), point_curve.data(), shading_curves, np, point_colors);
+                    g.tz.data(), shading_curves, np, point_colors);
   projectToWindow(viewProjection(list.camera), g.px.data(), g.py.data(), g.pz.data(),
                   static_cast<std::size_t>(np), width, height, raster_points);
   // what GL drew, with its depth (one sample of each pixel's)

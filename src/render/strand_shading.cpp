@@ -203,8 +203,9 @@ v8f shadowOpacity(const FrameBlock& f, const OpacityMapsView& maps, const V3& w)
 
 // common.glsl's kajiyaKay for light direction L and colour `light`: t1 and t2 the tangent
 // shifted toward and away from the normal (the same for every light)
-V3 kajiyaKay(const FrameBlock& f, const V3& T, const V3& V, const V3& N, const V3& t1, const V3& t2,
-             const float* L, const float* light, const V3& base) {
+[[gnu::always_inline]] inline V3 kajiyaKay(const FrameBlock& f, const V3& T, const V3& V,
+                                           const V3& N, const V3& t1, const V3& t2, const float* L,
+                                           const float* light, const V3& base) {
   const v8f tl = dot(T, L);
   const v8f diffuse = vsqrt(vmax(1.0f - tl * tl, splat(0.0f)));
   const V3 H = normalized({V.x + L[0], V.y + L[1], V.z + L[2]});
@@ -237,8 +238,7 @@ void overlayColor(std::uint32_t level, float* rgb) {
 
 void shadeStrandPoints(const FrameBlock& f, const OpacityMapsView& maps, const float* px,
                        const float* py, const float* pz, const float* tx, const float* ty,
-                       const float* tz, const std::uint32_t* point_curve,
-                       const std::vector<ShadingCurve>& curves, int count,
+                       const float* tz, const std::vector<ShadingCurve>& curves, int count,
                        std::vector<std::uint32_t>& out) {
   out.resize(static_cast<std::size_t>(std::max(count, 0)));
   if (count <= 0) return;
@@ -246,67 +246,73 @@ void shadeStrandPoints(const FrameBlock& f, const OpacityMapsView& maps, const f
                        maps.start_size > 0 && f.shadow[0] >= 1.0f;
   const bool overlay = f.misc[0] > 0.5f;
   const float shift = f.params[0];
-  const int blocks = (count + kW - 1) / kW;
-  tbb::parallel_for(tbb::blocked_range<int>(0, blocks, 256), [&](const auto& range) {
-    for (int blk = range.begin(); blk != range.end(); ++blk) {
-      const int i0 = blk * kW;
-      // the block's points (the last block repeats its last point in the spare lanes)
-      alignas(32) float in[6][kW], base[3][kW];
-      for (int l = 0; l < kW; ++l) {
-        const int k = std::min(i0 + l, count - 1);
-        in[0][l] = px[k];
-        in[1][l] = py[k];
-        in[2][l] = pz[k];
-        in[3][l] = tx[k];
-        in[4][l] = ty[k];
-        in[5][l] = tz[k];
-        // root to tip colour, the strand's brightness, the overlay
-        const ShadingCurve& c = curves[point_curve[k]];
-        const float u =
-            static_cast<float>(k - c.first) / static_cast<float>(std::max(c.count, 2) - 1);
-        float rgb[3], tint[3];
-        for (int a = 0; a < 3; ++a)
-          rgb[a] = (f.root_color[a] + (f.tip_color[a] - f.root_color[a]) * u) * c.brightness;
-        if (overlay) {
+  const v8f lane = {0, 1, 2, 3, 4, 5, 6, 7};
+  // curve by curve, eight points at a time (a curve's last block repeats its last point)
+  tbb::parallel_for(
+      tbb::blocked_range<int>(0, static_cast<int>(curves.size()), 16), [&](const auto& range) {
+        for (int ci = range.begin(); ci != range.end(); ++ci) {
+          const ShadingCurve& c = curves[ci];
+          const int end = std::min(c.first + c.count, count);
+          // root to tip colour, the strand's brightness, the overlay
+          float root[3], tip[3];
+          for (int a = 0; a < 3; ++a) {
+            root[a] = f.root_color[a] * c.brightness;
+            tip[a] = f.tip_color[a] * c.brightness;
+          }
+          float tint[3];
           overlayColor(c.flags & 3u, tint);
-          for (int a = 0; a < 3; ++a) rgb[a] += (tint[a] - rgb[a]) * 0.75f;
+          const float inv_span = 1.0f / static_cast<float>(std::max(c.count, 2) - 1);
+          for (int i0 = c.first; i0 < end; i0 += kW) {
+            alignas(32) float in[6][kW];
+            const float* src[6] = {px, py, pz, tx, ty, tz};
+            if (i0 + kW <= end) {
+              for (int a = 0; a < 6; ++a) std::memcpy(in[a], src[a] + i0, sizeof in[a]);
+            } else {
+              for (int l = 0; l < kW; ++l)
+                for (int a = 0; a < 6; ++a) in[a][l] = src[a][std::min(i0 + l, end - 1)];
+            }
+            const auto load = [](const float* v) {
+              v8f r;
+              std::memcpy(&r, v, sizeof r);
+              return r;
+            };
+            const V3 P{load(in[0]), load(in[1]), load(in[2])};
+            const v8f u = (lane + static_cast<float>(i0 - c.first)) * inv_span;
+            V3 B{root[0] + (tip[0] - root[0]) * u, root[1] + (tip[1] - root[1]) * u,
+                 root[2] + (tip[2] - root[2]) * u};
+            if (overlay) {
+              B.x += (tint[0] - B.x) * 0.75f;
+              B.y += (tint[1] - B.y) * 0.75f;
+              B.z += (tint[2] - B.z) * 0.75f;
+            }
+            const V3 T = normalized({load(in[3]), load(in[4]), load(in[5])});
+            const V3 V =
+                normalized({f.camera_pos[0] - P.x, f.camera_pos[1] - P.y, f.camera_pos[2] - P.z});
+            const v8f vt = dot(V, T);
+            const V3 N = normalized(
+                {V.x - vt * T.x + 1e-6f, V.y - vt * T.y + 1e-6f, V.z - vt * T.z + 1e-6f});
+            const V3 t1 = normalized({T.x + shift * N.x, T.y + shift * N.y, T.z + shift * N.z});
+            const V3 t2 = normalized(
+                {T.x - 2.0f * shift * N.x, T.y - 2.0f * shift * N.y, T.z - 2.0f * shift * N.z});
+            const v8f transmittance =
+                shadows ? vexp2(shadowOpacity(f, maps, P) * -1.44269504088896341f) : splat(1.0f);
+            const V3 key = kajiyaKay(f, T, V, N, t1, t2, f.key_dir, f.key_color, B);
+            const V3 fill = kajiyaKay(f, T, V, N, t1, t2, f.fill_dir, f.fill_color, B);
+            const float ambient = f.root_color[3];
+            // gamma-encoded, packed as packUnorm4x8 (alpha 1)
+            const auto channel = [&](v8f b, v8f k, v8f fl) {
+              const v8f e = vpow(clamp01(b * ambient + transmittance * k + fl), 1.0f / 2.2f);
+              return toInt(e * 255.0f + 0.5f);
+            };
+            const v8i red = channel(B.x, key.x, fill.x), green = channel(B.y, key.y, fill.y),
+                      blue = channel(B.z, key.z, fill.z);
+            const v8i packed = red | (green << 8) | (blue << 16) | static_cast<int>(0xFF000000u);
+            const int n = std::min(kW, end - i0);
+            for (int l = 0; l < n; ++l)
+              out[static_cast<std::size_t>(i0 + l)] = static_cast<std::uint32_t>(packed[l]);
+          }
         }
-        for (int a = 0; a < 3; ++a) base[a][l] = rgb[a];
-      }
-      const auto load = [](const float* v) {
-        v8f r;
-        std::memcpy(&r, v, sizeof r);
-        return r;
-      };
-      const V3 P{load(in[0]), load(in[1]), load(in[2])};
-      const V3 B{load(base[0]), load(base[1]), load(base[2])};
-      const V3 T = normalized({load(in[3]), load(in[4]), load(in[5])});
-      const V3 V =
-          normalized({f.camera_pos[0] - P.x, f.camera_pos[1] - P.y, f.camera_pos[2] - P.z});
-      const v8f vt = dot(V, T);
-      const V3 N =
-          normalized({V.x - vt * T.x + 1e-6f, V.y - vt * T.y + 1e-6f, V.z - vt * T.z + 1e-6f});
-      const V3 t1 = normalized({T.x + shift * N.x, T.y + shift * N.y, T.z + shift * N.z});
-      const V3 t2 = normalized(
-          {T.x - 2.0f * shift * N.x, T.y - 2.0f * shift * N.y, T.z - 2.0f * shift * N.z});
-      const v8f transmittance =
-          shadows ? vexp2(shadowOpacity(f, maps, P) * -1.44269504088896341f) : splat(1.0f);
-      const V3 key = kajiyaKay(f, T, V, N, t1, t2, f.key_dir, f.key_color, B);
-      const V3 fill = kajiyaKay(f, T, V, N, t1, t2, f.fill_dir, f.fill_color, B);
-      const float ambient = f.root_color[3];
-      // gamma-encoded, packed as packUnorm4x8 (alpha 1)
-      const auto channel = [&](v8f b, v8f k, v8f fl) {
-        const v8f c = vpow(clamp01(b * ambient + transmittance * k + fl), 1.0f / 2.2f);
-        return toInt(c * 255.0f + 0.5f);
-      };
-      const v8i red = channel(B.x, key.x, fill.x), green = channel(B.y, key.y, fill.y),
-                blue = channel(B.z, key.z, fill.z);
-      const v8i packed = red | (green << 8) | (blue << 16) | static_cast<int>(0xFF000000u);
-      const int n = std::min(kW, count - i0);
-      for (int l = 0; l < n; ++l)
-        out[static_cast<std::size_t>(i0 + l)] = static_cast<std::uint32_t>(packed[l]);
-    }
-  });
+      });
 }
 
 }  // namespace hairlod::render

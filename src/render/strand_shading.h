@@ -8,8 +8,8 @@
 //
 // The maths is float, as a GPU's; pow, exp and log are polynomial (Cephes' exp2f and logf,
 // relative error ~2e-7), so colours agree with GL's to within a step of 8 bits at most.
-// Points are shaded in parallel in blocks; each point's colour depends on nothing else, so
-// the result does not depend on the thread count.
+// Curves are shaded in parallel, eight points at a time; each point's colour depends on
+// nothing else, so the result does not depend on the thread count.
 
 #include <cstdint>
 #include <vector>
@@ -48,13 +48,13 @@ struct ShadingCurve {
   int first = 0, count = 0;
 };
 
-/// Point i (world position p, tangent t, of curve point_curve[i]) shaded as strandPointColor
-/// shades it with frame `f` and, when frame shadows are on (f.params[2] > 0.5), `maps`;
-/// into out[i] as packUnorm4x8 packs it (red in the low byte, alpha 255). `count` points.
+/// Point i of each curve (world position p[i], tangent t[i]; i < count) shaded as
+/// strandPointColor shades it with frame `f` and, when frame shadows are on (f.params[2] >
+/// 0.5), `maps`; into out[i] as packUnorm4x8 packs it (red in the low byte, alpha 255).
+/// `out` is resized to `count`; points in no curve are left as they were.
 void shadeStrandPoints(const FrameBlock& f, const OpacityMapsView& maps, const float* px,
                        const float* py, const float* pz, const float* tx, const float* ty,
-                       const float* tz, const std::uint32_t* point_curve,
-                       const std::vector<ShadingCurve>& curves, int count,
+                       const float* tz, const std::vector<ShadingCurve>& curves, int count,
                        std::vector<std::uint32_t>& out);
 
 }  // namespace hairlod::render

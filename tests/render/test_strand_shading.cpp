@@ -201,8 +201,7 @@ struct Reference {
 std::vector<std::uint32_t> shade(const Scene& s) {
   std::vector<std::uint32_t> out;
   shadeStrandPoints(s.f, s.view(), s.px.data(), s.py.data(), s.pz.data(), s.tx.data(), s.ty.data(),
-                    s.tz.data(), s.point_curve.data(), s.curves, static_cast<int>(s.px.size()),
-                    out);
+                    s.tz.data(), s.curves, static_cast<int>(s.px.size()), out);
   return out;
 }
 
