@@ -165,8 +165,17 @@ inline v8f dot(const V3& a, const V3& b) {
 inline v8f dot(const V3& a, const float* b) {
   return a.x * b[0] + a.y * b[1] + a.z * b[2];
 }
+// 1/√x for x > 0: the hardware estimate and one Newton step (relative error ~2e-7)
+inline v8f vrsqrt(v8f x) {
+#if defined(__AVX2__) && defined(__F16C__)
+  const v8f y = (v8f)_mm256_rsqrt_ps((__m256)x);
+  return y * (1.5f - 0.5f * x * y * y);
+#else
+  return 1.0f / vsqrt(x);
+#endif
+}
 inline V3 normalized(const V3& a) {
-  const v8f inv = 1.0f / vsqrt(dot(a, a));
+  const v8f inv = vrsqrt(dot(a, a));
   return {a.x * inv, a.y * inv, a.z * inv};
 }
 
