@@ -54,23 +54,25 @@ render::GlContext* context() {
 }
 
 // A frame as the benchmarks draw it: the scene's model with every section at `mode`, three
-// frames simulated, seen from its camera path at `time`.
+// frames simulated, seen from its camera path at `time`. Built in place: the geometry's
+// surface pieces point into the tables, which must outlive it.
 struct BenchFrame {
   Model model;
   State state;
   lod::CameraView camera;
+  lod::GeometryTables tables;
   lod::HairGeometry g;
 };
-BenchFrame benchFrame(const SceneDesc& sc, LodMode mode, double time) {
-  BenchFrame f{style::buildModel(sc), {}, {}, {}};
-  Controls controls = Controls::fromScene(f.model.scene);
+std::unique_ptr<const BenchFrame> benchFrame(const SceneDesc& sc, LodMode mode, double time) {
+  auto f = std::make_unique<BenchFrame>();
+  f->model = style::buildModel(sc);
+  Controls controls = Controls::fromScene(f->model.scene);
   controls.lod_mode = mode;
-  f.state = sim::makeState(f.model, controls);
-  for (int i = 0; i < 3; ++i) sim::step(f.model, f.state, controls, 1.0 / 30.0);
-  lod::GeometryTables tables;
-  tables.build(f.model);
-  f.camera = lod::evaluateCamera(f.model.scene.camera, time);
-  lod::buildGeometry(f.model, f.state, f.camera, tables, f.g);
+  f->state = sim::makeState(f->model, controls);
+  for (int i = 0; i < 3; ++i) sim::step(f->model, f->state, controls, 1.0 / 30.0);
+  f->tables.build(f->model);
+  f->camera = lod::evaluateCamera(f->model.scene.camera, time);
+  lod::buildGeometry(f->model, f->state, f->camera, f->tables, f->g);
   return f;
 }
 
@@ -85,7 +87,8 @@ void runRender(benchmark::State& bs, LodMode mode, double time, bool shadows, in
   SceneDesc sc = file ? io::readScene(file) : SceneDesc{};
   sc.render.shadows = shadows;
   sc.render.msaa = msaa;
-  const BenchFrame f = benchFrame(sc, mode, time);
+  const auto frame = benchFrame(sc, mode, time);
+  const BenchFrame& f = *frame;
   const Model& model = f.model;
   render::DrawList list;
   render::buildDrawList(model, f.state, f.g, f.camera, list);
@@ -144,7 +147,8 @@ void BM_RenderStripsFarByPart(benchmark::State& bs) {
   runRender(bs, LodMode::Strips, 8.0, true, 4, true);
 }
 void BM_StrandRasterizer(benchmark::State& bs) {
-  const BenchFrame f = benchFrame(SceneDesc{}, LodMode::Strands, 0.0);
+  const auto frame = benchFrame(SceneDesc{}, LodMode::Strands, 0.0);
+  const BenchFrame& f = *frame;
   const lod::HairGeometry& g = f.g;
   constexpr int kW = 1280, kH = 720;
   std::vector<render::RasterPoint> pts;
