@@ -351,12 +351,15 @@ void GlRenderer::Impl::uploadLayout(const DrawList& list) {
   const lod::HairGeometry& g = *list.geometry;
   if (g.curve_first != curve_first_built) {
     const int nc = g.curveCount();
-    // the curve of every point
-    scratch_u32.resize(g.strandPointCount());
-    for (int c = 0; c < nc; ++c)
-      std::fill(scratch_u32.begin() + g.curve_first[c], scratch_u32.begin() + g.curve_first[c + 1],
-                static_cast<std::uint32_t>(c));
-    strand_curve.upload(scratch_u32);
+    // the curve of every point (GL's strand lines only: the CPU strand path does not upload
+    // the strands)
+    if (!cpu_strands) {
+      scratch_u32.resize(g.strandPointCount());
+      for (int c = 0; c < nc; ++c)
+        std::fill(scratch_u32.begin() + g.curve_first[c],
+                  scratch_u32.begin() + g.curve_first[c + 1], static_cast<std::uint32_t>(c));
+      strand_curve.upload(scratch_u32);
+    }
     // main pass: every segment; the shadow pass: every s-th point, s ≥ 2 the largest power
     // of two that leaves shadow_segments segments (at depth d ≥ 1 and 20 nodes, every node:
     // the subdivision interpolates them): the opacity maps are smooth across a texel, and
@@ -389,7 +392,7 @@ void GlRenderer::Impl::uploadLayout(const DrawList& list) {
     }
     curve_index_first[nc] = static_cast<int>(scratch_u32.size());
     curve_shadow_first[nc] = static_cast<int>(shadow_pairs.size() / 2);
-    strand_index.upload(scratch_u32);
+    if (!cpu_strands) strand_index.upload(scratch_u32);
     strand_index_count = static_cast<int>(scratch_u32.size());
     curve_first_built = g.curve_first;
   }
@@ -452,11 +455,12 @@ void GlRenderer::Impl::uploadHead(const TriangleMesh* mesh) {
 
 void GlRenderer::Impl::uploadFrame(const DrawList& list, const Eigen::Matrix4f& light) {
   const lod::HairGeometry& g = *list.geometry;
-  // positions and tangents, straight from the geometry's arrays
+  // positions and tangents, straight from the geometry's arrays (the strands' only for GL's
+  // strand lines: the CPU strand path reads the geometry itself)
   const std::vector<float>* sp[6] = {&g.px, &g.py, &g.pz, &g.tx, &g.ty, &g.tz};
   const std::vector<float>* ss[6] = {&g.sx, &g.sy, &g.sz, &g.stx, &g.sty, &g.stz};
   for (int a = 0; a < 6; ++a) {
-    strand_xyz[a].upload(*sp[a]);
+    if (!cpu_strands) strand_xyz[a].upload(*sp[a]);
     surface_xyz[a].upload(*ss[a]);
   }
   // per curve and per piece records
