@@ -228,8 +228,9 @@ void HairGrid::findContacts(const HairSegments& segs, float cell_size,
         cell.clear();
         for (int e = cell_start_[id]; e < cell_start_[id + 1]; ++e) {
           const int g = cell_entries_[e];
-          cell.push_back(
-              {segs.lox[g], segs.hix[g], segs.loy[g], segs.hiy[g], segs.loz[g], segs.hiz[g], g});
+          cell.push_back({segs.lox[g], segs.hix[g], segs.loy[g], segs.hiy[g], segs.loz[g],
+                          segs.hiz[g], g, cellOf(segs.lox[g], 0), cellOf(segs.loy[g], 1),
+                          cellOf(segs.loz[g], 2)});
         }
         std::sort(cell.begin(), cell.end(), [](const Entry& x, const Entry& y) {
           return x.lox != y.lox ? x.lox < y.lox : x.seg < y.seg;
@@ -241,11 +242,14 @@ void HairGrid::findContacts(const HairSegments& segs, float cell_size,
           for (int j = i + 1; j < m && cell[j].lox <= ei.hix; ++j) {
             const Entry& ej = cell[j];
             ++out_k.candidates;
-            if (ej.loy > ei.hiy || ej.hiy < ei.loy || ej.loz > ei.hiz || ej.hiz < ei.loz) continue;
-            // the owner cell: where the lower corner of the two bounds' intersection lies
-            if (cellOf(ej.lox, 0) != cx || cellOf(std::max(ei.loy, ej.loy), 1) != cy ||
-                cellOf(std::max(ei.loz, ej.loz), 2) != cz)
-              continue;
+            // the bounds overlap, and this cell owns the pair: it holds the lower corner of
+            // the bounds' intersection (whose cell is the larger of the two lower corners',
+            // cellOf being monotonic); one branch for all, as most candidates fail
+            const bool overlap =
+                (ej.loy <= ei.hiy) & (ej.hiy >= ei.loy) & (ej.loz <= ei.hiz) & (ej.hiz >= ei.loz);
+            const bool owner =
+                (ej.cx == cx) & (std::max(ei.cy, ej.cy) == cy) & (std::max(ei.cz, ej.cz) == cz);
+            if (!(overlap & owner)) continue;
             const int a = std::min(ei.seg, ej.seg), b = std::max(ei.seg, ej.seg);
             if (!pairEligible(segs, a, b)) continue;
             ++out_k.tested;

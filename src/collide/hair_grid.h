@@ -57,6 +57,7 @@ class HairGrid {
   struct Entry {
     float lox, hix, loy, hiy, loz, hiz;
     int seg;
+    int cx, cy, cz;  // the cell of its bounds' lower corner
   };
   struct Chunk {
     std::vector<HairContact> contacts;
