@@ -8,6 +8,7 @@
 #include <cstring>
 
 #include "render/bands.h"
+#include "render/vec8.h"
 
 namespace hairlod::render {
 
@@ -57,43 +58,11 @@ std::uint32_t pack255(float r, float g, float b) {
   return c(r) | (c(g) << 8) | (c(b) << 16) | (255u << 24);
 }
 
-// eight lanes: two pixels' four sample slots (GCC/Clang vector extensions: one AVX register
-// each, or two SSE ones)
-typedef float v8f __attribute__((vector_size(32)));
-typedef int v8i __attribute__((vector_size(32)));
+// eight lanes: two pixels' four sample slots
+using vec8::v8f;
+using vec8::v8i;
 typedef float v4f __attribute__((vector_size(16)));
 typedef std::uint32_t v4u __attribute__((vector_size(16)));
-
-inline v8f abs8(v8f v) {
-  v8i bits;
-  std::memcpy(&bits, &v, sizeof v);
-  bits &= 0x7FFFFFFF;
-  std::memcpy(&v, &bits, sizeof v);
-  return v;
-}
-inline v8f min8(v8f a, v8f b) {
-  return a < b ? a : b;
-}
-inline v8f max8(v8f a, v8f b) {
-  return a > b ? a : b;
-}
-inline v8f clamp8(v8f v, float lo, float hi) {
-  return min8(max8(v, v8f{} + lo), v8f{} + hi);
-}
-// g++ turns these lane loops into packed instructions (-fno-math-errno)
-inline v8f ceil8(v8f v) {
-  v8f r;
-  for (int k = 0; k < 8; ++k) r[k] = std::ceil(v[k]);
-  return r;
-}
-inline v8f floor8(v8f v) {
-  v8f r;
-  for (int k = 0; k < 8; ++k) r[k] = std::floor(v[k]);
-  return r;
-}
-inline v8i toInt8(v8f v) {
-  return __builtin_convertvector(v, v8i);
-}
 
 // px, the margin by which the rows and columns visited exceed the rectangle's reach as
 // computed in float: they bound the visits only; each sample's own test decides
@@ -298,23 +267,24 @@ void StrandRasterizer::draw(const RasterPoint* pts, const std::uint32_t* colors,
         v8i skip = {};
         if (side_x) {  // |across| ≤ hw: x within hw / |uy| of the centre line
           const v8f c0 = a.x + s0 * side_slope, c1 = a.x + s1 * side_slope;
-          xlo = min8(c0, c1) - side_half;
-          xhi = max8(c0, c1) + side_half;
+          xlo = vec8::vmin(c0, c1) - side_half;
+          xhi = vec8::vmax(c0, c1) + side_half;
         } else {
           skip |= (s0 > hw_y) | (s1 < -hw_y);
         }
         if (end_x) {  // 0 < t < 1: x between the ends' lines
           const v8f e0 = a.x - s0 * end_slope, e1 = a.x - s1 * end_slope;
-          xlo = max8(xlo, min8(e0, e1) + end_lo);
-          xhi = min8(xhi, max8(e0, e1) + end_hi);
+          xlo = vec8::vmax(xlo, vec8::vmin(e0, e1) + end_lo);
+          xhi = vec8::vmin(xhi, vec8::vmax(e0, e1) + end_hi);
         } else {
           skip |= (s1 < end_ylo) | (s0 > end_yhi);
         }
         skip |= ~(xlo <= xhi);
         // clamped as floats first: near a side parallel to the rows or columns the bounds
         // are far off the image and must not overflow the int
-        const v8i cx0 = toInt8(ceil8(clamp8(xlo - sx_max - kReach, 0.0f, fw)));
-        const v8i cx1 = toInt8(floor8(clamp8(xhi - sx_min + kReach, -1.0f, fw - 1.0f)));
+        const v8i cx0 = vec8::toInt(vec8::vceil(vec8::vclamp(xlo - sx_max - kReach, 0.0f, fw)));
+        const v8i cx1 =
+            vec8::toInt(vec8::vfloor(vec8::vclamp(xhi - sx_min + kReach, -1.0f, fw - 1.0f)));
         const int block_rows = std::min(8, y1 - yb + 1);
         for (int k = 0; k < block_rows; ++k) {
           if (skip[k]) continue;
@@ -338,7 +308,7 @@ void StrandRasterizer::draw(const RasterPoint* pts, const std::uint32_t* colors,
             const std::size_t q = (static_cast<std::size_t>(y - r0) * width + x) * 4;
             v8f d;
             std::memcpy(&d, &bs.depth[q], sizeof d);
-            v8i in = (abs8(tm) < 0.5f) & (abs8(across) <= hw) & (z < d);
+            v8i in = (vec8::vabs(tm) < 0.5f) & (vec8::vabs(across) <= hw) & (z < d);
             if (x + 1 >= width) in &= ~upper;
             if (!z_inside) in &= (z >= 0.0f) & (z <= 1.0f);
             if (masked) {
@@ -352,9 +322,10 @@ void StrandRasterizer::draw(const RasterPoint* pts, const std::uint32_t* colors,
             }
             // the colours as pack255 packs them (the ends' colours and t in [0, 1] keep
             // every channel within 0..255)
-            const v8f t = clamp8(tc, 0.0f, 1.0f);
-            const v8i red = toInt8(ar + t * dr + 0.5f), green = toInt8(ag + t * dg + 0.5f),
-                      blue = toInt8(ab + t * db + 0.5f);
+            const v8f t = vec8::vclamp(tc, 0.0f, 1.0f);
+            const v8i red = vec8::toInt(ar + t * dr + 0.5f),
+                      green = vec8::toInt(ag + t * dg + 0.5f),
+                      blue = vec8::toInt(ab + t * db + 0.5f);
             const v8i col = red | (green << 8) | (blue << 16) | static_cast<int>(0xFF000000u);
             const v8f nd = in ? z : d;
             std::memcpy(&bs.depth[q], &nd, sizeof nd);

@@ -11,47 +11,18 @@
 #include <immintrin.h>
 #endif
 
+#include "render/vec8.h"
+
 namespace hairlod::render {
 
 namespace {
 
 // eight points at a time (GCC/Clang vector extensions: one AVX register each)
 constexpr int kW = 8;
-typedef float v8f __attribute__((vector_size(32)));
-typedef int v8i __attribute__((vector_size(32)));
+using namespace vec8;
 
-inline v8f splat(float v) {
-  return v8f{} + v;
-}
-inline v8f vmin(v8f a, v8f b) {
-  return a < b ? a : b;
-}
-inline v8f vmax(v8f a, v8f b) {
-  return a > b ? a : b;
-}
 inline v8f clamp01(v8f v) {
-  return vmin(vmax(v, splat(0.0f)), splat(1.0f));
-}
-inline v8i vclamp(v8i v, int lo, int hi) {
-  v = v < lo ? v8i{} + lo : v;
-  return v > hi ? v8i{} + hi : v;
-}
-// g++ turns these lane loops into packed instructions (-fno-math-errno)
-inline v8f vsqrt(v8f x) {
-  v8f r;
-  for (int l = 0; l < kW; ++l) r[l] = std::sqrt(x[l]);
-  return r;
-}
-inline v8f vfloor(v8f x) {
-  v8f r;
-  for (int l = 0; l < kW; ++l) r[l] = std::floor(x[l]);
-  return r;
-}
-inline v8i toInt(v8f x) {
-  return __builtin_convertvector(x, v8i);
-}
-inline v8f toFloat(v8i x) {
-  return __builtin_convertvector(x, v8f);
+  return vclamp(v, 0.0f, 1.0f);
 }
 inline v8f bitsToFloat(v8i x) {
   v8f r;
