@@ -103,19 +103,51 @@ bool clipToBox(End& a, End& b, double xlo, double xhi, double ylo, double yhi) {
     return false;
   const End a0 = a, b0 = b;
   const auto at = [&](double t, End& out) {
-    const auto mix = [t](float u, float v) {
-      return static_cast<float>(static_cast<double>(u) + t * (static_cast<double>(v) - u));
+    const auto mixBy = [](double s, float u, float v) {
+      return static_cast<float>(static_cast<double>(u) + s * (static_cast<double>(v) - u));
     };
+    const auto mix = [&](float u, float v) { return mixBy(t, u, v); };
     out.x = mix(a0.x, b0.x);
     out.y = mix(a0.y, b0.y);
     out.z = mix(a0.z, b0.z);
-    out.color = pack255(mix(channel(a0.color, 0), channel(b0.color, 0)),
-                        mix(channel(a0.color, 1), channel(b0.color, 1)),
-                        mix(channel(a0.color, 2), channel(b0.color, 2)));
+    out.q = mix(a0.q, b0.q);
+    // the colour perspective-correct, as GL interpolates it
+    const double den = a0.q + t * (static_cast<double>(b0.q) - a0.q);
+    const double tc = den > 0.0 ? t * b0.q / den : t;
+    out.color = pack255(mixBy(tc, channel(a0.color, 0), channel(b0.color, 0)),
+                        mixBy(tc, channel(a0.color, 1), channel(b0.color, 1)),
+                        mixBy(tc, channel(a0.color, 2), channel(b0.color, 2)));
   };
   if (t0 > 0.0) at(t0, a);
   if (t1 < 1.0) at(t1, b);
   return true;
+}
+
+// Where the segment from `front` (window coordinates, w > 0) to `behind` (clip coordinates,
+// w ≤ 0) crosses GL's near plane (clip z = −w), in window coordinates of a viewport whose
+// half size is hx × hy, with the colour there (interpolated in clip space, as GL's clipper
+// does), in double. False when the front end is not in front of the near plane either.
+bool clipAtNearPlane(const RasterPoint& front, std::uint32_t front_color, const RasterPoint& behind,
+                     std::uint32_t behind_color, float hx, float hy, RasterPoint& out,
+                     std::uint32_t& out_color) {
+  const double w0 = front.w;
+  const double x0 = (front.x / static_cast<double>(hx) - 1.0) * w0;
+  const double y0 = (front.y / static_cast<double>(hy) - 1.0) * w0;
+  const double z0 = (2.0 * front.z - 1.0) * w0;
+  // signed distances to the near plane, in front > 0
+  const double d0 = z0 + w0, d1 = static_cast<double>(behind.z) + behind.w;
+  if (!(d0 > 0.0) || !(d1 < d0)) return false;
+  const double t = d0 / (d0 - d1);
+  const double x = x0 + t * (behind.x - x0), y = y0 + t * (behind.y - y0);
+  const double w = w0 + t * (behind.w - w0);
+  if (!(w > 0.0)) return false;
+  out = {static_cast<float>((x / w + 1.0) * hx), static_cast<float>((y / w + 1.0) * hy), 0.0f,
+         static_cast<float>(w)};
+  const auto mix = [t](float u, float v) { return static_cast<float>(u + t * (v - u)); };
+  out_color = pack255(mix(channel(front_color, 0), channel(behind_color, 0)),
+                      mix(channel(front_color, 1), channel(behind_color, 1)),
+                      mix(channel(front_color, 2), channel(behind_color, 2)));
+  return std::isfinite(out.x) && std::isfinite(out.y);
 }
 
 }  // namespace
@@ -127,6 +159,10 @@ void projectToWindow(const Eigen::Matrix4f& m, const float* x, const float* y, c
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, count, 8192), [&](const auto& r) {
     for (std::size_t i = r.begin(); i != r.end(); ++i) {
       const Eigen::Vector4f c = m * Eigen::Vector4f(x[i], y[i], z[i], 1.0f);
+      if (!(c.w() > 0.0f)) {  // behind the camera: clip coordinates, for clipping its segments
+        out[i] = {c.x(), c.y(), c.z(), c.w()};
+        continue;
+      }
       const float inv_w = 1.0f / c.w();
       out[i] = {(c.x() * inv_w + 1.0f) * hx, (c.y() * inv_w + 1.0f) * hy,
                 c.z() * inv_w * 0.5f + 0.5f, c.w()};
@@ -147,21 +183,49 @@ void StrandRasterizer::draw(const RasterPoint* pts, const std::uint32_t* colors,
   // the segments, curve by curve
   seg_point_.clear();
   seg_curve_.clear();
+  seg_near_.clear();
+  near_ends_.clear();
+  const float hx = 0.5f * static_cast<float>(width), hy = 0.5f * static_cast<float>(height);
   for (int c = 0; c < static_cast<int>(curves.size()); ++c) {
     const RasterCurve& cv = curves[c];
     if (!(cv.alpha > 0.0f)) continue;
     for (int k = cv.first; k + 1 < cv.first + cv.count; ++k) {
-      if (!(pts[k].w > 0.0f) || !(pts[k + 1].w > 0.0f)) continue;
+      const bool front_a = pts[k].w > 0.0f, front_b = pts[k + 1].w > 0.0f;
+      if (!front_a && !front_b) continue;  // wholly behind the camera
+      int near = -1;
+      if (front_a != front_b) {  // one end behind: clipped at the near plane
+        NearEnd e{{}, 0, front_a};
+        const int f = front_a ? k : k + 1, b = front_a ? k + 1 : k;
+        if (!clipAtNearPlane(pts[f], colors[f], pts[b], colors[b], hx, hy, e.p, e.color)) continue;
+        near = static_cast<int>(near_ends_.size());
+        near_ends_.push_back(e);
+      }
       seg_point_.push_back(k);
       seg_curve_.push_back(c);
+      seg_near_.push_back(near);
     }
   }
   segments_ = static_cast<int>(seg_point_.size());
   const int bands = (height + kBandRows - 1) / kBandRows;
   const float fh = static_cast<float>(height), fw = static_cast<float>(width);
+  // segment i's ends and their colours (an end behind the camera replaced)
+  const auto ends = [&](int i, RasterPoint& a, RasterPoint& b, std::uint32_t& ca,
+                        std::uint32_t& cb) {
+    const int k = seg_point_[i];
+    a = pts[k];
+    b = pts[k + 1];
+    ca = colors[k];
+    cb = colors[k + 1];
+    if (const int e = seg_near_[i]; e >= 0) {
+      const NearEnd& n = near_ends_[e];
+      (n.at_b ? b : a) = n.p;
+      (n.at_b ? cb : ca) = n.color;
+    }
+  };
   const auto rows = [&](int i, int& lo, int& hi) {
-    const RasterPoint& a = pts[seg_point_[i]];
-    const RasterPoint& b = pts[seg_point_[i] + 1];
+    RasterPoint a, b;
+    std::uint32_t ca, cb;
+    ends(i, a, b, ca, cb);
     const float y0 = std::min(a.y, b.y) - hw - 1.0f, y1 = std::max(a.y, b.y) + hw + 1.0f;
     const float x0 = std::min(a.x, b.x) - hw - 1.0f, x1 = std::max(a.x, b.x) + hw + 1.0f;
     if (!std::isfinite(x0 + x1 + y0 + y1) || y1 < 0.0f || y0 >= fh || x1 < 0.0f || x0 >= fw)
@@ -177,13 +241,13 @@ void StrandRasterizer::draw(const RasterPoint* pts, const std::uint32_t* colors,
       segments_, bands, kBandRows, rows, band_first_, band_counts_,
       [&](int n) { band_records_.resize(static_cast<std::size_t>(n)); },
       [&](int i, int place) {
-        const int k = seg_point_[i];
-        const RasterPoint& a = pts[k];
-        const RasterPoint& b = pts[k + 1];
+        RasterPoint a, b;
+        std::uint32_t ca, cb;
+        ends(i, a, b, ca, cb);
         const RasterCurve& cv = curves[seg_curve_[i]];
         Record& rec = band_records_[place];
-        rec = {{a.x, a.y, a.z, colors[k]},
-               {b.x, b.y, b.z, colors[k + 1]},
+        rec = {{a.x, a.y, a.z, ca, 1.0f / a.w},
+               {b.x, b.y, b.z, cb, 1.0f / b.w},
                cv.alpha,
                cv.fading_out ? 1u : 0u,
                cv.salt};
@@ -238,6 +302,9 @@ void StrandRasterizer::draw(const RasterPoint* pts, const std::uint32_t* colors,
       // both ends within the depth range: so is every sample between (no per-sample clip)
       const bool z_inside = a.z >= 0.0f && a.z <= 1.0f && b.z >= 0.0f && b.z <= 1.0f;
       const bool masked = rec.alpha < 1.0f;
+      // the colour perspective-correct, as GL interpolates it, where the ends' depths differ
+      // enough for it to show (elsewhere the linear parameter is the same to 8 bits)
+      const bool perspective = std::abs(b.q - a.q) > 1e-2f * std::max(a.q, b.q);
       const float salt = static_cast<float>(rec.salt);
       const float ar = channel(a.color, 0), ag = channel(a.color, 1), ab = channel(a.color, 2);
       const float dr = channel(b.color, 0) - ar, dg = channel(b.color, 1) - ag,
@@ -322,7 +389,8 @@ void StrandRasterizer::draw(const RasterPoint* pts, const std::uint32_t* colors,
             }
             // the colours as pack255 packs them (the ends' colours and t in [0, 1] keep
             // every channel within 0..255)
-            const v8f t = vec8::vclamp(tc, 0.0f, 1.0f);
+            v8f t = vec8::vclamp(tc, 0.0f, 1.0f);
+            if (perspective) t = t * b.q / (a.q + t * (b.q - a.q));
             const v8i red = vec8::toInt(ar + t * dr + 0.5f),
                       green = vec8::toInt(ag + t * dg + 0.5f),
                       blue = vec8::toInt(ab + t * db + 0.5f);

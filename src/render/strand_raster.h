@@ -7,7 +7,9 @@
 // rule for multisampled lines), at the standard sample positions of 1, 2 or 4 samples; a
 // covered sample keeps the nearest depth (window z, interpolated along the segment, as GL
 // interpolates it per sample) and takes the segment's colour at the pixel centre (GL shades
-// a fragment once per pixel); a curve whose alpha is below 1 (cross-fades, strands thinner
+// a fragment once per pixel), interpolated perspective-correct as GL interpolates it; a
+// segment with an end behind the camera is clipped at the near plane as GL's clipper clips
+// it; a curve whose alpha is below 1 (cross-fades, strands thinner
 // than a pixel) covers only alpha × samples of a pixel's samples, chosen as the GL path's
 // coverage mask chooses them (render/shaders/common.glsl). The image and its depth are what
 // GL drew before (background, surfaces, head), read back; each sample starts as its pixel,
@@ -33,15 +35,17 @@
 namespace hairlod::render {
 
 /// A strand point as the rasteriser reads it: window coordinates (pixels, rows bottom-up as
-/// GL has them), window depth z in [0, 1] and clip w (w ≤ 0: behind the camera, its
-/// segments are not drawn). Its colour comes beside it (draw's `colors`).
+/// GL has them), window depth z in [0, 1] and clip w; a point with w ≤ 0 (behind the camera)
+/// holds its clip coordinates x, y, z instead, and a segment from it to a point in front is
+/// clipped where it crosses the near plane, as GL clips it. Its colour comes beside it
+/// (draw's `colors`).
 struct RasterPoint {
   float x = 0, y = 0, z = 0, w = 1;
 };
 
 /// Points (world x, y, z arrays of `count`) in the window coordinates of clip transform
 /// `view_proj` and a width × height viewport, as GL's viewport transform puts them (depth
-/// range [0, 1]); in parallel, into `out`.
+/// range [0, 1]), or in clip coordinates where w ≤ 0 (RasterPoint); in parallel, into `out`.
 void projectToWindow(const Eigen::Matrix4f& view_proj, const float* x, const float* y,
                      const float* z, std::size_t count, int width, int height,
                      std::vector<RasterPoint>& out);
@@ -76,17 +80,27 @@ class StrandRasterizer {
             const std::vector<RasterCurve>& curves, int width, int height, int samples,
             float line_width, std::uint8_t* rgba, const float* depth);
 
-  /// Segments drawn by the last draw (those with both ends in front of the camera).
+  /// Segments drawn by the last draw (those with a part in front of the near plane).
   int segments() const { return segments_; }
 
  private:
   std::vector<int> seg_point_;  // per segment: its first point
   std::vector<int> seg_curve_;  // per segment: its curve
+  // per segment: -1, or (a segment with an end behind the camera) its entry in near_ends_,
+  // the end that replaces the one behind: where the segment crosses the near plane
+  std::vector<int> seg_near_;
+  struct NearEnd {
+    RasterPoint p;
+    std::uint32_t color;
+    bool at_b;  // it replaces the segment's second end (else its first)
+  };
+  std::vector<NearEnd> near_ends_;
   // a segment as the bands read it
   struct Record {
     struct End {
       float x, y, z;
       std::uint32_t color;  // packColor's layout
+      float q;              // 1 / clip w (linear across the window, for perspective)
     } a, b;
     float alpha;
     std::uint32_t fading_out, salt;

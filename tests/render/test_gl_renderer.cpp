@@ -227,6 +227,33 @@ TEST(GlRenderer, CpuStrandsLookLikeGlStrands) {
   std::printf("SSIM of GL against CPU strands: %.4f\n", s);
 }
 
+TEST(GlRenderer, CpuStrandsLookLikeGlStrandsWithTheCameraInTheHair) {
+  REQUIRE_CONTEXT();
+  // the camera among the strands behind the head, looking up at it: many segments reach
+  // behind the camera, and GL draws the part in front of its near plane
+  Image im[2];
+  int segments[2] = {0, 0};
+  for (int k = 0; k < 2; ++k) {
+    SceneDesc d = tinySceneDesc(128);
+    d.camera.position = Vec3(0.0f, -0.12f, -0.09f);
+    d.camera.target = Vec3(0.0f, 0.05f, 0.0f);
+    d.camera.fov_deg = 70.0f;
+    d.render.strand_raster = k ? RenderDesc::StrandRaster::Cpu : RenderDesc::StrandRaster::Gl;
+    TinyScene t;
+    prepare(t, d, LodMode::Strands);
+    GlRenderer r(*testContext(), t.model.scene.render, 128, 128);
+    const lod::CameraView camera = lod::evaluateCamera(t.model.scene.camera, 0.0);
+    lod::buildGeometry(t.model, t.state, camera, t.tables, t.geometry);
+    buildDrawList(t.model, t.state, t.geometry, camera, t.list);
+    r.render(t.list, im[k]);
+    segments[k] = r.timings().strand_segments;
+  }
+  const double s = ssim(im[0], im[1]);
+  std::printf("camera in the hair: SSIM of GL against CPU strands %.4f, segments %d / %d\n", s,
+              segments[0], segments[1]);
+  EXPECT_GE(s, 0.97) << "SSIM GL against CPU strands: " << s;
+}
+
 TEST(GlRenderer, OddSizeAndAbsurdSizeAreRefused) {
   REQUIRE_CONTEXT();
   EXPECT_THROW(GlRenderer(*testContext(), RenderDesc{}, 0, 64), RenderError);

@@ -4,6 +4,8 @@
 
 #include "render/strand_raster.h"
 
+#include "render/draw_list.h"
+
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
 
@@ -119,6 +121,71 @@ TEST(StrandRasterizer, EndsFarOffTheImageAreClipped) {
     for (int x = 0; x < c.w; ++x) lit += c.red(x, y) > 0;
   EXPECT_GT(lit, 5);
   EXPECT_LT(lit, 80);
+}
+
+TEST(StrandRasterizer, ColoursArePerspectiveCorrect) {
+  // a horizontal line whose ends lie at clip w 1 and 4, black to red: at its middle on the
+  // screen, GL's perspective-correct colour is a fifth of the way (t·q_b / (q_a + t·(q_b −
+  // q_a)) with q = 1 / w), not half
+  Canvas c(16, 16);
+  const std::vector<RasterPoint> pts = {{2.0f, 8.0f, 0.5f, 1.0f}, {14.0f, 8.0f, 0.5f, 4.0f}};
+  const std::vector<std::uint32_t> colors = {packColor(0.0f, 0.0f, 0.0f),
+                                             packColor(1.0f, 0.0f, 0.0f)};
+  const std::vector<RasterCurve> curves = {{0, 2, 1.0f, false, 0}};
+  StrandRasterizer r;
+  r.draw(pts.data(), colors.data(), curves, c.w, c.h, 1, 1.0f, c.rgba.data(), c.depth.data());
+  // pixel 7's centre (7.5) lies 5.5 / 12 of the way along the screen
+  const double t = 5.5 / 12.0, want = 255.0 * t * 0.25 / (1.0 + t * (0.25 - 1.0));
+  EXPECT_NEAR(c.red(7, 8), want, 1.0);
+  EXPECT_LT(c.red(7, 8), 255.0 * t - 20.0);  // well short of the linear colour
+}
+
+TEST(StrandRasterizer, SegmentsReachingBehindTheCameraAreClippedAtTheNearPlane) {
+  // a segment from in front of the camera to behind it (in clip coordinates there) draws as
+  // the segment up to where it crosses the near plane, computed here in double and given in
+  // window coordinates
+  const int W = 64, H = 64;
+  const lod::CameraView cam = [] {
+    lod::CameraView v;
+    v.position = Vec3(0, 0, 0);
+    v.tan_half_y = v.tan_half_x = 1.0f;
+    v.near = 0.05f;
+    return v;
+  }();
+  const Eigen::Matrix4f m = viewProjection(cam);
+  // world points: in front at z = −0.5 (the camera looks down −z), behind at z = +0.3
+  const float x[2] = {-0.2f, 0.25f}, y[2] = {0.1f, -0.15f}, z[2] = {-0.5f, 0.3f};
+  std::vector<RasterPoint> pts;
+  projectToWindow(m, x, y, z, 2, W, H, pts);
+  ASSERT_GT(pts[0].w, 0.0f);
+  ASSERT_LE(pts[1].w, 0.0f);
+  // the crossing of the near plane (camera z = −near) in double, projected
+  const double s = (-0.5 + 0.05) / (-0.5 - 0.3);  // of the way from the front end
+  const double cx = x[0] + s * (x[1] - x[0]), cy = y[0] + s * (y[1] - y[0]);
+  const RasterPoint clipped{static_cast<float>((cx / 0.05 + 1.0) * W / 2),
+                            static_cast<float>((cy / 0.05 + 1.0) * H / 2), 0.0f, 0.05f};
+  const std::vector<std::uint32_t> colors = {packColor(1, 0, 0), packColor(1, 0, 0)};
+  const std::vector<RasterCurve> curves = {{0, 2, 1.0f, false, 0}};
+  Canvas got(W, H), want(W, H);
+  StrandRasterizer r;
+  r.draw(pts.data(), colors.data(), curves, W, H, 4, 1.0f, got.rgba.data(), got.depth.data());
+  EXPECT_EQ(r.segments(), 1);
+  const std::vector<RasterPoint> direct = {pts[0], clipped};
+  r.draw(direct.data(), colors.data(), curves, W, H, 4, 1.0f, want.rgba.data(), want.depth.data());
+  int drawn = 0, differ = 0;
+  for (int py = 0; py < H; ++py)
+    for (int px = 0; px < W; ++px) {
+      drawn += want.red(px, py) > 0;
+      differ += std::abs(got.red(px, py) - want.red(px, py)) > 64;
+    }
+  EXPECT_GT(drawn, 40);  // it crosses the image
+  EXPECT_LE(differ, 2);  // float against double at the clipped end, at most
+  // both ends behind the camera: nothing
+  const float zb[2] = {0.3f, 0.4f};
+  projectToWindow(m, x, y, zb, 2, W, H, pts);
+  Canvas none(W, H);
+  r.draw(pts.data(), colors.data(), curves, W, H, 4, 1.0f, none.rgba.data(), none.depth.data());
+  EXPECT_EQ(r.segments(), 0);
 }
 
 TEST(StrandRasterizer, CoversWhatEverySampleTestedOnItsOwnWouldCover) {
