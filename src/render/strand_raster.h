@@ -69,7 +69,7 @@ struct RasterCurve {
 
 class StrandRasterizer {
  public:
-  static constexpr int kBandRows = 32;
+  static constexpr int kBandRows = 64;
 
   /// Draws `curves` into `rgba` (width × height pixels, RGBA8, rows bottom-up) whose
   /// per-pixel window depth is `depth` (the same layout, one float a pixel), with `samples`
