@@ -176,16 +176,16 @@ void HairGrid::findContacts(const HairSegments& segs, float cell_size,
   auto cellOf = [&](float v, int k) {
     return std::clamp(static_cast<int>((v - lo[k]) * inv_h), 0, dim[k] - 1);
   };
-  auto range = [&](int s, int c0[3], int c1[3]) {
-    c0[0] = cellOf(segs.lox[s], 0), c1[0] = cellOf(segs.hix[s], 0);
-    c0[1] = cellOf(segs.loy[s], 1), c1[1] = cellOf(segs.hiy[s], 1);
-    c0[2] = cellOf(segs.loz[s], 2), c1[2] = cellOf(segs.hiz[s], 2);
-  };
+  // each segment's cells (its bounds' corners'), once: the counting sort's two passes and
+  // the sweep's owner test read them
+  seg_cells_.resize(static_cast<std::size_t>(n));
+  for (int s = 0; s < n; ++s)
+    seg_cells_[s] = {{cellOf(segs.lox[s], 0), cellOf(segs.loy[s], 1), cellOf(segs.loz[s], 2)},
+                     {cellOf(segs.hix[s], 0), cellOf(segs.hiy[s], 1), cellOf(segs.hiz[s], 2)}};
   // counting sort of (cell, segment) entries
   cell_start_.assign(static_cast<std::size_t>(ncell) + 1, 0);
   for (int s = 0; s < n; ++s) {
-    int c0[3], c1[3];
-    range(s, c0, c1);
+    const int *c0 = seg_cells_[s].lo, *c1 = seg_cells_[s].hi;
     for (int z = c0[2]; z <= c1[2]; ++z)
       for (int y = c0[1]; y <= c1[1]; ++y)
         for (int x = c0[0]; x <= c1[0]; ++x) ++cell_start_[(z * dim[1] + y) * dim[0] + x + 1];
@@ -200,8 +200,7 @@ void HairGrid::findContacts(const HairSegments& segs, float cell_size,
   if (static_cast<int>(cell_entries_.size()) < entries) cell_entries_.resize(entries);
   cursor_.assign(cell_start_.begin(), cell_start_.end() - 1);
   for (int s = 0; s < n; ++s) {
-    int c0[3], c1[3];
-    range(s, c0, c1);
+    const int *c0 = seg_cells_[s].lo, *c1 = seg_cells_[s].hi;
     for (int z = c0[2]; z <= c1[2]; ++z)
       for (int y = c0[1]; y <= c1[1]; ++y)
         for (int x = c0[0]; x <= c1[0]; ++x)
@@ -228,9 +227,9 @@ void HairGrid::findContacts(const HairSegments& segs, float cell_size,
         cell.clear();
         for (int e = cell_start_[id]; e < cell_start_[id + 1]; ++e) {
           const int g = cell_entries_[e];
+          const int* c0 = seg_cells_[g].lo;
           cell.push_back({segs.lox[g], segs.hix[g], segs.loy[g], segs.hiy[g], segs.loz[g],
-                          segs.hiz[g], g, cellOf(segs.lox[g], 0), cellOf(segs.loy[g], 1),
-                          cellOf(segs.loz[g], 2)});
+                          segs.hiz[g], g, c0[0], c0[1], c0[2]});
         }
         std::sort(cell.begin(), cell.end(), [](const Entry& x, const Entry& y) {
           return x.lox != y.lox ? x.lox < y.lox : x.seg < y.seg;

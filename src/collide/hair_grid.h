@@ -54,6 +54,10 @@ class HairGrid {
   std::vector<int> cell_entries_;  // segment indices, by cell
   std::vector<int> busy_cells_;    // cells with two or more entries
   std::vector<int> cursor_;
+  struct SegmentCells {
+    int lo[3], hi[3];  // the cells of a segment's bounds' lower and upper corners
+  };
+  std::vector<SegmentCells> seg_cells_;
   struct Entry {
     float lox, hix, loy, hiy, loz, hiz;
     int seg;
