@@ -57,6 +57,14 @@ std::uint32_t pack255(float r, float g, float b) {
   };
   return c(r) | (c(g) << 8) | (c(b) << 16) | (255u << 24);
 }
+// packed colours a and b mixed by t (0: a), in double
+std::uint32_t mixColor(std::uint32_t a, std::uint32_t b, double t) {
+  const auto mix = [&](int k) {
+    return static_cast<float>(channel(a, k) +
+                              t * (static_cast<double>(channel(b, k)) - channel(a, k)));
+  };
+  return pack255(mix(0), mix(1), mix(2));
+}
 
 // eight lanes: two pixels' four sample slots
 using vec8::v8f;
@@ -103,10 +111,9 @@ bool clipToBox(End& a, End& b, double xlo, double xhi, double ylo, double yhi) {
     return false;
   const End a0 = a, b0 = b;
   const auto at = [&](double t, End& out) {
-    const auto mixBy = [](double s, float u, float v) {
-      return static_cast<float>(static_cast<double>(u) + s * (static_cast<double>(v) - u));
+    const auto mix = [t](float u, float v) {
+      return static_cast<float>(static_cast<double>(u) + t * (static_cast<double>(v) - u));
     };
-    const auto mix = [&](float u, float v) { return mixBy(t, u, v); };
     out.x = mix(a0.x, b0.x);
     out.y = mix(a0.y, b0.y);
     out.z = mix(a0.z, b0.z);
@@ -114,9 +121,7 @@ bool clipToBox(End& a, End& b, double xlo, double xhi, double ylo, double yhi) {
     // the colour perspective-correct, as GL interpolates it
     const double den = a0.q + t * (static_cast<double>(b0.q) - a0.q);
     const double tc = den > 0.0 ? t * b0.q / den : t;
-    out.color = pack255(mixBy(tc, channel(a0.color, 0), channel(b0.color, 0)),
-                        mixBy(tc, channel(a0.color, 1), channel(b0.color, 1)),
-                        mixBy(tc, channel(a0.color, 2), channel(b0.color, 2)));
+    out.color = mixColor(a0.color, b0.color, tc);
   };
   if (t0 > 0.0) at(t0, a);
   if (t1 < 1.0) at(t1, b);
@@ -143,10 +148,7 @@ bool clipAtNearPlane(const RasterPoint& front, std::uint32_t front_color, const 
   if (!(w > 0.0)) return false;
   out = {static_cast<float>((x / w + 1.0) * hx), static_cast<float>((y / w + 1.0) * hy), 0.0f,
          static_cast<float>(w)};
-  const auto mix = [t](float u, float v) { return static_cast<float>(u + t * (v - u)); };
-  out_color = pack255(mix(channel(front_color, 0), channel(behind_color, 0)),
-                      mix(channel(front_color, 1), channel(behind_color, 1)),
-                      mix(channel(front_color, 2), channel(behind_color, 2)));
+  out_color = mixColor(front_color, behind_color, t);
   return std::isfinite(out.x) && std::isfinite(out.y);
 }
 

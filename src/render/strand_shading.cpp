@@ -24,21 +24,11 @@ using namespace vec8;
 inline v8f clamp01(v8f v) {
   return vclamp(v, 0.0f, 1.0f);
 }
-inline v8f bitsToFloat(v8i x) {
-  v8f r;
-  std::memcpy(&r, &x, sizeof r);
-  return r;
-}
-inline v8i floatToBits(v8f x) {
-  v8i r;
-  std::memcpy(&r, &x, sizeof r);
-  return r;
-}
 
 // 2^x (Cephes' exp2f: relative error below 2e-7); 0 below 2^-126
 inline v8f vexp2(v8f x) {
   const v8i under = x < -126.0f;
-  x = vmin(vmax(x, splat(-126.0f)), splat(126.0f));
+  x = vclamp(x, -126.0f, 126.0f);
   const v8f n = vfloor(x + 0.5f);
   const v8f f = x - n;
   v8f p = splat(1.535336188319500e-4f);
@@ -48,15 +38,15 @@ inline v8f vexp2(v8f x) {
   p = p * f + 2.402264791363012e-1f;
   p = p * f + 6.931472028550421e-1f;
   p = p * f + 1.0f;
-  const v8f r = p * bitsToFloat((toInt(n) + 127) << 23);
+  const v8f r = p * fromBits((toInt(n) + 127) << 23);
   return under ? v8f{} : r;
 }
 // log2(x) for normal x > 0 (Cephes' logf: ln(1 + t) = t − t²/2 + t³·P(t) for the mantissa
 // 1 + t in [√½, √2))
 inline v8f vlog2(v8f x) {
-  const v8i bits = floatToBits(x);
+  const v8i bits = bitsOf(x);
   v8i e = ((bits >> 23) & 0xFF) - 127;
-  v8f m = bitsToFloat((bits & 0x7FFFFF) | 0x3F800000);
+  v8f m = fromBits((bits & 0x7FFFFF) | 0x3F800000);
   const v8i big = m > 1.41421356f;
   m = big ? m * 0.5f : m;
   e = big ? e + 1 : e;

@@ -29,12 +29,19 @@ inline v8i vclamp(v8i v, int lo, int hi) {
   v = v < lo ? v8i{} + lo : v;
   return v > hi ? v8i{} + hi : v;
 }
+// the lanes' bits as the other type
+inline v8i bitsOf(v8f x) {
+  v8i r;
+  std::memcpy(&r, &x, sizeof r);
+  return r;
+}
+inline v8f fromBits(v8i x) {
+  v8f r;
+  std::memcpy(&r, &x, sizeof r);
+  return r;
+}
 inline v8f vabs(v8f v) {
-  v8i bits;
-  std::memcpy(&bits, &v, sizeof v);
-  bits &= 0x7FFFFFFF;
-  std::memcpy(&v, &bits, sizeof v);
-  return v;
+  return fromBits(bitsOf(v) & 0x7FFFFFFF);
 }
 // f applied to each lane
 template <class F>

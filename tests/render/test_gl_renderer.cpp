@@ -204,53 +204,57 @@ TEST(GlRenderer, MotionBlurOfAStillSceneIsTheFrame) {
   EXPECT_GT(ssim(one, blurred), 0.97);
 }
 
-TEST(GlRenderer, CpuStrandsLookLikeGlStrands) {
-  REQUIRE_CONTEXT();
-  // the same frame with the strands rasterised by GL and by the CPU (strand_raster): the
-  // CPU path follows GL's sample rules, so the two pictures agree
+// One frame of scene `d` at strands, its strands rasterised by GL ([0]) and by the CPU ([1])
+// (strand_raster): the images, whether each renderer drew the strands on the CPU, and the
+// strand segments each drew.
+struct GlAndCpu {
   Image im[2];
+  bool cpu[2] = {false, false};
+  int segments[2] = {0, 0};
+};
+GlAndCpu renderGlAndCpu(SceneDesc d) {
+  GlAndCpu out;
   for (int k = 0; k < 2; ++k) {
-    SceneDesc d = tinySceneDesc(128);
     d.render.strand_raster = k ? RenderDesc::StrandRaster::Cpu : RenderDesc::StrandRaster::Gl;
     TinyScene t;
     prepare(t, d, LodMode::Strands);
-    GlRenderer r(*testContext(), t.model.scene.render, 128, 128);
-    EXPECT_EQ(r.cpuStrands(), k == 1);
+    GlRenderer r(*testContext(), t.model.scene.render, d.camera.width, d.camera.height);
     const lod::CameraView camera = lod::evaluateCamera(t.model.scene.camera, 0.0);
     lod::buildGeometry(t.model, t.state, camera, t.tables, t.geometry);
     buildDrawList(t.model, t.state, t.geometry, camera, t.list);
-    r.render(t.list, im[k]);
-    EXPECT_GT(r.timings().strand_segments, 100);
+    r.render(t.list, out.im[k]);
+    out.cpu[k] = r.cpuStrands();
+    out.segments[k] = r.timings().strand_segments;
   }
-  const double s = ssim(im[0], im[1]);
+  return out;
+}
+
+TEST(GlRenderer, CpuStrandsLookLikeGlStrands) {
+  REQUIRE_CONTEXT();
+  // the same frame with the strands rasterised by GL and by the CPU: the CPU path follows
+  // GL's sample rules, so the two pictures agree
+  const GlAndCpu g = renderGlAndCpu(tinySceneDesc(128));
+  for (int k = 0; k < 2; ++k) {
+    EXPECT_EQ(g.cpu[k], k == 1);
+    EXPECT_GT(g.segments[k], 100);
+  }
+  const double s = ssim(g.im[0], g.im[1]);
   EXPECT_GE(s, 0.97) << "SSIM GL against CPU strands: " << s;
   std::printf("SSIM of GL against CPU strands: %.4f\n", s);
 }
 
 TEST(GlRenderer, CpuStrandsLookLikeGlStrandsWithTheCameraInTheHair) {
   REQUIRE_CONTEXT();
-  // the camera among the strands behind the head, looking up at it: many segments reach
-  // behind the camera, and GL draws the part in front of its near plane
-  Image im[2];
-  int segments[2] = {0, 0};
-  for (int k = 0; k < 2; ++k) {
-    SceneDesc d = tinySceneDesc(128);
-    d.camera.position = Vec3(0.0f, -0.12f, -0.09f);
-    d.camera.target = Vec3(0.0f, 0.05f, 0.0f);
-    d.camera.fov_deg = 70.0f;
-    d.render.strand_raster = k ? RenderDesc::StrandRaster::Cpu : RenderDesc::StrandRaster::Gl;
-    TinyScene t;
-    prepare(t, d, LodMode::Strands);
-    GlRenderer r(*testContext(), t.model.scene.render, 128, 128);
-    const lod::CameraView camera = lod::evaluateCamera(t.model.scene.camera, 0.0);
-    lod::buildGeometry(t.model, t.state, camera, t.tables, t.geometry);
-    buildDrawList(t.model, t.state, t.geometry, camera, t.list);
-    r.render(t.list, im[k]);
-    segments[k] = r.timings().strand_segments;
-  }
-  const double s = ssim(im[0], im[1]);
+  // the camera among the strands behind the head, looking up at it: strands pass close by
+  // it (segments long on screen, ends at very different depths) and behind it
+  SceneDesc d = tinySceneDesc(128);
+  d.camera.position = Vec3(0.0f, -0.12f, -0.09f);
+  d.camera.target = Vec3(0.0f, 0.05f, 0.0f);
+  d.camera.fov_deg = 70.0f;
+  const GlAndCpu g = renderGlAndCpu(d);
+  const double s = ssim(g.im[0], g.im[1]);
   std::printf("camera in the hair: SSIM of GL against CPU strands %.4f, segments %d / %d\n", s,
-              segments[0], segments[1]);
+              g.segments[0], g.segments[1]);
   EXPECT_GE(s, 0.97) << "SSIM GL against CPU strands: " << s;
 }
 
