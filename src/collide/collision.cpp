@@ -52,12 +52,15 @@ void grow(std::vector<T>& v, std::size_t n, const T& value) {
   if (v.size() < n) v.resize(n, value);
 }
 
-// A lower bound of the distance between the rest cores of segments x and y (head frame):
-// what the pair may overlap by and still not be pushed apart. Rest strips count as their
-// centre lines less their half widths (a rectangle lies within its half width of its
-// centre line), which errs toward letting a pair overlap.
-float restDistance(const Model& model, const CollisionWorld& world, const HairSegments& segs, int x,
-                   int y) {
+// How far the cores of segments x and y (head frame) may overlap beyond `reach` and still
+// not be pushed apart: by as much as their rest cores overlapped, reach less a lower bound of
+// the rest cores' distance (0 when that is at least reach). Rest strips count as their centre
+// lines less their half widths (a rectangle lies within its half width of its centre line),
+// which errs toward letting a pair overlap. Most pairs lie farther apart at rest than their
+// reach: the gap between the rest segments' bounds shows that first (with a margin far above
+// the float error of the distance, so the answer is what the distance would give).
+float restAllowance(const Model& model, const CollisionWorld& world, const HairSegments& segs,
+                    int x, int y, float reach) {
   Vec3 p[2][2];
   float half = 0.0f;
   const int g[2] = {x, y};
@@ -69,7 +72,13 @@ float restDistance(const Model& model, const CollisionWorld& world, const HairSe
     if (segs.isStrip(g[k]) && !world.restStripWidth().empty())
       half += world.restStripWidth()[o + 1].norm();
   }
-  return std::max(0.0f, coreLineDistance(p[0][0], p[0][1], p[1][0], p[1][1]) - half);
+  const Vec3 gap = (p[1][0].cwiseMin(p[1][1]) - p[0][0].cwiseMax(p[0][1]))
+                       .cwiseMax(p[0][0].cwiseMin(p[0][1]) - p[1][0].cwiseMax(p[1][1]))
+                       .cwiseMax(0.0f);
+  constexpr float kBoundsMargin = 1e-5f;  // m
+  if (gap.norm() - half >= reach + kBoundsMargin) return 0.0f;
+  const float rest = std::max(0.0f, coreLineDistance(p[0][0], p[0][1], p[1][0], p[1][1]) - half);
+  return std::max(0.0f, reach - rest);
 }
 
 // Parameter of point p along a → b, in [0, 1].
@@ -122,8 +131,7 @@ void hairHair(const Model& model, const CollisionWorld& world, State& state,
       CollisionScratch::PairResponse& pr = w.responses[k];
       // only the overlap beyond the pair's overlap at rest is pushed out
       const float reach = segs.r[c.a] + segs.r[c.b];
-      const float rest = restDistance(model, world, segs, c.a, c.b);
-      const float allowed = std::max(0.0f, reach - rest);
+      const float allowed = restAllowance(model, world, segs, c.a, c.b, reach);
       const float excess = -c.distance - allowed;
       pr.push = 0.0f;
       if (excess <= kRestSlack) continue;

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <utility>
 
 namespace hairlod::collide {
 
@@ -58,6 +59,21 @@ CoreDistance lineCores(const Vec3& a0, const Vec3& a1, const Vec3& b0, const Vec
   return segmentSegment(a0, a1, b0, b1);
 }
 
+// Fills `c` for two line volumes a < b whose cores are a0–a1 and b0–b1, when they overlap.
+bool lineContact(int a, int b, const Vec3& a0, const Vec3& a1, const Vec3& b0, const Vec3& b1,
+                 float reach, HairContact& c) {
+  bool apart;
+  const CoreDistance d = lineCores(a0, a1, b0, b1, reach, apart);
+  if (apart || !(d.distance < reach)) return false;
+  c.a = a;
+  c.b = b;
+  c.distance = d.distance - reach;
+  c.on_a = d.on_a;
+  c.on_b = d.on_b;
+  c.normal = d.normal;
+  return true;
+}
+
 }  // namespace
 
 float separationLowerBound(const HairSegments& s, int a, int b) {
@@ -99,31 +115,26 @@ bool overlapPair(const HairSegments& s, int a, int b, HairContact& c) {
   const float reach = s.r[a] + s.r[b];
   const Vec3 a0(s.ax[a], s.ay[a], s.az[a]), a1(s.bx[a], s.by[a], s.bz[a]);
   const Vec3 b0(s.ax[b], s.ay[b], s.az[b]), b1(s.bx[b], s.by[b], s.bz[b]);
-  CoreDistance d;
   const bool ra = s.isStrip(a), rb = s.isStrip(b);
-  if (!ra && !rb) {
-    bool apart;
-    d = lineCores(a0, a1, b0, b1, reach, apart);
-    if (apart) return false;
+  if (!ra && !rb) return lineContact(a, b, a0, a1, b0, b1, reach, c);
+  // a rectangle lies within its half width of its centre line: the centre lines' distance
+  // less both half widths bounds the cores' distance from below
+  const float hw = std::sqrt(s.wx[a] * s.wx[a] + s.wy[a] * s.wy[a] + s.wz[a] * s.wz[a]) +
+                   std::sqrt(s.wx[b] * s.wx[b] + s.wy[b] * s.wy[b] + s.wz[b] * s.wz[b]);
+  if (coreLineDistance(a0, a1, b0, b1) - hw > reach + kFloatSlack) return false;
+  // wide strips pass that bound at a few cm: separating axes decide most apart pairs
+  // before the exact rectangle distances
+  if (separationLowerBound(s, a, b) > reach + kFloatSlack) return false;
+  CoreDistance d;
+  if (ra && rb) {
+    d = rectangleRectangle(s.rect(a), s.rect(b));
+  } else if (rb) {
+    d = segmentRectangle(a0, a1, s.rect(b));
   } else {
-    // a rectangle lies within its half width of its centre line: the centre lines' distance
-    // less both half widths bounds the cores' distance from below
-    const float hw = std::sqrt(s.wx[a] * s.wx[a] + s.wy[a] * s.wy[a] + s.wz[a] * s.wz[a]) +
-                     std::sqrt(s.wx[b] * s.wx[b] + s.wy[b] * s.wy[b] + s.wz[b] * s.wz[b]);
-    if (coreLineDistance(a0, a1, b0, b1) - hw > reach + kFloatSlack) return false;
-    // wide strips pass that bound at a few cm: separating axes decide most apart pairs
-    // before the exact rectangle distances
-    if (separationLowerBound(s, a, b) > reach + kFloatSlack) return false;
-    if (ra && rb) {
-      d = rectangleRectangle(s.rect(a), s.rect(b));
-    } else if (rb) {
-      d = segmentRectangle(a0, a1, s.rect(b));
-    } else {
-      // the rectangle is b's argument: swap and turn the result back
-      d = segmentRectangle(b0, b1, s.rect(a));
-      std::swap(d.on_a, d.on_b);
-      d.normal = -d.normal;
-    }
+    // the rectangle is b's argument: swap and turn the result back
+    d = segmentRectangle(b0, b1, s.rect(a));
+    std::swap(d.on_a, d.on_b);
+    d.normal = -d.normal;
   }
   if (!(d.distance < reach)) return false;
   c.a = a;
@@ -213,8 +224,10 @@ void HairGrid::findContacts(const HairSegments& segs, float cell_size,
   const int nchunk = (static_cast<int>(busy_cells_.size()) + kChunk - 1) / kChunk;
   if (static_cast<int>(chunks_.size()) < nchunk) chunks_.resize(nchunk);
   tbb::parallel_for(tbb::blocked_range<int>(0, nchunk, 1), [&](const tbb::blocked_range<int>& r) {
-    // one cell's entries, sorted by the lower x of their bounds (kept per thread)
+    // one cell's entries, sorted by the lower x of their bounds, with what the sweep and
+    // the test of two lines read (kept per thread)
     static thread_local std::vector<Entry> cell;
+    static thread_local std::vector<std::pair<float, int>> order;
     HairContact c;
     for (int k = r.begin(); k != r.end(); ++k) {
       Chunk& out_k = chunks_[k];
@@ -224,16 +237,33 @@ void HairGrid::findContacts(const HairSegments& segs, float cell_size,
       for (int q = k * kChunk; q < end; ++q) {
         const int id = busy_cells_[q];
         const int cx = id % dim[0], cy = (id / dim[0]) % dim[1], cz = id / (dim[0] * dim[1]);
-        cell.clear();
+        order.clear();
         for (int e = cell_start_[id]; e < cell_start_[id + 1]; ++e) {
           const int g = cell_entries_[e];
-          const int* c0 = seg_cells_[g].lo;
-          cell.push_back({segs.lox[g], segs.hix[g], segs.loy[g], segs.hiy[g], segs.loz[g],
-                          segs.hiz[g], g, c0[0], c0[1], c0[2]});
+          order.emplace_back(segs.lox[g], g);
         }
-        std::sort(cell.begin(), cell.end(), [](const Entry& x, const Entry& y) {
-          return x.lox != y.lox ? x.lox < y.lox : x.seg < y.seg;
-        });
+        std::sort(order.begin(), order.end());
+        cell.clear();
+        for (const auto& [lox, g] : order) {
+          const int* c0 = seg_cells_[g].lo;
+          cell.push_back({lox,
+                          segs.hix[g],
+                          segs.loy[g],
+                          segs.hiy[g],
+                          segs.loz[g],
+                          segs.hiz[g],
+                          g,
+                          c0[0],
+                          c0[1],
+                          c0[2],
+                          {segs.ax[g], segs.ay[g], segs.az[g]},
+                          {segs.bx[g], segs.by[g], segs.bz[g]},
+                          segs.r[g],
+                          segs.skeleton[g],
+                          segs.section[g],
+                          segs.level[g],
+                          segs.isStrip(g)});
+        }
         const int m = static_cast<int>(cell.size());
         for (int i = 0; i < m; ++i) {
           const Entry& ei = cell[i];
@@ -249,10 +279,18 @@ void HairGrid::findContacts(const HairSegments& segs, float cell_size,
             const bool owner =
                 (ej.cx == cx) & (std::max(ei.cy, ej.cy) == cy) & (std::max(ei.cz, ej.cz) == cz);
             if (!(overlap & owner)) continue;
-            const int a = std::min(ei.seg, ej.seg), b = std::max(ei.seg, ej.seg);
-            if (!pairEligible(segs, a, b)) continue;
+            // pairEligible
+            if (ei.level == ej.level ? ei.skeleton == ej.skeleton : ei.section == ej.section)
+              continue;
             ++out_k.tested;
-            if (overlapPair(segs, a, b, c)) out_k.contacts.push_back(c);
+            const bool i_first = ei.seg < ej.seg;
+            const Entry& ea = i_first ? ei : ej;
+            const Entry& eb = i_first ? ej : ei;
+            const bool hit = ea.strip | eb.strip
+                                 ? overlapPair(segs, ea.seg, eb.seg, c)
+                                 : lineContact(ea.seg, eb.seg, ea.a, ea.b, eb.a, eb.b,
+                                               ea.r + eb.r, c);
+            if (hit) out_k.contacts.push_back(c);
           }
         }
       }

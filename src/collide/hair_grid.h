@@ -62,6 +62,12 @@ class HairGrid {
     float lox, hix, loy, hiy, loz, hiz;
     int seg;
     int cx, cy, cz;  // the cell of its bounds' lower corner
+    // what the eligibility and the test of two lines read, beside the bounds in the cell
+    Vec3 a, b;
+    float r;
+    int skeleton, section;
+    std::uint8_t level;
+    bool strip;
   };
   struct Chunk {
     std::vector<HairContact> contacts;
