@@ -215,6 +215,9 @@ SkeletonResult meshesForSkeleton(const SkeletonPool& pool, NodeState& ns, int s,
     const float reach = std::max(pool.radius[node - 1], pool.radius[node]) + P.offset;
     bool touched = false, moved = false, crossed = false;
     Vec3 normal = Vec3::UnitY(), surface_velocity = Vec3::Zero();
+    // the tip where the last push found the segment outside, and by how much
+    Vec3 pushed_from = q;
+    float pushed_clear = 0.0f;
     float seen[2] = {-kInf, -kInf};  // per mesh: the clearance found for the segment as queried
     for (int round = 0; round < kRounds; ++round) {
       // the length from the final parent first, so that what is queried is what stays
@@ -290,6 +293,8 @@ SkeletonResult meshesForSkeleton(const SkeletonPool& pool, NodeState& ns, int s,
           // turn the segment about p so that its closest point leaves by the shortfall
           const float t = i == 1 ? 1.0f : std::max(hit.t, 0.2f);
           dq = ((reach + kPushSlack - hit.distance) / t) * hit.normal;
+          pushed_from = q;
+          pushed_clear = hit.distance;
         } else {
           // the core crosses the surface or lies inside: the tip node is inside (its parent
           // is outside); put it back on the surface at its reach
@@ -312,11 +317,16 @@ SkeletonResult meshesForSkeleton(const SkeletonPool& pool, NodeState& ns, int s,
       if (!moved || (!crossed && ncol == 1)) break;
     }
     if (moved && !crossed && ncol == 1) {
-      // the tip, measured (near the triangle it left, which seeds the search)
+      // the tip, measured (near the triangle it left, which seeds the search); unless it
+      // moved less than the segment's distance from the surface where it was pushed from:
+      // then no point of the straight way there can have reached the surface (distance is
+      // 1-Lipschitz), so it is outside still (a shallow push, most resting hair)
       q = p + len * (q - p).normalized();
       MeshContact chk;
       CollisionScratch::Clearance& cl = cache[0];
-      if (cols[0].bvh->closestToPoint(cols[0].toLocal(q), kFar, chk, cl.hint[node]) && chk.inside)
+      constexpr float kRoundingSlack = 1e-6f;  // m, far above the float error of the two
+      if ((q - pushed_from).norm() >= pushed_clear - kRoundingSlack &&
+          cols[0].bvh->closestToPoint(cols[0].toLocal(q), kFar, chk, cl.hint[node]) && chk.inside)
         res.penetration = std::max(res.penetration, chk.distance);
     } else if (moved) {
       // the rounds ended with a move: restore the length, and if the tip is still inside
