@@ -88,23 +88,35 @@ float along(const Vec3& p, const Vec3& a, const Vec3& b) {
   return dd > 1e-20f ? std::clamp((p - a).dot(d) / dd, 0.0f, 1.0f) : 0.5f;
 }
 
-// Adds a correction of hair volume g at parameter t to the nodes at both ends (not a root;
-// a strand group's to its cluster node, handed to its strands when applied).
-void addCorrection(const HairSegments& segs, int g, float t, const Vec3& dx, const Vec3& dv,
-                   CollisionScratch& w) {
-  const int slot = segs.group[g] ? CollisionScratch::kSlots - 1 : segs.level[g];
-  const float wt[2] = {1.0f - t, t};
+// Volume g's side of a contact's correction, at parameter t along it: its slot (a strand
+// group's corrections go to its cluster node, handed to its strands when applied) and the
+// weights of its two nodes (a root's 0: roots follow the head).
+CollisionScratch::PairResponse::Side correctionSide(const HairSegments& segs, int g, float t,
+                                                    const Vec3& dx, const Vec3& dv) {
+  CollisionScratch::PairResponse::Side sd;
+  sd.slot = segs.group[g] ? CollisionScratch::kSlots - 1 : segs.level[g];
+  sd.node = segs.node[g];
+  sd.skeleton = segs.skeleton[g];
+  sd.f[0] = segs.index[g] == 0 ? 0.0f : 1.0f - t;
+  sd.f[1] = t;
+  sd.dx = dx;
+  sd.dv = dv;
+  return sd;
+}
+
+// Adds one side of a contact's correction to the sums of its nodes.
+void addCorrection(const CollisionScratch::PairResponse::Side& sd, CollisionScratch& w) {
   for (int e = 0; e < 2; ++e) {
-    const int node = segs.node[g] + e;
-    const float f = wt[e];
-    if (segs.index[g] + e == 0 || f <= 0.0f) continue;  // roots follow the head
-    if (w.weight[slot][node] == 0.0f) {
-      w.touched[slot].push_back(node);
-      if (segs.group[g]) w.touched_group.push_back(segs.skeleton[g]);
+    const int node = sd.node + e;
+    const float f = sd.f[e];
+    if (f <= 0.0f) continue;
+    if (w.weight[sd.slot][node] == 0.0f) {
+      w.touched[sd.slot].push_back(node);
+      if (sd.slot == CollisionScratch::kSlots - 1) w.touched_group.push_back(sd.skeleton);
     }
-    w.dx[slot][node] += f * dx;
-    w.dv[slot][node] += f * dv;
-    w.weight[slot][node] += f;
+    w.dx[sd.slot][node] += f * sd.dx;
+    w.dv[sd.slot][node] += f * sd.dv;
+    w.weight[sd.slot][node] += f;
   }
 }
 
@@ -140,12 +152,16 @@ void hairHair(const Model& model, const CollisionWorld& world, State& state,
           a1(segs.bx[c.a], segs.by[c.a], segs.bz[c.a]);
       const Vec3 b0(segs.ax[c.b], segs.ay[c.b], segs.az[c.b]),
           b1(segs.bx[c.b], segs.by[c.b], segs.bz[c.b]);
-      pr.s = along(c.on_a, a0, a1);
-      pr.t = along(c.on_b, b0, b1);
-      // the approaching speed of the two volumes at their closest points
+      const float s = along(c.on_a, a0, a1), t = along(c.on_b, b0, b1);
+      // the approaching speed of the two volumes at their closest points, damped
       auto velocityAt = [&](int g, float u) { return Vec3((1 - u) * segs.va[g] + u * segs.vb[g]); };
-      const float vn = (velocityAt(c.b, pr.t) - velocityAt(c.a, pr.s)).dot(c.normal);
-      pr.j = vn < 0.0f ? -P.hair_damping * vn : 0.0f;
+      const float vn = (velocityAt(c.b, t) - velocityAt(c.a, s)).dot(c.normal);
+      const float j = vn < 0.0f ? -P.hair_damping * vn : 0.0f;
+      // shared by mass: a's share of the move is b's share of the mass
+      const float ma = segs.strands[c.a], mb = segs.strands[c.b];
+      const float wa = mb / (ma + mb), wb = ma / (ma + mb);
+      pr.side[0] = correctionSide(segs, c.a, s, -pr.push * wa * c.normal, -j * wa * c.normal);
+      pr.side[1] = correctionSide(segs, c.b, t, pr.push * wb * c.normal, j * wb * c.normal);
     }
   });
   // summed per node in the contacts' order (so independent of the thread count)
@@ -154,11 +170,8 @@ void hairHair(const Model& model, const CollisionWorld& world, State& state,
     const CollisionScratch::PairResponse& pr = w.responses[k];
     if (pr.push == 0.0f) continue;
     ++contacts;
-    const HairContact& c = w.contacts[k];
-    const float ma = segs.strands[c.a], mb = segs.strands[c.b];
-    const float wa = mb / (ma + mb), wb = ma / (ma + mb);
-    addCorrection(segs, c.a, pr.s, -pr.push * wa * c.normal, -pr.j * wa * c.normal, w);
-    addCorrection(segs, c.b, pr.t, pr.push * wb * c.normal, pr.j * wb * c.normal, w);
+    addCorrection(pr.side[0], w);
+    addCorrection(pr.side[1], w);
   }
   out.hair_contacts = contacts;
   // apply the mean correction of each touched node

@@ -89,10 +89,16 @@ struct CollisionScratch {
   HairGrid grid;
   std::vector<HairContact> contacts;
   GridStats grid_stats;
-  // each contact's response (computed in parallel, then summed in the contacts' order)
+  // each contact's response, computed in parallel, then summed in the contacts' order: the
+  // push apart (m, 0: within the rest overlap) and, per volume, the correction it takes
   struct PairResponse {
-    float s, t;     // where on each volume, along it
-    float push, j;  // the push apart (m, 0: within the rest overlap) and the speed removed
+    float push;
+    struct Side {
+      int slot, node;  // the slot and node at the volume's start (node + 1 at its end)
+      int skeleton;    // the volume's skeleton (a strand group's cluster)
+      float f[2];      // the correction's weight at the start and end node (0: a root)
+      Vec3 dx, dv;     // the correction of position and velocity
+    } side[2];
   };
   std::vector<PairResponse> responses;
   // per level, per node i ≥ 1 (the segment ending at it), per mesh (0 head, 1 body): the
