@@ -3,8 +3,11 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#include <immintrin.h>
+
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <utility>
 
@@ -74,7 +77,53 @@ bool lineContact(int a, int b, const Vec3& a0, const Vec3& a1, const Vec3& b0, c
   return true;
 }
 
+typedef float F8 __attribute__((vector_size(32)));
+typedef int I8 __attribute__((vector_size(32)));
+
+// Bit k set where lane k of the mask is.
+inline unsigned maskBits(I8 mask) {
+#if defined(__AVX__)
+  return static_cast<unsigned>(_mm256_movemask_ps(reinterpret_cast<__m256>(mask)));
+#else
+  unsigned bits = 0;
+  for (int k = 0; k < 8; ++k) bits |= (mask[k] & 1u) << k;
+  return bits;
+#endif
+}
+
 }  // namespace
+
+// One cell's entries' bounds and corner cells as structure of arrays (eight spare lanes at
+// the end), for the sweep to test eight candidates at once.
+struct HairGrid::CellBounds {
+  std::vector<float> loy, hiy, loz, hiz;
+  std::vector<int> cx, cy, cz;
+
+  void fill(const std::vector<Entry>& cell) {
+    const std::size_t n = cell.size() + 8;
+    for (auto* v : {&loy, &hiy, &loz, &hiz}) v->assign(n, 0.0f);
+    for (auto* v : {&cx, &cy, &cz}) v->assign(n, -1);
+    for (std::size_t k = 0; k < cell.size(); ++k) {
+      const Entry& e = cell[k];
+      loy[k] = e.loy, hiy[k] = e.hiy, loz[k] = e.loz, hiz[k] = e.hiz;
+      cx[k] = e.cx, cy[k] = e.cy, cz[k] = e.cz;
+    }
+  }
+  // of the entries j0 .. j0 + 7, those whose bounds overlap e's in y and z (the sweep has
+  // their x) and whose lower corners' cells, with e's, put the pair's in cell (x, y, z)
+  unsigned pairsOwned(const Entry& e, int j0, int x, int y, int z) const {
+    const auto load = [j0](const auto& v, auto lanes) {
+      std::memcpy(&lanes, v.data() + j0, sizeof lanes);
+      return lanes;
+    };
+    const F8 ly = load(loy, F8{}), hy = load(hiy, F8{}), lz = load(loz, F8{}), hz = load(hiz, F8{});
+    const I8 jx = load(cx, I8{}), jy = load(cy, I8{}), jz = load(cz, I8{});
+    const I8 my = jy > e.cy ? jy : I8{} + e.cy, mz = jz > e.cz ? jz : I8{} + e.cz;
+    const I8 mask = (ly <= e.hiy) & (hy >= e.loy) & (lz <= e.hiz) & (hz >= e.loz) & (jx == x) &
+                    (my == y) & (mz == z);
+    return maskBits(mask);
+  }
+};
 
 float separationLowerBound(const HairSegments& s, int a, int b) {
   // each core: centre c, half extent e1 along the hair, e2 across it (zero for a line)
@@ -228,6 +277,7 @@ void HairGrid::findContacts(const HairSegments& segs, float cell_size,
     // the test of two lines read (kept per thread)
     static thread_local std::vector<Entry> cell;
     static thread_local std::vector<std::pair<float, int>> order;
+    static thread_local CellBounds bounds;
     HairContact c;
     for (int k = r.begin(); k != r.end(); ++k) {
       Chunk& out_k = chunks_[k];
@@ -265,32 +315,34 @@ void HairGrid::findContacts(const HairSegments& segs, float cell_size,
                           segs.isStrip(g)});
         }
         const int m = static_cast<int>(cell.size());
+        bounds.fill(cell);
         for (int i = 0; i < m; ++i) {
           const Entry& ei = cell[i];
           // sweep: only the entries whose x extent starts inside this one's
-          for (int j = i + 1; j < m && cell[j].lox <= ei.hix; ++j) {
-            const Entry& ej = cell[j];
-            ++out_k.candidates;
-            // the bounds overlap, and this cell owns the pair: it holds the lower corner of
-            // the bounds' intersection (whose cell is the larger of the two lower corners',
-            // cellOf being monotonic); one branch for all, as most candidates fail
-            const bool overlap =
-                (ej.loy <= ei.hiy) & (ej.hiy >= ei.loy) & (ej.loz <= ei.hiz) & (ej.hiz >= ei.loz);
-            const bool owner =
-                (ej.cx == cx) & (std::max(ei.cy, ej.cy) == cy) & (std::max(ei.cz, ej.cz) == cz);
-            if (!(overlap & owner)) continue;
-            // pairEligible
-            if (ei.level == ej.level ? ei.skeleton == ej.skeleton : ei.section == ej.section)
-              continue;
-            ++out_k.tested;
-            const bool i_first = ei.seg < ej.seg;
-            const Entry& ea = i_first ? ei : ej;
-            const Entry& eb = i_first ? ej : ei;
-            const bool hit = ea.strip | eb.strip
-                                 ? overlapPair(segs, ea.seg, eb.seg, c)
-                                 : lineContact(ea.seg, eb.seg, ea.a, ea.b, eb.a, eb.b,
-                                               ea.r + eb.r, c);
-            if (hit) out_k.contacts.push_back(c);
+          int jend = i + 1;
+          while (jend < m && cell[jend].lox <= ei.hix) ++jend;
+          out_k.candidates += jend - i - 1;
+          for (int j0 = i + 1; j0 < jend; j0 += 8) {
+            // of eight candidates, those whose bounds overlap this one's and whose pair this
+            // cell owns: it holds the lower corner of the bounds' intersection (whose cell is
+            // the larger of the two lower corners', cellOf being monotonic)
+            unsigned hits = bounds.pairsOwned(ei, j0, cx, cy, cz);
+            if (jend - j0 < 8) hits &= (1u << (jend - j0)) - 1u;
+            for (; hits != 0; hits &= hits - 1) {
+              const Entry& ej = cell[j0 + __builtin_ctz(hits)];
+              // pairEligible
+              if (ei.level == ej.level ? ei.skeleton == ej.skeleton : ei.section == ej.section)
+                continue;
+              ++out_k.tested;
+              const bool i_first = ei.seg < ej.seg;
+              const Entry& ea = i_first ? ei : ej;
+              const Entry& eb = i_first ? ej : ei;
+              const bool hit = ea.strip | eb.strip
+                                   ? overlapPair(segs, ea.seg, eb.seg, c)
+                                   : lineContact(ea.seg, eb.seg, ea.a, ea.b, eb.a, eb.b,
+                                                 ea.r + eb.r, c);
+              if (hit) out_k.contacts.push_back(c);
+            }
           }
         }
       }

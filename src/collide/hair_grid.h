@@ -69,6 +69,7 @@ class HairGrid {
     std::uint8_t level;
     bool strip;
   };
+  struct CellBounds;
   struct Chunk {
     std::vector<HairContact> contacts;
     std::int64_t candidates = 0, tested = 0;
