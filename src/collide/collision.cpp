@@ -110,13 +110,16 @@ void addCorrection(const CollisionScratch::PairResponse::Side& sd, CollisionScra
     const int node = sd.node + e;
     const float f = sd.f[e];
     if (f <= 0.0f) continue;
-    if (w.weight[sd.slot][node] == 0.0f) {
+    CollisionScratch::NodeSum& sum = w.sums[sd.slot][node];
+    if (sum[6] == 0.0f) {
       w.touched[sd.slot].push_back(node);
       if (sd.slot == CollisionScratch::kSlots - 1) w.touched_group.push_back(sd.skeleton);
     }
-    w.dx[sd.slot][node] += f * sd.dx;
-    w.dv[sd.slot][node] += f * sd.dv;
-    w.weight[sd.slot][node] += f;
+    // one add of eight lanes: the seven sums depend on the last add to the node (often the
+    // contact before), which eight scalar adds through memory would wait on one by one
+    const CollisionScratch::NodeSum add = {sd.dx.x(), sd.dx.y(), sd.dx.z(), sd.dv.x(),
+                                           sd.dv.y(), sd.dv.z(), 1.0f,      0.0f};
+    sum += f * add;
   }
 }
 
@@ -128,9 +131,7 @@ void hairHair(const Model& model, const CollisionWorld& world, State& state,
   for (int k = 0; k < CollisionScratch::kSlots; ++k) {
     const int li = k < kLevelCount ? k : levelIndex(Level::Cluster);
     const std::size_t nn = static_cast<std::size_t>(model.pools[li].node_total);
-    grow(w.dx[k], nn, Vec3(Vec3::Zero()));
-    grow(w.dv[k], nn, Vec3(Vec3::Zero()));
-    grow(w.weight[k], nn, 0.0f);
+    grow(w.sums[k], nn, CollisionScratch::NodeSum{});
     w.touched[k].clear();
   }
   w.touched_group.clear();
@@ -178,12 +179,11 @@ void hairHair(const Model& model, const CollisionWorld& world, State& state,
   for (int li = 0; li < kLevelCount; ++li) {
     NodeState& ns = state.nodes[li];
     for (const int node : w.touched[li]) {
-      const float inv = 1.0f / w.weight[li][node];
-      ns.setPosition(node, ns.position(node) + inv * w.dx[li][node]);
-      ns.setVelocity(node, ns.velocity(node) + inv * w.dv[li][node]);
-      w.dx[li][node] = Vec3::Zero();
-      w.dv[li][node] = Vec3::Zero();
-      w.weight[li][node] = 0.0f;
+      CollisionScratch::NodeSum& sum = w.sums[li][node];
+      const float inv = 1.0f / sum[6];
+      ns.setPosition(node, ns.position(node) + inv * Vec3(sum[0], sum[1], sum[2]));
+      ns.setVelocity(node, ns.velocity(node) + inv * Vec3(sum[3], sum[4], sum[5]));
+      sum = CollisionScratch::NodeSum{};
     }
   }
   // a group's correction moves every strand of the group alike
@@ -194,16 +194,15 @@ void hairHair(const Model& model, const CollisionWorld& world, State& state,
   for (std::size_t k = 0; k < w.touched[gs].size(); ++k) {
     const int node = w.touched[gs][k], c = w.touched_group[k];
     const int i = node - clusters.node_offset[c];
-    const float inv = 1.0f / w.weight[gs][node];
-    const Vec3 dx = inv * w.dx[gs][node], dv = inv * w.dv[gs][node];
+    CollisionScratch::NodeSum& sum = w.sums[gs][node];
+    const float inv = 1.0f / sum[6];
+    const Vec3 dx = inv * Vec3(sum[0], sum[1], sum[2]), dv = inv * Vec3(sum[3], sum[4], sum[5]);
     for (int m = clusters.child_begin[c]; m < clusters.child_begin[c + 1]; ++m) {
       const int j = strands.node_offset[m] + i;
       sn.setPosition(j, sn.position(j) + dx);
       sn.setVelocity(j, sn.velocity(j) + dv);
     }
-    w.dx[gs][node] = Vec3::Zero();
-    w.dv[gs][node] = Vec3::Zero();
-    w.weight[gs][node] = 0.0f;
+    sum = CollisionScratch::NodeSum{};
   }
 }
 

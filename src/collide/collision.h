@@ -112,8 +112,10 @@ struct CollisionScratch {
   // hair–hair corrections, summed per node before they are applied: one slot per level,
   // and a last one for strand groups (by cluster node; the strands take their group's)
   static constexpr int kSlots = kLevelCount + 1;
-  std::array<std::vector<Vec3>, kSlots> dx, dv;
-  std::array<std::vector<float>, kSlots> weight;
+  // per node: the sums of position corrections (lanes 0–2), of velocity corrections (3–5)
+  // and of their weights (6)
+  typedef float NodeSum __attribute__((vector_size(32)));
+  std::array<std::vector<NodeSum>, kSlots> sums;
   std::array<std::vector<int>, kSlots> touched;
   std::vector<int> touched_group;  // the cluster of each touched group node
 };
