@@ -3,6 +3,9 @@
 //    shaking 20° at 0.8 Hz in the default gusty wind: hair–hair (strands as groups, the
 //    default) + head, after 20 frames of settling;
 //  - BM_CollideStrandsHeadOnly, BM_CollideStrandsHairOnly: one of the two parts alone;
+//  - BM_CollideStrandsField, BM_CollideStrandsFieldHeadOnly: the same colliding with the
+//    head's distance field (collision_surface "field"; max_pen_mm: the deepest node left
+//    inside the true mesh over the timed frames, as every benchmark reports);
 //  - BM_CollideStrandsEach/threads: the same with every strand segment its own volume in
 //    the hair grid (StrandVolumes::Each);
 //  - BM_CollideClusters, BM_CollideStrips: every section at that level;
@@ -13,6 +16,7 @@
 #include <benchmark/benchmark.h>
 #include <tbb/global_control.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -42,8 +46,19 @@ const Model& model(int strands) {
   return it->second;
 }
 
+// the default head colliding with its distance fields (collision_surface "field")
+const Model& fieldModel() {
+  static const Model m = [] {
+    SceneDesc sc = shakingScene(8045);
+    sc.physics.collision_surface = PhysicsDesc::CollisionSurface::Field;
+    return style::buildModel(sc);
+  }();
+  return m;
+}
+
 struct Totals {
   double pairs = 0, contacts = 0, head = 0, queries = 0, frames = 0;
+  double penetration = 0;  // m, the deepest over the frames
 };
 
 enum class Parts { Both, HeadOnly, HairOnly };
@@ -81,12 +96,14 @@ void runCollide(benchmark::State& bs, const Model& m, LodMode mode, int threads,
     t.contacts += cs.hair_contacts;
     t.head += cs.head_contacts;
     t.queries += cs.head_queries;
+    t.penetration = std::max(t.penetration, static_cast<double>(cs.max_penetration));
     t.frames += 1;
   }
   bs.counters["pairs_tested"] = t.pairs / t.frames;
   bs.counters["hair_contacts"] = t.contacts / t.frames;
   bs.counters["head_contacts"] = t.head / t.frames;
   bs.counters["head_queries"] = t.queries / t.frames;
+  bs.counters["max_pen_mm"] = t.penetration * 1000.0;
   if (totals) *totals = t;
 }
 
@@ -114,6 +131,19 @@ void BM_CollideStrandsHairOnly(benchmark::State& bs) {
              collide::StrandVolumes::Groups, nullptr, Parts::HairOnly);
 }
 BENCHMARK(BM_CollideStrandsHairOnly)->Apply(oneAndTwoThreads);
+
+// the same with the head's distance field (collision_surface "field")
+void BM_CollideStrandsField(benchmark::State& bs) {
+  runCollide(bs, fieldModel(), LodMode::Strands, static_cast<int>(bs.range(0)),
+             collide::StrandVolumes::Groups);
+}
+BENCHMARK(BM_CollideStrandsField)->Apply(oneAndTwoThreads);
+
+void BM_CollideStrandsFieldHeadOnly(benchmark::State& bs) {
+  runCollide(bs, fieldModel(), LodMode::Strands, static_cast<int>(bs.range(0)),
+             collide::StrandVolumes::Groups, nullptr, Parts::HeadOnly);
+}
+BENCHMARK(BM_CollideStrandsFieldHeadOnly)->Apply(oneAndTwoThreads);
 
 void BM_CollideStrandsEach(benchmark::State& bs) {
   runCollide(bs, model(8045), LodMode::Strands, static_cast<int>(bs.range(0)),

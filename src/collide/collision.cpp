@@ -30,6 +30,7 @@ constexpr float kRestSlack = 1e-6f;
 // One mesh the hair collides with, and where it is this frame.
 struct Collider {
   const MeshBvh* bvh;
+  const DistanceField* field;
   Mat3 R;  // mesh frame → world
   Vec3 T;
   Mat3 dR;
@@ -40,10 +41,11 @@ struct Collider {
 
 int colliders(const CollisionWorld& world, const RigidMotion& head, Collider out[2]) {
   int n = 0;
-  if (!world.head().empty()) out[n++] = {&world.head(), head.R, head.T, head.dR, head.dT};
+  if (!world.head().empty())
+    out[n++] = {&world.head(), &world.headField(), head.R, head.T, head.dR, head.dT};
   // the body follows the head's translation only
   if (!world.body().empty())
-    out[n++] = {&world.body(), Mat3::Identity(), head.T, Mat3::Zero(), head.dT};
+    out[n++] = {&world.body(), &world.bodyField(), Mat3::Identity(), head.T, Mat3::Zero(), head.dT};
   return n;
 }
 
@@ -206,27 +208,87 @@ void hairHair(const Model& model, const CollisionWorld& world, State& state,
   }
 }
 
-// Head and body for one skeleton, root outward. Returns the segments in contact; adds the
-// queries made and the deepest node left inside.
+// Sets node's final position q (its parent's end p) and its velocity: no stretching velocity
+// relative to the parent and, where it touched a surface (outward `normal`, moving at
+// `surface_velocity`), no speed into the surface and Coulomb friction along it.
+[[gnu::always_inline]] inline void setResponse(NodeState& ns, int node, const Vec3& p,
+                                               const Vec3& q, bool touched, const Vec3& normal,
+                                               const Vec3& surface_velocity, float friction) {
+  ns.setPosition(node, q);
+  const Vec3 d = (q - p).normalized();
+  Vec3 v = ns.velocity(node);
+  v -= d * (v - ns.velocity(node - 1)).dot(d);
+  if (touched) {
+    Vec3 vr = v - surface_velocity;
+    const float vn = vr.dot(normal);
+    if (vn < 0.0f) {
+      const Vec3 vt = vr - vn * normal;
+      const float vt_len = vt.norm();
+      const float keep = vt_len > 1e-12f ? std::max(0.0f, 1.0f - friction * -vn / vt_len) : 0.0f;
+      vr = keep * vt;
+    }
+    v = surface_velocity + vr;
+  }
+  ns.setVelocity(node, v);
+}
+
+// Head and body for one skeleton, root outward: the segments in contact, the queries made
+// and the deepest node left inside.
 struct SkeletonResult {
   int contacts = 0, queries = 0;
   float penetration = 0.0f;
 };
 
+// The segment ending at `node` (the index-th of its skeleton) as the head and body see it:
+// its parent end (final), its rest length and its reach (the larger node radius plus the
+// offset).
+struct SkeletonSegment {
+  int node, index;
+  Vec3 p;
+  float length, reach;
+};
+
+// What a segment's response found: whether it touched a surface, the outward normal there
+// and the surface's velocity.
+struct SurfaceContact {
+  bool touched = false;
+  Vec3 normal = Vec3::UnitY(), velocity = Vec3::Zero();
+};
+
+// Walks skeleton s from the root outward: resolve(segment, q, contact, result) moves the tip q
+// of each segment (whose parent is final) out of the surfaces, then the node takes q and its
+// velocity response.
+template <class Resolve>
+SkeletonResult walkSkeleton(const SkeletonPool& pool, NodeState& ns, int s,
+                            const CollisionParams& P, const Resolve& resolve) {
+  SkeletonResult res;
+  const int o = pool.node_offset[s], n = pool.nodeCount(s);
+  for (int i = 1; i < n; ++i) {
+    const int node = o + i;
+    const SkeletonSegment seg{node, i, ns.position(node - 1), pool.segment_length[node - 1],
+                              std::max(pool.radius[node - 1], pool.radius[node]) + P.offset};
+    Vec3 q = ns.position(node);
+    SurfaceContact sc;
+    resolve(seg, q, sc, res);
+    if (sc.touched) ++res.contacts;
+    setResponse(ns, node, seg.p, q, sc.touched, sc.normal, sc.velocity, P.friction);
+  }
+  return res;
+}
+
+// Head and body by their hierarchies for one skeleton (see collision.h).
 SkeletonResult meshesForSkeleton(const SkeletonPool& pool, NodeState& ns, int s,
                                  const Collider* cols, int ncol, const CollisionParams& P,
                                  std::array<CollisionScratch::Clearance, 2>& cache, int seed[2]) {
-  SkeletonResult res;
   const int o = pool.node_offset[s], n = pool.nodeCount(s);
   float parent_clear[2] = {-kInf, -kInf};  // per mesh: the clearance of the root (unknown)
-  for (int i = 1; i < n; ++i) {
-    const int node = o + i;
-    const Vec3 p = ns.position(node - 1);
-    Vec3 q = ns.position(node);
-    const float len = pool.segment_length[node - 1];
-    const float reach = std::max(pool.radius[node - 1], pool.radius[node]) + P.offset;
-    bool touched = false, moved = false, crossed = false;
-    Vec3 normal = Vec3::UnitY(), surface_velocity = Vec3::Zero();
+  const auto resolve = [&](const SkeletonSegment& seg, Vec3& q, SurfaceContact& sc,
+                           SkeletonResult& res) {
+    const int node = seg.node, i = seg.index;
+    const Vec3& p = seg.p;
+    const float len = seg.length, reach = seg.reach;
+    bool &touched = sc.touched, moved = false, crossed = false;
+    Vec3 &normal = sc.normal, &surface_velocity = sc.velocity;
     // the tip where the last push found the segment outside, and by how much
     Vec3 pushed_from = q;
     float pushed_clear = 0.0f;
@@ -363,30 +425,93 @@ SkeletonResult meshesForSkeleton(const SkeletonPool& pool, NodeState& ns, int s,
     }
     // the next segment's parent: what was found holds if the segment did not move after
     for (int c = 0; c < ncol; ++c) parent_clear[c] = moved ? -kInf : seen[c];
-    if (touched) ++res.contacts;
-    ns.setPosition(node, q);
-    // no stretching velocity relative to the parent
-    const Vec3 d = (q - p).normalized();
-    Vec3 v = ns.velocity(node);
-    v -= d * (v - ns.velocity(node - 1)).dot(d);
-    if (touched) {
-      // no speed into the surface; Coulomb friction along it
-      Vec3 vr = v - surface_velocity;
-      const float vn = vr.dot(normal);
-      if (vn < 0.0f) {
-        const Vec3 vt = vr - vn * normal;
-        const float vt_len = vt.norm();
-        const float keep =
-            vt_len > 1e-12f ? std::max(0.0f, 1.0f - P.friction * -vn / vt_len) : 0.0f;
-        vr = keep * vt;
-      }
-      v = surface_velocity + vr;
-    }
-    ns.setVelocity(node, v);
-  }
+  };
+  const SkeletonResult res = walkSkeleton(pool, ns, s, P, resolve);
   for (int c = 0; c < ncol && n > 1; ++c)
     if (cache[c].hint[o + 1] >= 0) seed[c] = cache[c].hint[o + 1];
   return res;
+}
+
+// Head and body by their distance fields for one skeleton, root outward: a node nearer than
+// its reach is moved out along the field's gradient (turned about its final parent, its length
+// kept), then measured against the true meshes (see collision.h).
+constexpr int kFieldRounds = 4;
+// a segment whose direction is within asin(√0.05) ≈ 13° of the gradient points into the
+// surface: pushing its tip ⊥ it would take it far; it is pushed along the gradient instead
+constexpr float kTurnable = 0.05f;
+
+SkeletonResult fieldsForSkeleton(const SkeletonPool& pool, NodeState& ns, int s,
+                                 const Collider* cols, int ncol, const CollisionParams& P,
+                                 std::array<CollisionScratch::Clearance, 2>& cache) {
+  return walkSkeleton(
+      pool, ns, s, P,
+      [&](const SkeletonSegment& seg, Vec3& q, SurfaceContact& sc, SkeletonResult& res) {
+        const Vec3& p = seg.p;
+        const float len = seg.length, reach = seg.reach;
+        for (int round = 0; round < kFieldRounds; ++round) {
+          const Vec3 e = q - p;
+          const float el = e.norm();
+          if (el > 1e-12f) q = p + (len / el) * e;
+          bool moved = false;
+          for (int c = 0; c < ncol; ++c) {
+            const Collider& col = cols[c];
+            if (col.field->empty()) continue;
+            const Vec3 local = col.toLocal(q);
+            Vec3 g;
+            const float d = col.field->sample(local, g);
+            if (d >= reach) continue;
+            // out along the gradient; where it vanishes (deep inside, where the field is flat
+            // at −band), away from the mesh's centre
+            const float gl = g.norm();
+            const Vec3 nl =
+                gl > 1e-6f ? Vec3(g / gl) : Vec3(local - col.bvh->boundingSphere().p).normalized();
+            const Vec3 normal = col.R * nl;
+            sc.normal = normal;
+            // the segment turned about p (the tip moved ⊥ the segment) so that the tip gains the
+            // shortfall along the gradient; a segment pointing into the surface is turned toward it
+            const float shortfall = reach + kPushSlack - d;
+            const Vec3 u = (q - p).normalized();
+            const Vec3 t = normal - normal.dot(u) * u;
+            const float tt = t.squaredNorm();
+            q += tt > kTurnable ? Vec3((shortfall / tt) * t) : Vec3(shortfall * normal);
+            sc.velocity = col.velocity(local - d * nl);
+            moved = sc.touched = true;
+          }
+          if (!moved) break;
+        }
+        if (sc.touched) {
+          q = p + len * (q - p).normalized();
+          // still inside (a segment pointing into the surface): turned onto the tangent plane
+          // there, as the exact collision does
+          for (int c = 0; c < ncol; ++c) {
+            Vec3 g;
+            if (cols[c].field->empty() || cols[c].field->sample(cols[c].toLocal(q), g) >= 0.0f ||
+                !(g.squaredNorm() > 1e-12f))
+              continue;
+            const Vec3 nw = cols[c].R * g.normalized();
+            Vec3 dir = (q - p).normalized();
+            dir -= nw * (std::min(dir.dot(nw), 0.0f) - 0.01f);
+            q = p + len * dir.normalized();
+          }
+        }
+        // the node against the true meshes: outside still while it has moved less than the
+        // clearance it was last measured at (1-Lipschitz), else a point query near last time's
+        // triangle
+        const int node = seg.node;
+        for (int c = 0; c < ncol; ++c) {
+          CollisionScratch::Clearance& cl = cache[c];
+          const Vec3 local = cols[c].toLocal(q);
+          if (cl.distance[node] >= 0.0f && (local - cl.b[node]).norm() < cl.distance[node])
+            continue;
+          ++res.queries;
+          cl.b[node] = local;
+          MeshContact hit;
+          if (!cols[c].bvh->closestToPoint(local, kFar, hit, cl.hint[node])) continue;  // (empty)
+          cl.hint[node] = hit.triangle;
+          cl.distance[node] = hit.inside ? -1.0f : hit.distance;
+          if (hit.inside) res.penetration = std::max(res.penetration, hit.distance);
+        }
+      });
 }
 
 }  // namespace
@@ -395,6 +520,11 @@ void CollisionWorld::build(const Model& model) {
   model_ = &model;
   head_.build(model.head.mesh);
   body_.build(model.head.body);
+  const PhysicsDesc& ph = model.scene.physics;
+  const bool fields = ph.collision_surface == PhysicsDesc::CollisionSurface::Field;
+  const float band = std::max(kFieldBand, 4.0f * ph.field_spacing);
+  head_field_.build(fields ? model.head.mesh : TriangleMesh{}, head_, ph.field_spacing, band);
+  body_field_.build(fields ? model.head.body : TriangleMesh{}, body_, ph.field_spacing, band);
   const SkeletonPool& strips = model.pool(Level::Strip);
   rest_strip_width_.assign(static_cast<std::size_t>(strips.node_total), Vec3::Zero());
   if (strips.half_width.empty()) return;
@@ -443,7 +573,8 @@ CollisionStats collide(const Model& model, const CollisionWorld& world, State& s
       for (int s = r.begin(); s != r.end(); ++s) {
         if (!sectionSimulated(state, lv, pool.section[s])) continue;
         const SkeletonResult k =
-            meshesForSkeleton(pool, ns, s, cols, ncol, P, w.clearance[li], seed);
+            P.field ? fieldsForSkeleton(pool, ns, s, cols, ncol, P, w.clearance[li])
+                    : meshesForSkeleton(pool, ns, s, cols, ncol, P, w.clearance[li], seed);
         a.contacts += k.contacts;
         a.queries += k.queries;
         a.penetration = std::max(a.penetration, k.penetration);

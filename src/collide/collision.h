@@ -23,12 +23,21 @@
 //     now is first bounded by the hierarchy's float distances alone (MeshBvh::
 //     segmentClearance), and takes the exact query only if that cannot show it clear. Both
 //     change the cost, never the result.
+//     With `field` (the scene's collision_surface "field"), step 2 reads the meshes' signed
+//     distance fields instead (DistanceField, built with the world): each node nearer than
+//     its reach is moved out along the field's gradient by the shortfall, its segment turned
+//     about its parent and its length kept, with the same velocity response. Approximate
+//     (the field errs by up to about half its spacing at edges and in creases) and far
+//     cheaper: a trilinear sample per node and mesh instead of a segment query.
 //  3. max_penetration: every node of every active skeleton against the true meshes, after
-//     the response (nodes skipped in 2 are provably outside by their clearance).
+//     the response (nodes skipped in 2 are provably outside by their clearance; with fields,
+//     each node is measured by a point query unless it moved less than the clearance its
+//     last measurement found).
 #include <array>
 #include <cstdint>
 #include <vector>
 
+#include "collide/distance_field.h"
 #include "collide/hair_grid.h"
 #include "collide/hair_segments.h"
 #include "collide/mesh_bvh.h"
@@ -45,6 +54,7 @@ struct CollisionParams {
   float hair_damping = 0.5f;  // fraction of two hair volumes' approaching speed removed
   float max_push = 0.002f;    // m, the most a hair–hair contact moves a node in a frame
   StrandVolumes strands_as = StrandVolumes::Groups;
+  bool field = false;      // head and body by their distance fields (the world must have them)
   float cell_size = 0.0f;  // m, hair grid cell; 0: the mean segment length
 };
 
@@ -61,16 +71,22 @@ struct RigidMotion {
 /// the optional body (world frame at rest, moved by the head's translation only).
 class CollisionWorld {
  public:
+  /// The hierarchies, and the distance fields where the scene's collision_surface is
+  /// "field" (spacing field_spacing, exact within kFieldBand or four spacings of the surface).
   void build(const Model& model);
   bool builtFor(const Model& model) const { return model_ == &model; }
   const MeshBvh& head() const { return head_; }
   const MeshBvh& body() const { return body_; }
+  const DistanceField& headField() const { return head_field_; }
+  const DistanceField& bodyField() const { return body_field_; }
+  static constexpr float kFieldBand = 0.02f;  // m
   /// (nnode of the strip pool) each strip node's rest half width ⊥ its segment, head frame.
   const std::vector<Vec3>& restStripWidth() const { return rest_strip_width_; }
 
  private:
   const Model* model_ = nullptr;
   MeshBvh head_, body_;
+  DistanceField head_field_, body_field_;
   std::vector<Vec3> rest_strip_width_;
 };
 
@@ -78,7 +94,8 @@ struct CollisionStats {
   std::int64_t hair_pairs_tested = 0;  // exact hair–hair volume tests
   int hair_contacts = 0;               // overlapping hair pairs (beyond their rest overlap)
   int head_contacts = 0;               // segments that touched the head or body
-  int head_queries = 0;                // segment queries against the meshes (the rest skipped)
+  int head_queries = 0;                // segment queries against the meshes (the rest skipped;
+                                       //   with fields: the nodes' penetration measurements)
   int segments = 0;                    // active hair volumes in the grid
   float max_penetration = 0.0f;        // m, deepest node inside the head or body after response
 };

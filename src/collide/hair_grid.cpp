@@ -337,10 +337,9 @@ void HairGrid::findContacts(const HairSegments& segs, float cell_size,
               const bool i_first = ei.seg < ej.seg;
               const Entry& ea = i_first ? ei : ej;
               const Entry& eb = i_first ? ej : ei;
-              const bool hit = ea.strip | eb.strip
-                                   ? overlapPair(segs, ea.seg, eb.seg, c)
-                                   : lineContact(ea.seg, eb.seg, ea.a, ea.b, eb.a, eb.b,
-                                                 ea.r + eb.r, c);
+              const bool hit = ea.strip | eb.strip ? overlapPair(segs, ea.seg, eb.seg, c)
+                                                   : lineContact(ea.seg, eb.seg, ea.a, ea.b, eb.a,
+                                                                 eb.b, ea.r + eb.r, c);
               if (hit) out_k.contacts.push_back(c);
             }
           }

@@ -74,13 +74,18 @@ struct PhysicsDesc {
   float air_drag = 5.0e-4f;          // N·s/m per node, drag toward the wind velocity (air damping)
   float friction = 0.3f;             // Coulomb friction against the head and body
   float collision_offset = 0.002f;   // m, hair keeps this far outside the head and body surfaces
-  bool hair_collision = true;        // push overlapping hair apart (hair–hair)
-  float hair_damping = 0.5f;         // fraction of two hair volumes' approaching speed removed
-  float hair_max_push = 0.002f;      // m, the most a hair–hair contact moves a node per frame
-  bool strand_groups = true;         // strands meet other hair as their cluster's group volume
-                                     //   (false: every strand segment its own volume)
-  int substeps = 4;   // RK4 steps per frame (at least; more where needed for stability)
-  float fps = 30.0f;  // frames per second
+  // what hair collides with: the meshes themselves (exact, the hierarchy's queries) or their
+  // signed distance fields sampled on a grid (fast, approximate; collide/distance_field.h)
+  enum class CollisionSurface : std::uint8_t { Mesh, Field };
+  CollisionSurface collision_surface = CollisionSurface::Mesh;
+  float field_spacing = 0.003f;  // m, the distance field's grid spacing
+  bool hair_collision = true;    // push overlapping hair apart (hair–hair)
+  float hair_damping = 0.5f;     // fraction of two hair volumes' approaching speed removed
+  float hair_max_push = 0.002f;  // m, the most a hair–hair contact moves a node per frame
+  bool strand_groups = true;     // strands meet other hair as their cluster's group volume
+                                 //   (false: every strand segment its own volume)
+  int substeps = 4;              // RK4 steps per frame (at least; more where needed for stability)
+  float fps = 30.0f;             // frames per second
 };
 
 struct HeadDesc {

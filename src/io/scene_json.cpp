@@ -554,6 +554,10 @@ void readPhysics(Obj o, PhysicsDesc& p) {
   o.number("air_drag", p.air_drag, {0, 1, "N s/m"});
   o.number("friction", p.friction, {0, 2});
   o.number("collision_offset", p.collision_offset, {0, 0.05, kM});
+  int surface = static_cast<int>(p.collision_surface);
+  if (o.choice("collision_surface", surface, {"mesh", "field"}))
+    p.collision_surface = static_cast<PhysicsDesc::CollisionSurface>(surface);
+  o.number("field_spacing", p.field_spacing, {0.0005, 0.05, kM});
   o.flag("hair_collision", p.hair_collision);
   o.number("hair_damping", p.hair_damping, {0, 1});
   o.number("hair_max_push", p.hair_max_push, {0, 0.05, kM});
@@ -841,6 +845,9 @@ Json physicsJson(const PhysicsDesc& p) {
   j["air_drag"] = floatJson(p.air_drag);
   j["friction"] = floatJson(p.friction);
   j["collision_offset"] = floatJson(p.collision_offset);
+  j["collision_surface"] =
+      std::array<const char*, 2>{"mesh", "field"}[static_cast<int>(p.collision_surface)];
+  j["field_spacing"] = floatJson(p.field_spacing);
   j["hair_collision"] = p.hair_collision;
   j["hair_damping"] = floatJson(p.hair_damping);
   j["hair_max_push"] = floatJson(p.hair_max_push);

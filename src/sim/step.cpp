@@ -48,6 +48,7 @@ collide::CollisionParams collisionParams(const Model& model, const Controls& con
   p.hair_damping = ph.hair_damping;
   p.max_push = ph.hair_max_push;
   p.strands_as = ph.strand_groups ? collide::StrandVolumes::Groups : collide::StrandVolumes::Each;
+  p.field = ph.collision_surface == PhysicsDesc::CollisionSurface::Field;
   return p;
 }
 

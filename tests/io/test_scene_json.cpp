@@ -77,6 +77,8 @@ void expectSameScene(const SceneDesc& a, const SceneDesc& b) {
   EXPECT_EQ(a.physics.air_drag, b.physics.air_drag);
   EXPECT_EQ(a.physics.friction, b.physics.friction);
   EXPECT_EQ(a.physics.collision_offset, b.physics.collision_offset);
+  EXPECT_EQ(a.physics.collision_surface, b.physics.collision_surface);
+  EXPECT_EQ(a.physics.field_spacing, b.physics.field_spacing);
   EXPECT_EQ(a.physics.substeps, b.physics.substeps);
   EXPECT_EQ(a.physics.fps, b.physics.fps);
   // wind
@@ -255,6 +257,8 @@ SceneDesc nonDefaultScene() {
   s.physics.air_drag = 3.0e-4f;
   s.physics.friction = 0.7f;
   s.physics.collision_offset = 0.003f;
+  s.physics.collision_surface = PhysicsDesc::CollisionSurface::Field;
+  s.physics.field_spacing = 0.004f;
   s.physics.substeps = 8;
   s.physics.fps = 60.0f;
   s.wind.direction = Vec3(0.6f, 0.0f, -0.8f);
@@ -671,8 +675,7 @@ TEST(SceneJsonErrors, RenderFields) {
   expectError(R"({"render": {"msaa": 3}})", "render.msaa", "1, 2 or 4");
   expectError(R"({"render": {"shadows": 1}})", "render.shadows", "expected");
   expectError(R"({"render": {"light_direction": [0, 0, 0]}})", "render.light_direction", "nonzero");
-  expectError(R"({"render": {"background_top": [2, 0, 0]}})", "render.background_top[0]",
-              "[0, 1]");
+  expectError(R"({"render": {"background_top": [2, 0, 0]}})", "render.background_top[0]", "[0, 1]");
   expectError(R"({"render": {"msa": 4}})", "render.msa", "unknown field");
   expectError(R"({"render": {"strand_raster": "gpu"}})", "render.strand_raster", "cpu");
 }
@@ -703,8 +706,8 @@ TEST(SceneJsonErrors, UnknownFieldAtDepth3) {
 }
 
 TEST(SceneJsonErrors, BodyFieldsAreChecked) {
-  const std::string m =
-      expectError(R"({"body": {"mesh": "shoulders", "radius": 0.2}})", "body.radius", "unknown field");
+  const std::string m = expectError(R"({"body": {"mesh": "shoulders", "radius": 0.2}})",
+                                    "body.radius", "unknown field");
   EXPECT_NE(m.find("expected one of: mesh, scale, offset"), std::string::npos) << m;
   expectError(R"({"body": "shoulders"})", "body", "expected an object, got \"shoulders\"");
   expectError(R"({"body": {"mesh": 1}})", "body.mesh", "expected a string, got 1");
@@ -789,6 +792,9 @@ TEST(SceneJsonErrors, BadEnumString) {
   expectError(R"({"motion": {"kind": 1}})", "motion.kind", "expected one of: still, nod, shake");
   expectError(R"({"simulation": {"lod": "strand"}})", "simulation.lod",
               "expected one of: strands, clusters, strips, auto");
+  expectError(R"({"physics": {"collision_surface": "sdf"}})", "physics.collision_surface",
+              "expected one of: mesh, field; got \"sdf\"");
+  expectError(R"({"physics": {"field_spacing": 0}})", "physics.field_spacing", "[0.0005, 0.05]");
 }
 
 TEST(SceneJsonErrors, IntegerGivenFraction) {
@@ -973,7 +979,8 @@ TEST(SceneFile, BodyPathResolvedButBuiltInNameKept) {
   const fs::path d = tmpDir("body");
   const fs::path p = d / "scene.json";
   writeText(p, R"({"body": {"mesh": "meshes/torso.obj"}})");
-  EXPECT_EQ(fs::path(readScene(p.string()).body.mesh), (d / "meshes" / "torso.obj").lexically_normal());
+  EXPECT_EQ(fs::path(readScene(p.string()).body.mesh),
+            (d / "meshes" / "torso.obj").lexically_normal());
   writeText(p, R"({"body": {"mesh": "shoulders"}})");
   EXPECT_EQ(readScene(p.string()).body.mesh, "shoulders");
 }

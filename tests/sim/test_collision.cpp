@@ -35,9 +35,11 @@ SceneDesc shakingScene(int strands, int strips) {
   return sc;
 }
 
-TEST(Collision, NoNodeEndsAStepInsideTheHeadOnTheDefaultSceneWithShaking) {
-  // the default benchmark head (8045 strands), the head shaking 30° at 1 Hz
+// The default benchmark head (8045 strands), the head shaking 30° at 1 Hz, colliding with
+// the head's mesh or its distance field: no node ends a step more than 0.5 mm inside.
+void defaultSceneStaysOutOfTheHead(PhysicsDesc::CollisionSurface surface) {
   SceneDesc sc = shakingScene(8045, 173);
+  sc.physics.collision_surface = surface;
   const Model m = style::buildModel(sc);
   const Controls c = Controls::fromScene(sc);
   State s = sim::makeState(m, c, LodMode::Strands);
@@ -57,6 +59,14 @@ TEST(Collision, NoNodeEndsAStepInsideTheHeadOnTheDefaultSceneWithShaking) {
   }
   EXPECT_GT(contacts, 1000) << "the hair should lie on the head";
   EXPECT_LT(s.stats.max_length_error, 1e-4f);
+}
+
+TEST(Collision, NoNodeEndsAStepInsideTheHeadOnTheDefaultSceneWithShaking) {
+  defaultSceneStaysOutOfTheHead(PhysicsDesc::CollisionSurface::Mesh);
+}
+
+TEST(Collision, FieldKeepsTheDefaultSceneOutOfTheHeadWithShaking) {
+  defaultSceneStaysOutOfTheHead(PhysicsDesc::CollisionSurface::Field);
 }
 
 TEST(Collision, EveryLevelStaysOutOfTheHead) {
@@ -82,22 +92,29 @@ TEST(Collision, EveryLevelStaysOutOfTheHead) {
 }
 
 TEST(Collision, ResultsDoNotDependOnThreads) {
-  SceneDesc sc = shakingScene(900, 30);
-  sc.wind.speed = 3.0f;
-  const Model m = style::buildModel(sc);
-  const Controls c = Controls::fromScene(sc);
-  auto run = [&](int threads) {
-    tbb::global_control g(tbb::global_control::max_allowed_parallelism, threads);
-    State s = sim::makeState(m, c, LodMode::Strands);
-    sim::Stepper st;
-    for (int f = 0; f < test::underSanitizer(20, 5); ++f) sim::step(m, s, c, 1.0 / 30, st);
-    return s;
-  };
-  const State one = run(1), two = run(2);
-  EXPECT_EQ(one.level(Level::Strand).px, two.level(Level::Strand).px);
-  EXPECT_EQ(one.level(Level::Strand).vy, two.level(Level::Strand).vy);
-  EXPECT_EQ(one.stats.hair_contacts, two.stats.hair_contacts);
-  EXPECT_EQ(one.stats.hair_pairs_tested, two.stats.hair_pairs_tested);
+  for (const auto surface :
+       {PhysicsDesc::CollisionSurface::Mesh, PhysicsDesc::CollisionSurface::Field}) {
+    SceneDesc sc = shakingScene(900, 30);
+    sc.wind.speed = 3.0f;
+    sc.physics.collision_surface = surface;
+    const Model m = style::buildModel(sc);
+    const Controls c = Controls::fromScene(sc);
+    auto run = [&](int threads) {
+      tbb::global_control g(tbb::global_control::max_allowed_parallelism, threads);
+      State s = sim::makeState(m, c, LodMode::Strands);
+      sim::Stepper st;
+      for (int f = 0; f < test::underSanitizer(20, 5); ++f) sim::step(m, s, c, 1.0 / 30, st);
+      return s;
+    };
+    const State one = run(1), two = run(2);
+    const int k = static_cast<int>(surface);
+    EXPECT_EQ(one.level(Level::Strand).px, two.level(Level::Strand).px) << k;
+    EXPECT_EQ(one.level(Level::Strand).vy, two.level(Level::Strand).vy) << k;
+    EXPECT_EQ(one.stats.hair_contacts, two.stats.hair_contacts) << k;
+    EXPECT_EQ(one.stats.head_contacts, two.stats.head_contacts) << k;
+    EXPECT_GT(one.stats.head_contacts, 0) << k;
+    EXPECT_EQ(one.stats.hair_pairs_tested, two.stats.hair_pairs_tested) << k;
+  }
 }
 
 // The total overlap of hair volumes beyond what they overlapped at rest.

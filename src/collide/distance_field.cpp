@@ -1,0 +1,108 @@
+#include "collide/distance_field.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace hairlod::collide {
+
+void DistanceField::build(const TriangleMesh& mesh, const MeshBvh& bvh, float spacing, float band) {
+  d_.clear();
+  n_[0] = n_[1] = n_[2] = 0;
+  Vec3 lo, hi;
+  if (bvh.empty() || !mesh.bounds(lo, hi) || !(spacing > 0.0f) || !(band > 0.0f)) return;
+  band_ = band;
+  origin_ = lo - Vec3::Constant(band);
+  const Vec3 extent = hi - lo + Vec3::Constant(2.0f * band);
+  h_ = spacing;
+  for (;;) {
+    double count = 1.0;
+    for (int a = 0; a < 3; ++a) {
+      n_[a] = std::max(2, static_cast<int>(std::ceil(extent[a] / h_)) + 1);
+      count *= n_[a];
+    }
+    if (count <= kMaxVertices) break;
+    h_ *= 1.25f;
+  }
+  inv_h_ = 1.0f / h_;
+  const float kFarMark = std::numeric_limits<float>::quiet_NaN();
+  d_.assign(static_cast<std::size_t>(n_[0]) * n_[1] * n_[2], kFarMark);
+  // the vertices within band: exact, signed (each query exact, so the order and the hints,
+  // the last triangle found along the row, change the cost only)
+  tbb::parallel_for(tbb::blocked_range<int>(0, n_[2]), [&](const tbb::blocked_range<int>& r) {
+    for (int k = r.begin(); k != r.end(); ++k)
+      for (int j = 0; j < n_[1]; ++j) {
+        int hint = -1;
+        for (int i = 0; i < n_[0]; ++i) {
+          MeshContact hit;
+          if (!bvh.closestToPoint(vertexPosition(i, j, k), band, hit, hint)) continue;
+          hint = hit.triangle;
+          d_[index(i, j, k)] = hit.inside ? -hit.distance : hit.distance;
+        }
+      }
+  });
+  // the far vertices: outside where a path of far vertices reaches the boundary
+  std::vector<std::size_t> queue;
+  const auto reach = [&](int i, int j, int k) {
+    float& v = d_[index(i, j, k)];
+    if (!std::isnan(v)) return;
+    v = band;
+    queue.push_back(index(i, j, k));
+  };
+  for (int k = 0; k < n_[2]; ++k)
+    for (int j = 0; j < n_[1]; ++j)
+      for (int i = 0; i < n_[0]; ++i)
+        if (i == 0 || j == 0 || k == 0 || i == n_[0] - 1 || j == n_[1] - 1 || k == n_[2] - 1)
+          reach(i, j, k);
+  for (std::size_t q = 0; q < queue.size(); ++q) {
+    const std::size_t id = queue[q];
+    const int i = static_cast<int>(id % n_[0]), j = static_cast<int>((id / n_[0]) % n_[1]),
+              k = static_cast<int>(id / (static_cast<std::size_t>(n_[0]) * n_[1]));
+    if (i > 0) reach(i - 1, j, k);
+    if (i + 1 < n_[0]) reach(i + 1, j, k);
+    if (j > 0) reach(i, j - 1, k);
+    if (j + 1 < n_[1]) reach(i, j + 1, k);
+    if (k > 0) reach(i, j, k - 1);
+    if (k + 1 < n_[2]) reach(i, j, k + 1);
+  }
+  for (float& v : d_)
+    if (std::isnan(v)) v = -band;
+}
+
+float DistanceField::sample(const Vec3& p, Vec3& gradient) const {
+  const Vec3 f = (p - origin_) * inv_h_;
+  if (empty()) {
+    gradient = Vec3::Zero();
+    return std::numeric_limits<float>::infinity();
+  }
+  // outside the grid (or not a number): farther than band from the mesh
+  if (!(f.x() >= 0.0f && f.y() >= 0.0f && f.z() >= 0.0f && f.x() <= static_cast<float>(n_[0] - 1) &&
+        f.y() <= static_cast<float>(n_[1] - 1) && f.z() <= static_cast<float>(n_[2] - 1))) {
+    gradient = Vec3::Zero();
+    return band_;
+  }
+  const int i = std::min(static_cast<int>(f.x()), n_[0] - 2);
+  const int j = std::min(static_cast<int>(f.y()), n_[1] - 2);
+  const int k = std::min(static_cast<int>(f.z()), n_[2] - 2);
+  const float tx = f.x() - static_cast<float>(i), ty = f.y() - static_cast<float>(j),
+              tz = f.z() - static_cast<float>(k);
+  const std::size_t o = index(i, j, k), sy = static_cast<std::size_t>(n_[0]),
+                    sz = static_cast<std::size_t>(n_[0]) * n_[1];
+  const float c000 = d_[o], c100 = d_[o + 1], c010 = d_[o + sy], c110 = d_[o + sy + 1];
+  const float c001 = d_[o + sz], c101 = d_[o + sz + 1], c011 = d_[o + sz + sy],
+              c111 = d_[o + sz + sy + 1];
+  // along x on the cell's four x edges, then y, then z
+  const float x00 = c000 + tx * (c100 - c000), x10 = c010 + tx * (c110 - c010);
+  const float x01 = c001 + tx * (c101 - c001), x11 = c011 + tx * (c111 - c011);
+  const float y0 = x00 + ty * (x10 - x00), y1 = x01 + ty * (x11 - x01);
+  const float dx0 = (1 - ty) * (c100 - c000) + ty * (c110 - c010);
+  const float dx1 = (1 - ty) * (c101 - c001) + ty * (c111 - c011);
+  gradient =
+      inv_h_ * Vec3((1 - tz) * dx0 + tz * dx1, (1 - tz) * (x10 - x00) + tz * (x11 - x01), y1 - y0);
+  return y0 + tz * (y1 - y0);
+}
+
+}  // namespace hairlod::collide

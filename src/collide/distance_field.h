@@ -1,0 +1,67 @@
+#pragma once
+// DistanceField: the signed distance to a mesh (negative inside) sampled on a uniform grid
+// around it, for the fast head and body collision (`collision_surface: "field"`, what engines
+// use); the exact collision queries the hierarchy (MeshBvh) instead.
+//
+// Built once from the mesh's hierarchy. A grid vertex within `band` of the surface takes its
+// exact distance (MeshBvh::closestToPoint), signed by the pseudo-normal of the closest
+// feature. A vertex farther than that takes ±band: + when a path of such far vertices joins
+// it to the grid's boundary (a flood fill), − otherwise. On a closed mesh that is the true
+// side: two neighbouring far vertices cannot lie on two sides of the surface, since the grid
+// edge between them (shorter than 2·band) would cross it within band of one of them. (An open
+// mesh lets the fill in through its holes: its inside reads as far outside.)
+//
+// Samples are trilinear in the vertices' distances, with the trilinear gradient as the
+// outward direction. The trilinear value errs from the true distance by about h²·κ/8 where the
+// surface is smooth (κ its curvature: 0.02 mm for a 4 mm grid on a 9 cm head) and by up to
+// about h/2 at edges and in creases, so a field collision is approximate: the collision
+// measures penetration against the true mesh all the same (collision.h).
+//
+// The grid spans the mesh's bounds and `band` around them; a point outside it is farther than
+// band from the mesh and samples as +band. The spacing grows where the grid would need more
+// than kMaxVertices. No allocation in queries; queries are const and may run from many
+// threads at once.
+#include <vector>
+
+#include "collide/mesh_bvh.h"
+#include "core/mesh.h"
+#include "core/types.h"
+
+namespace hairlod::collide {
+
+class DistanceField {
+ public:
+  static constexpr int kMaxVertices = 1 << 22;
+
+  /// Samples the signed distance to `mesh` (whose hierarchy is `bvh`) every `spacing` metres,
+  /// exactly within `band` of the surface. An empty mesh gives an empty field.
+  void build(const TriangleMesh& mesh, const MeshBvh& bvh, float spacing, float band);
+
+  bool empty() const { return d_.empty(); }
+  float spacing() const { return h_; }
+  float band() const { return band_; }
+  int vertexCount() const { return static_cast<int>(d_.size()); }
+
+  /// The signed distance at p (the mesh's frame), trilinear, and its gradient (not unit;
+  /// zero outside the grid, where the distance is +band; an empty field: +∞).
+  float sample(const Vec3& p, Vec3& gradient) const;
+
+  /// The value stored at vertex (i, j, k): the exact signed distance within band, else ±band.
+  float vertex(int i, int j, int k) const { return d_[index(i, j, k)]; }
+  Vec3 vertexPosition(int i, int j, int k) const {
+    return origin_ + h_ * Vec3(static_cast<float>(i), static_cast<float>(j), static_cast<float>(k));
+  }
+  int dimension(int axis) const { return n_[axis]; }
+
+ private:
+  std::size_t index(int i, int j, int k) const {
+    return (static_cast<std::size_t>(k) * n_[1] + j) * n_[0] + i;
+  }
+
+  Vec3 origin_{0, 0, 0};
+  float h_ = 0.0f, inv_h_ = 0.0f, band_ = 0.0f;
+  int n_[3] = {0, 0, 0};
+  std::vector<float> d_;
+};
+
+}  // namespace hairlod::collide

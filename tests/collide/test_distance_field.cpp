@@ -1,0 +1,155 @@
+// The distance field (src/collide/distance_field.*): its vertices hold the exact signed
+// distance within the band and the right side beyond it, its samples are near the true
+// signed distance near the surface and point outward, and its size stays bounded.
+
+#include "collide/distance_field.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <vector>
+
+#include "collide/random.h"
+#include "sanitizer.h"
+#include "style/head.h"
+
+namespace hairlod::collide {
+namespace {
+
+constexpr int kDivisor = test::kSanitizerDivisor;
+
+struct Built {
+  TriangleMesh mesh;
+  MeshBvh bvh;
+  DistanceField field;
+};
+
+void build(Built& b, const TriangleMesh& mesh, float spacing, float band) {
+  b.mesh = mesh;
+  b.bvh.build(b.mesh);
+  b.field.build(b.mesh, b.bvh, spacing, band);
+}
+
+TEST(DistanceField, VerticesHoldTheExactSignedDistanceWithinTheBandAndTheSideBeyond) {
+  Built b;
+  build(b, style::proceduralHead(), 0.004f, 0.012f);
+  ASSERT_FALSE(b.field.empty());
+  test::Random rng(5);
+  int near = 0, far_in = 0, far_out = 0;
+  for (int t = 0; t < 4000 / kDivisor; ++t) {
+    const int i = rng.index(b.field.dimension(0)), j = rng.index(b.field.dimension(1)),
+              k = rng.index(b.field.dimension(2));
+    const float exact = b.bvh.signedDistanceBruteForce(b.field.vertexPosition(i, j, k));
+    const float v = b.field.vertex(i, j, k);
+    if (std::abs(exact) < 0.999f * b.field.band()) {
+      ++near;
+      EXPECT_NEAR(v, exact, 1e-6f) << i << " " << j << " " << k;
+    } else if (std::abs(exact) > 1.001f * b.field.band()) {
+      (exact < 0 ? far_in : far_out) += 1;
+      EXPECT_EQ(v, exact < 0 ? -b.field.band() : b.field.band()) << i << " " << j << " " << k;
+    }
+  }
+  // the cases cover all three kinds
+  EXPECT_GT(near, 20);
+  EXPECT_GT(far_in, 20);
+  EXPECT_GT(far_out, 20);
+}
+
+// The errors of the samples and of their gradients' direction at random points within
+// `within` of the surface of the mesh (the exact signed distance from the hierarchy), sorted.
+struct SampleErrors {
+  std::vector<float> distance;  // m
+  std::vector<float> angle;     // rad, between the gradient and the true outward direction
+  static float at(const std::vector<float>& v, double q) {
+    return v[std::min(v.size() - 1, static_cast<std::size_t>(q * static_cast<double>(v.size())))];
+  }
+};
+
+SampleErrors sampleErrors(const Built& b, float within, int cases, unsigned seed) {
+  test::Random rng(seed);
+  SampleErrors e;
+  for (int t = 0; t < cases; ++t) {
+    // a point on a random triangle, moved off the surface along a random direction
+    const Eigen::Vector3i tri = b.mesh.triangles[rng.index(b.mesh.triangleCount())];
+    float u = rng.uni(0, 1), v = rng.uni(0, 1);
+    if (u + v > 1) u = 1 - u, v = 1 - v;
+    const Vec3 p0 = b.mesh.positions[tri[0]];
+    const Vec3 on = p0 + u * (b.mesh.positions[tri[1]] - p0) + v * (b.mesh.positions[tri[2]] - p0);
+    const Vec3 p = on + rng.uni(0, within) * rng.dir();
+    MeshContact hit;
+    if (!b.bvh.closestToPoint(p, 1.0f, hit)) continue;
+    const float exact = hit.inside ? -hit.distance : hit.distance;
+    Vec3 g;
+    const float d = b.field.sample(p, g);
+    e.distance.push_back(std::abs(d - exact));
+    // the outward direction, where it is defined: off the surface, and near it (away from
+    // the medial axis, which a cell of the field may straddle)
+    if (hit.distance > 0.25f * b.field.spacing() && hit.distance < 2.0f * b.field.spacing()) {
+      const Vec3 out = (hit.inside ? -1.0f : 1.0f) * (p - hit.on_mesh).normalized();
+      e.angle.push_back(std::acos(std::clamp(g.normalized().dot(out), -1.0f, 1.0f)));
+    }
+  }
+  std::sort(e.distance.begin(), e.distance.end());
+  std::sort(e.angle.begin(), e.angle.end());
+  return e;
+}
+
+TEST(DistanceField, SamplesNearTheSurfaceAreNearTheTrueSignedDistance) {
+  // the built-in head (smooth but for the creases at the jaw and neck) and a coarse one
+  // (rings = 8: facets meeting at sharp edges), a 3 mm grid, points within 1 cm of them.
+  // Measured (20,000 points): largest error 0.63 / 0.58 mm, 99 % within 0.12 / 0.22 mm; the
+  // gradient 99 % within 7.5° / 14.8° of the true outward direction.
+  for (const int rings : {32, 8}) {
+    Built b;
+    build(b, style::proceduralHead(rings), 0.003f, 0.02f);
+    const SampleErrors e = sampleErrors(b, 0.01f, 20000 / kDivisor, 11 + rings);
+    ASSERT_GT(e.distance.size(), 100u);
+    ASSERT_GT(e.angle.size(), 100u);
+    const float h = b.field.spacing(), deg = 180.0f / 3.14159265f;
+    std::printf(
+        "rings %d: error largest %.3f mm, 99 %% %.3f mm; gradient largest %.1f deg, "
+        "99 %% %.1f deg\n",
+        rings, e.distance.back() * 1e3f, SampleErrors::at(e.distance, 0.99) * 1e3f,
+        e.angle.back() * deg, SampleErrors::at(e.angle, 0.99) * deg);
+    EXPECT_LE(e.distance.back(), (rings == 32 ? 0.25f : 0.3f) * h);
+    EXPECT_LE(SampleErrors::at(e.distance, 0.99), (rings == 32 ? 0.06f : 0.1f) * h);
+    EXPECT_LE(SampleErrors::at(e.angle, 0.99) * deg, rings == 32 ? 10.0f : 25.0f);
+  }
+}
+
+TEST(DistanceField, EmptyMeshGivesAnEmptyField) {
+  Built b;
+  build(b, TriangleMesh{}, 0.003f, 0.02f);
+  EXPECT_TRUE(b.field.empty());
+  Vec3 g;
+  EXPECT_EQ(b.field.sample(Vec3::Zero(), g), std::numeric_limits<float>::infinity());
+  EXPECT_EQ(g, Vec3::Zero());
+}
+
+TEST(DistanceField, SpacingGrowsToKeepTheGridBounded) {
+  // two triangles 60 m across, asked for a 1 mm grid
+  TriangleMesh m;
+  m.positions = {{-30, 0, -30}, {30, 0, -30}, {30, 0, 30}, {-30, 0, 30}};
+  m.triangles = {{0, 1, 2}, {0, 2, 3}};
+  Built b;
+  build(b, m, 0.001f, 0.02f);
+  EXPECT_LE(b.field.vertexCount(), DistanceField::kMaxVertices);
+  EXPECT_GT(b.field.spacing(), 0.001f);
+  Vec3 g;
+  EXPECT_NEAR(b.field.sample(Vec3(0.3f, 0.01f, -0.2f), g), 0.01f, 0.5f * b.field.spacing());
+}
+
+TEST(DistanceField, PointsOffTheGridAreFarOutside) {
+  Built b;
+  build(b, style::proceduralHead(8), 0.004f, 0.02f);
+  Vec3 g;
+  EXPECT_EQ(b.field.sample(Vec3(5, 5, 5), g), b.field.band());
+  EXPECT_EQ(g, Vec3::Zero());
+  EXPECT_EQ(b.field.sample(Vec3(std::nanf(""), 0, 0), g), b.field.band());
+}
+
+}  // namespace
+}  // namespace hairlod::collide
