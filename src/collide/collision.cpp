@@ -54,32 +54,47 @@ void grow(std::vector<T>& v, std::size_t n, const T& value) {
   if (v.size() < n) v.resize(n, value);
 }
 
-// How far the cores of segments x and y (head frame) may overlap beyond `reach` and still
-// not be pushed apart: by as much as their rest cores overlapped, reach less a lower bound of
-// the rest cores' distance (0 when that is at least reach). Rest strips count as their centre
-// lines less their half widths (a rectangle lies within its half width of its centre line),
-// which errs toward letting a pair overlap. Most pairs lie farther apart at rest than their
-// reach: the gap between the rest segments' bounds shows that first (with a margin far above
-// the float error of the distance, so the answer is what the distance would give).
-float restAllowance(const Model& model, const CollisionWorld& world, const HairSegments& segs,
-                    int x, int y, float reach) {
-  Vec3 p[2][2];
-  float half = 0.0f;
-  const int g[2] = {x, y};
-  for (int k = 0; k < 2; ++k) {
-    const SkeletonPool& pool = volumePool(model, segs.group[g[k]] != 0, segs.level[g[k]]);
-    const int o = pool.node_offset[segs.skeleton[g[k]]] + segs.index[g[k]];
-    p[k][0] = pool.rest_position[o];
-    p[k][1] = pool.rest_position[o + 1];
-    if (segs.isStrip(g[k]) && !world.restStripWidth().empty())
-      half += world.restStripWidth()[o + 1].norm();
-  }
-  const Vec3 gap = (p[1][0].cwiseMin(p[1][1]) - p[0][0].cwiseMax(p[0][1]))
-                       .cwiseMax(p[0][0].cwiseMin(p[0][1]) - p[1][0].cwiseMax(p[1][1]))
+using ResponseVolume = CollisionScratch::ResponseVolume;
+
+ResponseVolume responseVolume(const Model& model, const CollisionWorld& world,
+                              const HairSegments& segs, int g) {
+  const SkeletonPool& pool = volumePool(model, segs.group[g] != 0, segs.level[g]);
+  const int o = pool.node_offset[segs.skeleton[g]] + segs.index[g];
+  ResponseVolume v;
+  v.a = Vec3(segs.ax[g], segs.ay[g], segs.az[g]);
+  v.b = Vec3(segs.bx[g], segs.by[g], segs.bz[g]);
+  v.va = segs.va[g];
+  v.vb = segs.vb[g];
+  v.rest_a = pool.rest_position[o];
+  v.rest_b = pool.rest_position[o + 1];
+  v.r = segs.r[g];
+  v.strands = segs.strands[g];
+  v.rest_half = segs.isStrip(g) && !world.restStripWidth().empty()
+                    ? world.restStripWidth()[o + 1].norm()
+                    : 0.0f;
+  v.slot = segs.group[g] ? CollisionScratch::kSlots - 1 : segs.level[g];
+  v.node = segs.node[g];
+  v.skeleton = segs.skeleton[g];
+  v.root = segs.index[g] == 0;
+  return v;
+}
+
+// How far the cores of volumes x and y may overlap beyond `reach` and still not be pushed
+// apart: by as much as their rest cores overlapped, reach less a lower bound of the rest
+// cores' distance (0 when that is at least reach). Rest strips count as their centre lines
+// less their half widths (a rectangle lies within its half width of its centre line), which
+// errs toward letting a pair overlap. Most pairs lie farther apart at rest than their reach:
+// the gap between the rest segments' bounds shows that first (with a margin far above the
+// float error of the distance, so the answer is what the distance would give).
+float restAllowance(const ResponseVolume& x, const ResponseVolume& y, float reach) {
+  const float half = x.rest_half + y.rest_half;
+  const Vec3 gap = (y.rest_a.cwiseMin(y.rest_b) - x.rest_a.cwiseMax(x.rest_b))
+                       .cwiseMax(x.rest_a.cwiseMin(x.rest_b) - y.rest_a.cwiseMax(y.rest_b))
                        .cwiseMax(0.0f);
   constexpr float kBoundsMargin = 1e-5f;  // m
   if (gap.norm() - half >= reach + kBoundsMargin) return 0.0f;
-  const float rest = std::max(0.0f, coreLineDistance(p[0][0], p[0][1], p[1][0], p[1][1]) - half);
+  const float rest =
+      std::max(0.0f, coreLineDistance(x.rest_a, x.rest_b, y.rest_a, y.rest_b) - half);
   return std::max(0.0f, reach - rest);
 }
 
@@ -90,16 +105,15 @@ float along(const Vec3& p, const Vec3& a, const Vec3& b) {
   return dd > 1e-20f ? std::clamp((p - a).dot(d) / dd, 0.0f, 1.0f) : 0.5f;
 }
 
-// Volume g's side of a contact's correction, at parameter t along it: its slot (a strand
-// group's corrections go to its cluster node, handed to its strands when applied) and the
-// weights of its two nodes (a root's 0: roots follow the head).
-CollisionScratch::PairResponse::Side correctionSide(const HairSegments& segs, int g, float t,
+// Volume v's side of a contact's correction, at parameter t along it: the weights of its
+// two nodes (a root's 0: roots follow the head).
+CollisionScratch::PairResponse::Side correctionSide(const ResponseVolume& v, float t,
                                                     const Vec3& dx, const Vec3& dv) {
   CollisionScratch::PairResponse::Side sd;
-  sd.slot = segs.group[g] ? CollisionScratch::kSlots - 1 : segs.level[g];
-  sd.node = segs.node[g];
-  sd.skeleton = segs.skeleton[g];
-  sd.f[0] = segs.index[g] == 0 ? 0.0f : 1.0f - t;
+  sd.slot = v.slot;
+  sd.node = v.node;
+  sd.skeleton = v.skeleton;
+  sd.f[0] = v.root ? 0.0f : 1.0f - t;
   sd.f[1] = t;
   sd.dx = dx;
   sd.dv = dv;
@@ -107,7 +121,7 @@ CollisionScratch::PairResponse::Side correctionSide(const HairSegments& segs, in
 }
 
 // Adds one side of a contact's correction to the sums of its nodes.
-void addCorrection(const CollisionScratch::PairResponse::Side& sd, CollisionScratch& w) {
+void addCorrection(const CollisionScratch::PairResponse::Side& sd, CollisionScratch::NodeSums& w) {
   for (int e = 0; e < 2; ++e) {
     const int node = sd.node + e;
     const float f = sd.f[e];
@@ -125,87 +139,134 @@ void addCorrection(const CollisionScratch::PairResponse::Side& sd, CollisionScra
   }
 }
 
+// The push and damping of contact c between volumes x = c.a and y = c.b, and the correction
+// of each side.
+void respond(const CollisionParams& P, const HairContact& c, const ResponseVolume& x,
+             const ResponseVolume& y, CollisionScratch::PairResponse& pr) {
+  // only the overlap beyond the pair's overlap at rest is pushed out
+  const float reach = x.r + y.r;
+  const float allowed = restAllowance(x, y, reach);
+  const float excess = -c.distance - allowed;
+  pr.push = 0.0f;
+  if (excess <= kRestSlack) return;
+  pr.push = std::min(excess, P.max_push);
+  const float s = along(c.on_a, x.a, x.b), t = along(c.on_b, y.a, y.b);
+  // the approaching speed of the two volumes at their closest points, damped
+  auto velocityAt = [](const ResponseVolume& v, float u) {
+    return Vec3((1 - u) * v.va + u * v.vb);
+  };
+  const float vn = (velocityAt(y, t) - velocityAt(x, s)).dot(c.normal);
+  const float j = vn < 0.0f ? -P.hair_damping * vn : 0.0f;
+  // shared by mass: a's share of the move is b's share of the mass
+  const float ma = x.strands, mb = y.strands;
+  const float wa = mb / (ma + mb), wb = ma / (ma + mb);
+  pr.side[0] = correctionSide(x, s, -pr.push * wa * c.normal, -j * wa * c.normal);
+  pr.side[1] = correctionSide(y, t, pr.push * wb * c.normal, j * wb * c.normal);
+}
+
 void hairHair(const Model& model, const CollisionWorld& world, State& state,
               const CollisionParams& P, CollisionScratch& w, CollisionStats& out) {
   HairSegments& segs = w.segments;
-  w.grid.findContacts(segs, P.cell_size, w.contacts, w.grid_stats);
+  HairGrid& grid = w.grid;
+  grid.findContactsInChunks(segs, P.cell_size, w.grid_stats);
   out.hair_pairs_tested = w.grid_stats.tested;
-  for (int k = 0; k < CollisionScratch::kSlots; ++k) {
-    const int li = k < kLevelCount ? k : levelIndex(Level::Cluster);
-    const std::size_t nn = static_cast<std::size_t>(model.pools[li].node_total);
-    grow(w.sums[k], nn, CollisionScratch::NodeSum{});
-    w.touched[k].clear();
+  constexpr int kParts = CollisionScratch::kSumParts;
+  for (CollisionScratch::NodeSums& part : w.parts) {
+    for (int k = 0; k < CollisionScratch::kSlots; ++k) {
+      const int li = k < kLevelCount ? k : levelIndex(Level::Cluster);
+      const std::size_t nn = static_cast<std::size_t>(model.pools[li].node_total);
+      grow(part.sums[k], nn, CollisionScratch::NodeSum{});
+      part.touched[k].clear();
+    }
+    part.touched_group.clear();
   }
-  w.touched_group.clear();
-  // each pair's push and damping, in parallel (they read the volumes only)
-  const std::size_t nc = w.contacts.size();
-  if (w.responses.size() < nc) w.responses.resize(nc);
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nc, 512), [&](const auto& r) {
-    for (std::size_t k = r.begin(); k != r.end(); ++k) {
-      const HairContact& c = w.contacts[k];
-      CollisionScratch::PairResponse& pr = w.responses[k];
-      // only the overlap beyond the pair's overlap at rest is pushed out
-      const float reach = segs.r[c.a] + segs.r[c.b];
-      const float allowed = restAllowance(model, world, segs, c.a, c.b, reach);
-      const float excess = -c.distance - allowed;
-      pr.push = 0.0f;
-      if (excess <= kRestSlack) continue;
-      pr.push = std::min(excess, P.max_push);
-      const Vec3 a0(segs.ax[c.a], segs.ay[c.a], segs.az[c.a]),
-          a1(segs.bx[c.a], segs.by[c.a], segs.bz[c.a]);
-      const Vec3 b0(segs.ax[c.b], segs.ay[c.b], segs.az[c.b]),
-          b1(segs.bx[c.b], segs.by[c.b], segs.bz[c.b]);
-      const float s = along(c.on_a, a0, a1), t = along(c.on_b, b0, b1);
-      // the approaching speed of the two volumes at their closest points, damped
-      auto velocityAt = [&](int g, float u) { return Vec3((1 - u) * segs.va[g] + u * segs.vb[g]); };
-      const float vn = (velocityAt(c.b, t) - velocityAt(c.a, s)).dot(c.normal);
-      const float j = vn < 0.0f ? -P.hair_damping * vn : 0.0f;
-      // shared by mass: a's share of the move is b's share of the mass
-      const float ma = segs.strands[c.a], mb = segs.strands[c.b];
-      const float wa = mb / (ma + mb), wb = ma / (ma + mb);
-      pr.side[0] = correctionSide(segs, c.a, s, -pr.push * wa * c.normal, -j * wa * c.normal);
-      pr.side[1] = correctionSide(segs, c.b, t, pr.push * wb * c.normal, j * wb * c.normal);
+  // what the responses read of each volume, in one record
+  if (static_cast<int>(w.volumes.size()) < segs.count) w.volumes.resize(segs.count);
+  tbb::parallel_for(tbb::blocked_range<int>(0, segs.count, 1024), [&](const auto& r) {
+    for (int g = r.begin(); g != r.end(); ++g) w.volumes[g] = responseVolume(model, world, segs, g);
+  });
+  // each pair's push and damping, in parallel, read in place from the grid's chunks
+  const int nchunk = grid.chunkCount();
+  w.chunk_first.assign(static_cast<std::size_t>(nchunk) + 1, 0);
+  for (int k = 0; k < nchunk; ++k)
+    w.chunk_first[k + 1] = w.chunk_first[k] + static_cast<int>(grid.chunkContacts(k).size());
+  const int nc = w.chunk_first[nchunk];
+  if (static_cast<int>(w.responses.size()) < nc) w.responses.resize(nc);
+  tbb::parallel_for(tbb::blocked_range<int>(0, nchunk, 4), [&](const auto& r) {
+    for (int k = r.begin(); k != r.end(); ++k) {
+      const std::vector<HairContact>& cs = grid.chunkContacts(k);
+      for (std::size_t j = 0; j < cs.size(); ++j)
+        respond(P, cs[j], w.volumes[cs[j].a], w.volumes[cs[j].b],
+                w.responses[w.chunk_first[k] + j]);
     }
   });
-  // summed per node in the contacts' order (so independent of the thread count)
-  int contacts = 0;
-  for (std::size_t k = 0; k < nc; ++k) {
-    const CollisionScratch::PairResponse& pr = w.responses[k];
-    if (pr.push == 0.0f) continue;
-    ++contacts;
-    addCorrection(pr.side[0], w);
-    addCorrection(pr.side[1], w);
+  // summed per node: each part's contacts in order into its own sums, then the parts in
+  // order per node (so independent of the thread count)
+  w.part_pushes.assign(kParts, 0);
+  tbb::parallel_for(0, kParts, [&](int h) {
+    const int begin = static_cast<int>(static_cast<std::int64_t>(nc) * h / kParts);
+    const int end = static_cast<int>(static_cast<std::int64_t>(nc) * (h + 1) / kParts);
+    for (int k = begin; k < end; ++k) {
+      const CollisionScratch::PairResponse& pr = w.responses[k];
+      if (pr.push == 0.0f) continue;
+      ++w.part_pushes[h];
+      addCorrection(pr.side[0], w.parts[h]);
+      addCorrection(pr.side[1], w.parts[h]);
+    }
+  });
+  out.hair_contacts = 0;
+  for (const int n : w.part_pushes) out.hair_contacts += n;
+  const int gs = CollisionScratch::kSlots - 1;
+  CollisionScratch::NodeSums& sum0 = w.parts[0];
+  for (int h = 1; h < kParts; ++h) {
+    CollisionScratch::NodeSums& part = w.parts[h];
+    for (int slot = 0; slot < CollisionScratch::kSlots; ++slot)
+      for (std::size_t k = 0; k < part.touched[slot].size(); ++k) {
+        const int node = part.touched[slot][k];
+        CollisionScratch::NodeSum& into = sum0.sums[slot][node];
+        if (into[6] == 0.0f) {
+          sum0.touched[slot].push_back(node);
+          if (slot == gs) sum0.touched_group.push_back(part.touched_group[k]);
+        }
+        into += part.sums[slot][node];
+        part.sums[slot][node] = CollisionScratch::NodeSum{};
+      }
   }
-  out.hair_contacts = contacts;
-  // apply the mean correction of each touched node
+  // each touched node moves by its mean correction (every touched node once: in parallel)
   for (int li = 0; li < kLevelCount; ++li) {
     NodeState& ns = state.nodes[li];
-    for (const int node : w.touched[li]) {
-      CollisionScratch::NodeSum& sum = w.sums[li][node];
-      const float inv = 1.0f / sum[6];
-      ns.setPosition(node, ns.position(node) + inv * Vec3(sum[0], sum[1], sum[2]));
-      ns.setVelocity(node, ns.velocity(node) + inv * Vec3(sum[3], sum[4], sum[5]));
-      sum = CollisionScratch::NodeSum{};
-    }
+    const std::vector<int>& touched = sum0.touched[li];
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, touched.size(), 1024), [&](const auto& r) {
+      for (std::size_t k = r.begin(); k != r.end(); ++k) {
+        const int node = touched[k];
+        CollisionScratch::NodeSum& sum = sum0.sums[li][node];
+        const float inv = 1.0f / sum[6];
+        ns.setPosition(node, ns.position(node) + inv * Vec3(sum[0], sum[1], sum[2]));
+        ns.setVelocity(node, ns.velocity(node) + inv * Vec3(sum[3], sum[4], sum[5]));
+        sum = CollisionScratch::NodeSum{};
+      }
+    });
   }
   // a group's correction moves every strand of the group alike
-  const int gs = CollisionScratch::kSlots - 1;
   const SkeletonPool& clusters = model.pool(Level::Cluster);
   const SkeletonPool& strands = model.pool(Level::Strand);
   NodeState& sn = state.level(Level::Strand);
-  for (std::size_t k = 0; k < w.touched[gs].size(); ++k) {
-    const int node = w.touched[gs][k], c = w.touched_group[k];
-    const int i = node - clusters.node_offset[c];
-    CollisionScratch::NodeSum& sum = w.sums[gs][node];
-    const float inv = 1.0f / sum[6];
-    const Vec3 dx = inv * Vec3(sum[0], sum[1], sum[2]), dv = inv * Vec3(sum[3], sum[4], sum[5]);
-    for (int m = clusters.child_begin[c]; m < clusters.child_begin[c + 1]; ++m) {
-      const int j = strands.node_offset[m] + i;
-      sn.setPosition(j, sn.position(j) + dx);
-      sn.setVelocity(j, sn.velocity(j) + dv);
+  const std::vector<int>& touched = sum0.touched[gs];
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, touched.size(), 256), [&](const auto& r) {
+    for (std::size_t k = r.begin(); k != r.end(); ++k) {
+      const int node = touched[k], c = sum0.touched_group[k];
+      const int i = node - clusters.node_offset[c];
+      CollisionScratch::NodeSum& sum = sum0.sums[gs][node];
+      const float inv = 1.0f / sum[6];
+      const Vec3 dx = inv * Vec3(sum[0], sum[1], sum[2]), dv = inv * Vec3(sum[3], sum[4], sum[5]);
+      for (int m = clusters.child_begin[c]; m < clusters.child_begin[c + 1]; ++m) {
+        const int j = strands.node_offset[m] + i;
+        sn.setPosition(j, sn.position(j) + dx);
+        sn.setVelocity(j, sn.velocity(j) + dv);
+      }
+      sum = CollisionScratch::NodeSum{};
     }
-    sum = CollisionScratch::NodeSum{};
-  }
+  });
 }
 
 // Sets node's final position q (its parent's end p) and its velocity: no stretching velocity

@@ -104,7 +104,6 @@ struct CollisionStats {
 struct CollisionScratch {
   HairSegments segments;
   HairGrid grid;
-  std::vector<HairContact> contacts;
   GridStats grid_stats;
   // each contact's response, computed in parallel, then summed in the contacts' order: the
   // push apart (m, 0: within the rest overlap) and, per volume, the correction it takes
@@ -132,9 +131,33 @@ struct CollisionScratch {
   // per node: the sums of position corrections (lanes 0–2), of velocity corrections (3–5)
   // and of their weights (6)
   typedef float NodeSum __attribute__((vector_size(32)));
-  std::array<std::vector<NodeSum>, kSlots> sums;
-  std::array<std::vector<int>, kSlots> touched;
-  std::vector<int> touched_group;  // the cluster of each touched group node
+  // the contacts are summed in kSumParts fixed parts (the first and second half), each in
+  // order into its own sums, then part by part per node: in parallel, and the same for any
+  // thread count
+  static constexpr int kSumParts = 2;
+  struct NodeSums {
+    std::array<std::vector<NodeSum>, kSlots> sums;
+    std::array<std::vector<int>, kSlots> touched;  // the nodes with a correction, by slot
+    std::vector<int> touched_group;                // the cluster of each touched group node
+  };
+  std::array<NodeSums, kSumParts> parts;
+  std::vector<int> chunk_first;  // each grid chunk's first contact (the responses' index)
+  // what the response of a contact reads of each of its two volumes, in one record: contacts
+  // pair volumes at random, and a record is two cache lines where the volumes' arrays are a
+  // line each
+  struct ResponseVolume {
+    Vec3 a, b;            // the core
+    Vec3 va, vb;          // its ends' velocities
+    Vec3 rest_a, rest_b;  // the core at rest (head frame)
+    float r;              // radius
+    float strands;        // mass in strands
+    float rest_half;      // a strip's rest half width (0: a line)
+    int slot, node;       // the sums its correction goes to (node: the core's start)
+    int skeleton;         // its skeleton (a strand group's cluster)
+    bool root;            // the root segment: its start follows the head
+  };
+  std::vector<ResponseVolume> volumes;  // (segments)
+  std::vector<int> part_pushes;         // the contacts that push, per part
 };
 
 /// Detects and resolves the frame's collisions for every active skeleton of `state`, the

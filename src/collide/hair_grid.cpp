@@ -205,8 +205,15 @@ void bruteForceContacts(const HairSegments& segs, std::vector<HairContact>& out)
 
 void HairGrid::findContacts(const HairSegments& segs, float cell_size,
                             std::vector<HairContact>& out, GridStats& stats) {
+  findContactsInChunks(segs, cell_size, stats);
   out.clear();
+  for (int k = 0; k < chunk_count_; ++k)
+    out.insert(out.end(), chunks_[k].contacts.begin(), chunks_[k].contacts.end());
+}
+
+void HairGrid::findContactsInChunks(const HairSegments& segs, float cell_size, GridStats& stats) {
   stats = GridStats{};
+  chunk_count_ = 0;
   const int n = segs.count;
   if (n < 2) return;
   // bounds of the hair
@@ -347,12 +354,12 @@ void HairGrid::findContacts(const HairSegments& segs, float cell_size,
       }
     }
   });
+  chunk_count_ = nchunk;
   for (int k = 0; k < nchunk; ++k) {
-    out.insert(out.end(), chunks_[k].contacts.begin(), chunks_[k].contacts.end());
     stats.candidates += chunks_[k].candidates;
     stats.tested += chunks_[k].tested;
+    stats.contacts += static_cast<int>(chunks_[k].contacts.size());
   }
-  stats.contacts = static_cast<int>(out.size());
 }
 
 }  // namespace hairlod::collide

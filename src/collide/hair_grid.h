@@ -48,6 +48,11 @@ class HairGrid {
   /// its order do not depend on threads.
   void findContacts(const HairSegments& segs, float cell_size, std::vector<HairContact>& out,
                     GridStats& stats);
+  /// The same, the contacts left in the grid's chunks: chunk 0's, then chunk 1's … is the
+  /// order findContacts gives (for callers that read them in place rather than copied).
+  void findContactsInChunks(const HairSegments& segs, float cell_size, GridStats& stats);
+  int chunkCount() const { return chunk_count_; }
+  const std::vector<HairContact>& chunkContacts(int k) const { return chunks_[k].contacts; }
 
  private:
   std::vector<int> cell_start_;    // (ncell+1)
@@ -75,6 +80,7 @@ class HairGrid {
     std::int64_t candidates = 0, tested = 0;
   };
   std::vector<Chunk> chunks_;
+  int chunk_count_ = 0;
 };
 
 /// Whether the grid would test the pair at all (different skeletons, not two levels of
