@@ -44,39 +44,6 @@ inline bool closestParamsf(const Vec3& p1, const Vec3& d1, const Vec3& p2, const
 // than its reach less this certainly overlaps
 constexpr float kFloatSlack = 1e-5f;
 
-// The closest points of two segment cores: float where that is certain, else exact.
-CoreDistance lineCores(const Vec3& a0, const Vec3& a1, const Vec3& b0, const Vec3& b1, float reach,
-                       bool& decided_apart) {
-  decided_apart = false;
-  float s, t;
-  if (closestParamsf(a0, a1 - a0, b0, b1 - b0, s, t)) {
-    const Vec3 pa = a0 + s * (a1 - a0), pb = b0 + t * (b1 - b0);
-    const Vec3 diff = pb - pa;
-    const float d = diff.norm();
-    if (d > reach + kFloatSlack) {
-      decided_apart = true;
-      return {};
-    }
-    if (d < reach - kFloatSlack && d > kFloatSlack) return {d, pa, pb, diff / d};
-  }
-  return segmentSegment(a0, a1, b0, b1);
-}
-
-// Fills `c` for two line volumes a < b whose cores are a0–a1 and b0–b1, when they overlap.
-bool lineContact(int a, int b, const Vec3& a0, const Vec3& a1, const Vec3& b0, const Vec3& b1,
-                 float reach, HairContact& c) {
-  bool apart;
-  const CoreDistance d = lineCores(a0, a1, b0, b1, reach, apart);
-  if (apart || !(d.distance < reach)) return false;
-  c.a = a;
-  c.b = b;
-  c.distance = d.distance - reach;
-  c.on_a = d.on_a;
-  c.on_b = d.on_b;
-  c.normal = d.normal;
-  return true;
-}
-
 typedef float F8 __attribute__((vector_size(32)));
 typedef int I8 __attribute__((vector_size(32)));
 
@@ -124,6 +91,131 @@ struct HairGrid::CellBounds {
     return maskBits(mask);
   }
 };
+
+namespace {
+
+// Fills `c` for volumes a < b whose cores are d apart, when they overlap (nearer than reach).
+bool contactFrom(const CoreDistance& d, int a, int b, float reach, HairContact& c) {
+  if (!(d.distance < reach)) return false;
+  c.a = a;
+  c.b = b;
+  c.distance = d.distance - reach;
+  c.on_a = d.on_a;
+  c.on_b = d.on_b;
+  c.normal = d.normal;
+  return true;
+}
+
+// The same for two line volumes whose cores are a0–a1 and b0–b1, by their exact distance.
+bool exactLineContact(int a, int b, const Vec3& a0, const Vec3& a1, const Vec3& b0, const Vec3& b1,
+                      float reach, HairContact& c) {
+  return contactFrom(segmentSegment(a0, a1, b0, b1), a, b, reach, c);
+}
+
+// Pairs of line volumes tested eight at a time: the closest parameters in float (Ericson
+// §5.1.9) lane by lane, which decide a pair clearly apart or clearly overlapping (not near
+// parallel, not within kFloatSlack of touching); the rest take the exact distance in double.
+// Every line pair, the grid's and a lone one's (lineContact), goes through these lanes, so
+// the grid and the brute force agree bit for bit.
+struct LineBatch {
+  static constexpr int kLanes = 8;
+  F8 p1[3], d1[3], p2[3], d2[3], reach;
+  int a[kLanes], b[kLanes];
+  int n = 0;
+
+  // queues the pair a < b; true when the batch is full
+  bool add(int ia, int ib, const Vec3& a0, const Vec3& a1, const Vec3& b0, const Vec3& b1,
+           float r) {
+    for (int x = 0; x < 3; ++x) {
+      p1[x][n] = a0[x];
+      d1[x][n] = a1[x] - a0[x];
+      p2[x][n] = b0[x];
+      d2[x][n] = b1[x] - b0[x];
+    }
+    reach[n] = r;
+    a[n] = ia;
+    b[n] = ib;
+    return ++n == kLanes;
+  }
+
+  // tests the queued pairs; emit(contact) for each overlapping one, in the order queued
+  template <class Emit>
+  void flush(const Emit& emit) {
+    if (n == 0) return;
+    for (int k = n; k < kLanes; ++k) {  // spare lanes repeat the first pair
+      for (int x = 0; x < 3; ++x) {
+        p1[x][k] = p1[x][0], d1[x][k] = d1[x][0];
+        p2[x][k] = p2[x][0], d2[x][k] = d2[x][0];
+      }
+      reach[k] = reach[0];
+    }
+    const auto dot = [](const F8* u, const F8* v) {
+      return u[0] * v[0] + u[1] * v[1] + u[2] * v[2];
+    };
+    const auto clamp01 = [](F8 v) {
+      v = v < 0.0f ? F8{} : v;
+      return v > 1.0f ? F8{} + 1.0f : v;
+    };
+    F8 r[3];
+    for (int x = 0; x < 3; ++x) r[x] = p1[x] - p2[x];
+    const F8 aa = dot(d1, d1), ee = dot(d2, d2), bb = dot(d1, d2);
+    const F8 cc = dot(d1, r), ff = dot(d2, r);
+    const F8 denom = aa * ee - bb * bb;
+    // too near parallel (or too short) for float to pick the parameters well
+    const I8 valid = (aa > 1e-14f) & (ee > 1e-14f) & (denom >= 1e-4f * aa * ee);
+    // (the lanes that are not valid may divide by zero here: their results are not used)
+    F8 s = clamp01((bb * ff - cc * ee) / denom);
+    F8 t = (bb * s + ff) / ee;
+    const I8 below = t<0.0f, above = t> 1.0f;
+    s = below ? clamp01(-cc / aa) : above ? clamp01((bb - cc) / aa) : s;
+    t = below ? F8{} : above ? F8{} + 1.0f : t;
+    F8 diff[3], pa[3], pb[3];
+    for (int x = 0; x < 3; ++x) {
+      pa[x] = p1[x] + s * d1[x];
+      pb[x] = p2[x] + t * d2[x];
+      diff[x] = pb[x] - pa[x];
+    }
+    const F8 dd = dot(diff, diff);
+    F8 d;
+    for (int k = 0; k < kLanes; ++k) d[k] = std::sqrt(dd[k]);
+    const I8 apart = valid & (d > reach + kFloatSlack);
+    const I8 overlap = valid & (d < reach - kFloatSlack) & (d > kFloatSlack);
+    HairContact c;
+    for (int k = 0; k < n; ++k) {
+      if (apart[k]) continue;
+      if (overlap[k]) {
+        c.a = a[k];
+        c.b = b[k];
+        c.distance = d[k] - reach[k];
+        c.on_a = Vec3(pa[0][k], pa[1][k], pa[2][k]);
+        c.on_b = Vec3(pb[0][k], pb[1][k], pb[2][k]);
+        c.normal = Vec3(diff[0][k], diff[1][k], diff[2][k]) / d[k];
+        emit(c);
+        continue;
+      }
+      const Vec3 a0(p1[0][k], p1[1][k], p1[2][k]), b0(p2[0][k], p2[1][k], p2[2][k]);
+      const Vec3 a1 = a0 + Vec3(d1[0][k], d1[1][k], d1[2][k]);
+      const Vec3 b1 = b0 + Vec3(d2[0][k], d2[1][k], d2[2][k]);
+      if (exactLineContact(a[k], b[k], a0, a1, b0, b1, reach[k], c)) emit(c);
+    }
+    n = 0;
+  }
+};
+
+// Fills `c` for two line volumes a < b whose cores are a0–a1 and b0–b1, when they overlap.
+bool lineContact(int a, int b, const Vec3& a0, const Vec3& a1, const Vec3& b0, const Vec3& b1,
+                 float reach, HairContact& c) {
+  LineBatch one;
+  one.add(a, b, a0, a1, b0, b1, reach);
+  bool hit = false;
+  one.flush([&](const HairContact& found) {
+    c = found;
+    hit = true;
+  });
+  return hit;
+}
+
+}  // namespace
 
 float separationLowerBound(const HairSegments& s, int a, int b) {
   // each core: centre c, half extent e1 along the hair, e2 across it (zero for a line)
@@ -185,14 +277,7 @@ bool overlapPair(const HairSegments& s, int a, int b, HairContact& c) {
     std::swap(d.on_a, d.on_b);
     d.normal = -d.normal;
   }
-  if (!(d.distance < reach)) return false;
-  c.a = a;
-  c.b = b;
-  c.distance = d.distance - reach;
-  c.on_a = d.on_a;
-  c.on_b = d.on_b;
-  c.normal = d.normal;
-  return true;
+  return contactFrom(d, a, b, reach, c);
 }
 
 void bruteForceContacts(const HairSegments& segs, std::vector<HairContact>& out) {
@@ -285,10 +370,12 @@ void HairGrid::findContactsInChunks(const HairSegments& segs, float cell_size, G
     static thread_local std::vector<Entry> cell;
     static thread_local std::vector<std::pair<float, int>> order;
     static thread_local CellBounds bounds;
+    LineBatch lines;
     HairContact c;
     for (int k = r.begin(); k != r.end(); ++k) {
       Chunk& out_k = chunks_[k];
       out_k.contacts.clear();
+      const auto emit = [&](const HairContact& found) { out_k.contacts.push_back(found); };
       out_k.candidates = out_k.tested = 0;
       const int end = std::min<int>(static_cast<int>(busy_cells_.size()), (k + 1) * kChunk);
       for (int q = k * kChunk; q < end; ++q) {
@@ -344,13 +431,17 @@ void HairGrid::findContactsInChunks(const HairSegments& segs, float cell_size, G
               const bool i_first = ei.seg < ej.seg;
               const Entry& ea = i_first ? ei : ej;
               const Entry& eb = i_first ? ej : ei;
-              const bool hit = ea.strip | eb.strip ? overlapPair(segs, ea.seg, eb.seg, c)
-                                                   : lineContact(ea.seg, eb.seg, ea.a, ea.b, eb.a,
-                                                                 eb.b, ea.r + eb.r, c);
-              if (hit) out_k.contacts.push_back(c);
+              if (ea.strip | eb.strip) {
+                // in the order found: the lines waiting before it first
+                lines.flush(emit);
+                if (overlapPair(segs, ea.seg, eb.seg, c)) emit(c);
+              } else if (lines.add(ea.seg, eb.seg, ea.a, ea.b, eb.a, eb.b, ea.r + eb.r)) {
+                lines.flush(emit);
+              }
             }
           }
         }
+        lines.flush(emit);
       }
     }
   });
