@@ -121,6 +121,7 @@ struct LineBatch {
   static constexpr int kLanes = 8;
   F8 p1[3], d1[3], p2[3], d2[3], reach;
   int a[kLanes], b[kLanes];
+  Vec3 ends[kLanes][4];  // a0, a1, b0, b1: the exact test's input
   int n = 0;
 
   // queues the pair a < b; true when the batch is full
@@ -135,6 +136,7 @@ struct LineBatch {
     reach[n] = r;
     a[n] = ia;
     b[n] = ib;
+    ends[n][0] = a0, ends[n][1] = a1, ends[n][2] = b0, ends[n][3] = b1;
     return ++n == kLanes;
   }
 
@@ -166,7 +168,7 @@ struct LineBatch {
     // (the lanes that are not valid may divide by zero here: their results are not used)
     F8 s = clamp01((bb * ff - cc * ee) / denom);
     F8 t = (bb * s + ff) / ee;
-    const I8 below = t<0.0f, above = t> 1.0f;
+    const I8 below = (t < 0.0f), above = (t > 1.0f);
     s = below ? clamp01(-cc / aa) : above ? clamp01((bb - cc) / aa) : s;
     t = below ? F8{} : above ? F8{} + 1.0f : t;
     F8 diff[3], pa[3], pb[3];
@@ -193,10 +195,8 @@ struct LineBatch {
         emit(c);
         continue;
       }
-      const Vec3 a0(p1[0][k], p1[1][k], p1[2][k]), b0(p2[0][k], p2[1][k], p2[2][k]);
-      const Vec3 a1 = a0 + Vec3(d1[0][k], d1[1][k], d1[2][k]);
-      const Vec3 b1 = b0 + Vec3(d2[0][k], d2[1][k], d2[2][k]);
-      if (exactLineContact(a[k], b[k], a0, a1, b0, b1, reach[k], c)) emit(c);
+      const Vec3* e = ends[k];
+      if (exactLineContact(a[k], b[k], e[0], e[1], e[2], e[3], reach[k], c)) emit(c);
     }
     n = 0;
   }
