@@ -70,25 +70,30 @@ TEST(Collision, FieldKeepsTheDefaultSceneOutOfTheHeadWithShaking) {
 }
 
 TEST(Collision, EveryLevelStaysOutOfTheHead) {
-  for (const LodMode mode : {LodMode::Clusters, LodMode::Strips}) {
-    SceneDesc sc = shakingScene(600, 24);
-    sc.wind.speed = 4.0f;
-    const Model m = style::buildModel(sc);
-    Controls c = Controls::fromScene(sc);
-    c.lod_mode = mode;
-    State s = sim::makeState(m, c, mode);
-    sim::Stepper st;
-    collide::CollisionWorld world;
-    world.build(m);
-    int contacts = 0;
-    for (int f = 0; f < 40; ++f) {
-      sim::step(m, s, c, 1.0 / 30, st);
-      ASSERT_LE(s.stats.max_penetration_mm, 0.5f) << "frame " << f;
-      contacts = std::max(contacts, s.stats.head_contacts);
+  for (const auto surface :
+       {PhysicsDesc::CollisionSurface::Mesh, PhysicsDesc::CollisionSurface::Field})
+    for (const LodMode mode : {LodMode::Clusters, LodMode::Strips}) {
+      SCOPED_TRACE(::testing::Message() << "surface " << static_cast<int>(surface) << " mode "
+                                        << static_cast<int>(mode));
+      SceneDesc sc = shakingScene(600, 24);
+      sc.wind.speed = 4.0f;
+      sc.physics.collision_surface = surface;
+      const Model m = style::buildModel(sc);
+      Controls c = Controls::fromScene(sc);
+      c.lod_mode = mode;
+      State s = sim::makeState(m, c, mode);
+      sim::Stepper st;
+      collide::CollisionWorld world;
+      world.build(m);
+      int contacts = 0;
+      for (int f = 0; f < 40; ++f) {
+        sim::step(m, s, c, 1.0 / 30, st);
+        ASSERT_LE(s.stats.max_penetration_mm, 0.5f) << "frame " << f;
+        contacts = std::max(contacts, s.stats.head_contacts);
+      }
+      EXPECT_LE(collide::maxPenetration(m, world, s, headMotion(s)), 0.5e-3f);
+      EXPECT_GT(contacts, 0);
     }
-    EXPECT_LE(collide::maxPenetration(m, world, s, headMotion(s)), 0.5e-3f);
-    EXPECT_GT(contacts, 0);
-  }
 }
 
 TEST(Collision, ResultsDoNotDependOnThreads) {
