@@ -556,16 +556,22 @@ SkeletonResult fieldsForSkeleton(const SkeletonPool& pool, NodeState& ns, int s,
           }
         }
         // the node against the true meshes: outside still while it has moved less than the
-        // clearance it was last measured at (1-Lipschitz), else a point query near last time's
-        // triangle
+        // clearance it was last measured at (1-Lipschitz), or outside for certain by the
+        // field's vertices, else a point query near last time's triangle
         const int node = seg.node;
         for (int c = 0; c < ncol; ++c) {
           CollisionScratch::Clearance& cl = cache[c];
           const Vec3 local = cols[c].toLocal(q);
           if (cl.distance[node] >= 0.0f && (local - cl.b[node]).norm() < cl.distance[node])
             continue;
-          ++res.queries;
           cl.b[node] = local;
+          // outside for certain by the field's exact vertex values (most hair near the surface)
+          const float certain = cols[c].field->clearance(local);
+          if (certain > 0.0f) {
+            cl.distance[node] = certain;
+            continue;
+          }
+          ++res.queries;
           MeshContact hit;
           if (!cols[c].bvh->closestToPoint(local, kFar, hit, cl.hint[node])) continue;  // (empty)
           cl.hint[node] = hit.triangle;

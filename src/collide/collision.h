@@ -33,7 +33,8 @@
 //  3. max_penetration: every node of every active skeleton against the true meshes, after
 //     the response (nodes skipped in 2 are provably outside by their clearance; with fields,
 //     each node is measured by a point query unless it moved less than the clearance its
-//     last measurement found).
+//     last measurement found or the field's exact vertex values show it outside:
+//     DistanceField::clearance).
 #include <array>
 #include <cstdint>
 #include <vector>

@@ -105,4 +105,25 @@ float DistanceField::sample(const Vec3& p, Vec3& gradient) const {
   return y0 + tz * (y1 - y0);
 }
 
+float DistanceField::clearance(const Vec3& p) const {
+  if (empty()) return 0.0f;
+  const Vec3 f = (p - origin_) * inv_h_;
+  if (!(f.x() >= 0.0f && f.y() >= 0.0f && f.z() >= 0.0f && f.x() <= static_cast<float>(n_[0] - 1) &&
+        f.y() <= static_cast<float>(n_[1] - 1) && f.z() <= static_cast<float>(n_[2] - 1)))
+    return 0.0f;
+  const int i = std::min(static_cast<int>(f.x()), n_[0] - 2);
+  const int j = std::min(static_cast<int>(f.y()), n_[1] - 2);
+  const int k = std::min(static_cast<int>(f.z()), n_[2] - 2);
+  // m: far above the float rounding of a vertex's distance and of |p − v|
+  constexpr float kRounding = 1e-6f;
+  float best = 0.0f;
+  for (int c = 0; c < 8; ++c) {
+    const int vi = i + (c & 1), vj = j + ((c >> 1) & 1), vk = k + (c >> 2);
+    const float d = d_[index(vi, vj, vk)];
+    if (!(d > 0.0f && d < band_)) continue;  // inside, or beyond the band (the fill's side)
+    best = std::max(best, d - (p - vertexPosition(vi, vj, vk)).norm() - kRounding);
+  }
+  return best;
+}
+
 }  // namespace hairlod::collide

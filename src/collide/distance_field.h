@@ -46,6 +46,15 @@ class DistanceField {
   /// zero outside the grid, where the distance is +band; an empty field: +∞).
   float sample(const Vec3& p, Vec3& gradient) const;
 
+  /// A certain lower bound of p's distance to the mesh where p is certainly outside, else 0:
+  /// the most, over the corners v of p's cell whose exact distance D(v) is outside and within
+  /// band, of D(v) − |p − v| (less a rounding allowance). No surface lies within D(v) of v,
+  /// so a p nearer to v than that is on v's side, outside, and at least that far from the
+  /// surface: exact reasoning on exact vertex values. (On an open mesh "on v's side" is the
+  /// topological truth, which the pseudo-normal's inside may contradict near the holes, as
+  /// the clearance bounds of the exact collision may.)
+  float clearance(const Vec3& p) const;
+
   /// The value stored at vertex (i, j, k): the exact signed distance within band, else ±band.
   float vertex(int i, int j, int k) const { return d_[index(i, j, k)]; }
   Vec3 vertexPosition(int i, int j, int k) const {

@@ -1,6 +1,7 @@
 // The distance field (src/collide/distance_field.*): its vertices hold the exact signed
 // distance within the band and the right side beyond it, its samples are near the true
-// signed distance near the surface and point outward, and its size stays bounded.
+// signed distance near the surface and point outward, its clearance is a certain lower
+// bound outside, and its size stays bounded.
 
 #include "collide/distance_field.h"
 
@@ -117,6 +118,31 @@ TEST(DistanceField, SamplesNearTheSurfaceAreNearTheTrueSignedDistance) {
     EXPECT_LE(e.distance.back(), (rings == 32 ? 0.25f : 0.3f) * h);
     EXPECT_LE(SampleErrors::at(e.distance, 0.99), (rings == 32 ? 0.06f : 0.1f) * h);
     EXPECT_LE(SampleErrors::at(e.angle, 0.99) * deg, rings == 32 ? 10.0f : 25.0f);
+  }
+}
+
+TEST(DistanceField, ClearanceIsACertainLowerBoundOfTheDistanceOutside) {
+  // the built-in head and the coarse one (closed: on an open mesh "inside" by the
+  // pseudo-normal and "on the vertex's side" can differ near the holes)
+  for (const int rings : {32, 8}) {
+    Built b;
+    build(b, style::proceduralHead(rings), 0.003f, 0.02f);
+    test::Random rng(40 + rings);
+    int certain = 0, outside = 0;
+    for (int t = 0; t < 20000 / kDivisor; ++t) {
+      const Eigen::Vector3i tri = b.mesh.triangles[rng.index(b.mesh.triangleCount())];
+      const Vec3 p = b.mesh.positions[tri[0]] + rng.uni(0, 0.015f) * rng.dir();
+      MeshContact hit;
+      ASSERT_TRUE(b.bvh.closestToPoint(p, 1.0f, hit));
+      const float bound = b.field.clearance(p);
+      outside += hit.inside ? 0 : 1;
+      if (bound <= 0.0f) continue;
+      ++certain;
+      EXPECT_FALSE(hit.inside) << t;
+      EXPECT_LE(bound, hit.distance) << t;
+    }
+    std::printf("rings %d: %d of %d outside shown outside\n", rings, certain, outside);
+    EXPECT_GT(certain, outside / 2);
   }
 }
 
