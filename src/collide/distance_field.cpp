@@ -72,21 +72,24 @@ void DistanceField::build(const TriangleMesh& mesh, const MeshBvh& bvh, float sp
     if (std::isnan(v)) v = -band;
 }
 
-float DistanceField::sample(const Vec3& p, Vec3& gradient) const {
-  const Vec3 f = (p - origin_) * inv_h_;
-  if (empty()) {
-    gradient = Vec3::Zero();
-    return std::numeric_limits<float>::infinity();
-  }
+bool DistanceField::cellOf(const Vec3& p, int& i, int& j, int& k, Vec3& f) const {
+  f = (p - origin_) * inv_h_;
   // outside the grid (or not a number): farther than band from the mesh
   if (!(f.x() >= 0.0f && f.y() >= 0.0f && f.z() >= 0.0f && f.x() <= static_cast<float>(n_[0] - 1) &&
-        f.y() <= static_cast<float>(n_[1] - 1) && f.z() <= static_cast<float>(n_[2] - 1))) {
-    gradient = Vec3::Zero();
-    return band_;
-  }
-  const int i = std::min(static_cast<int>(f.x()), n_[0] - 2);
-  const int j = std::min(static_cast<int>(f.y()), n_[1] - 2);
-  const int k = std::min(static_cast<int>(f.z()), n_[2] - 2);
+        f.y() <= static_cast<float>(n_[1] - 1) && f.z() <= static_cast<float>(n_[2] - 1)))
+    return false;
+  i = std::min(static_cast<int>(f.x()), n_[0] - 2);
+  j = std::min(static_cast<int>(f.y()), n_[1] - 2);
+  k = std::min(static_cast<int>(f.z()), n_[2] - 2);
+  return true;
+}
+
+float DistanceField::sample(const Vec3& p, Vec3& gradient) const {
+  gradient = Vec3::Zero();
+  if (empty()) return std::numeric_limits<float>::infinity();
+  int i, j, k;
+  Vec3 f;
+  if (!cellOf(p, i, j, k, f)) return band_;
   const float tx = f.x() - static_cast<float>(i), ty = f.y() - static_cast<float>(j),
               tz = f.z() - static_cast<float>(k);
   const std::size_t o = index(i, j, k), sy = static_cast<std::size_t>(n_[0]),
@@ -106,14 +109,9 @@ float DistanceField::sample(const Vec3& p, Vec3& gradient) const {
 }
 
 float DistanceField::clearance(const Vec3& p) const {
-  if (empty()) return 0.0f;
-  const Vec3 f = (p - origin_) * inv_h_;
-  if (!(f.x() >= 0.0f && f.y() >= 0.0f && f.z() >= 0.0f && f.x() <= static_cast<float>(n_[0] - 1) &&
-        f.y() <= static_cast<float>(n_[1] - 1) && f.z() <= static_cast<float>(n_[2] - 1)))
-    return 0.0f;
-  const int i = std::min(static_cast<int>(f.x()), n_[0] - 2);
-  const int j = std::min(static_cast<int>(f.y()), n_[1] - 2);
-  const int k = std::min(static_cast<int>(f.z()), n_[2] - 2);
+  int i, j, k;
+  Vec3 f;
+  if (empty() || !cellOf(p, i, j, k, f)) return 0.0f;
   // m: far above the float rounding of a vertex's distance and of |p − v|
   constexpr float kRounding = 1e-6f;
   float best = 0.0f;

@@ -63,6 +63,8 @@ class DistanceField {
   int dimension(int axis) const { return n_[axis]; }
 
  private:
+  // the cell (i, j, k) holding p and p in grid units f; false off the grid
+  bool cellOf(const Vec3& p, int& i, int& j, int& k, Vec3& f) const;
   std::size_t index(int i, int j, int k) const {
     return (static_cast<std::size_t>(k) * n_[1] + j) * n_[0] + i;
   }
