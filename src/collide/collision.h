@@ -120,7 +120,8 @@ struct CollisionScratch {
   };
   std::vector<PairResponse> responses;
   // per level, per node i ≥ 1 (the segment ending at it), per mesh (0 head, 1 body): the
-  // clearance found and the segment's ends in the mesh's frame when it was found
+  // clearance found and the segment's ends in the mesh's frame when it was found (with
+  // fields: the node's own clearance, and the node in b)
   struct Clearance {
     std::vector<float> distance;  // < 0: unknown
     std::vector<Vec3> a, b;
