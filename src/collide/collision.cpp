@@ -293,6 +293,16 @@ void hairHair(const Model& model, const CollisionWorld& world, State& state,
   ns.setVelocity(node, v);
 }
 
+// The tip of segment p → q (length len) turned so that the segment leaves p on the outer side
+// of the tangent plane with outward normal n, by a little: outside a locally convex surface
+// whenever p is outside.
+[[gnu::always_inline]] inline Vec3 turnOntoTangentPlane(const Vec3& p, const Vec3& q, float len,
+                                                        const Vec3& n) {
+  Vec3 d = (q - p).normalized();
+  d -= n * (std::min(d.dot(n), 0.0f) - 0.01f);
+  return p + len * d.normalized();
+}
+
 // Head and body for one skeleton, root outward: the segments in contact, the queries made
 // and the deepest node left inside.
 struct SkeletonResult {
@@ -471,10 +481,7 @@ SkeletonResult meshesForSkeleton(const SkeletonPool& pool, NodeState& ns, int s,
       for (int c = 0; c < ncol; ++c) {
         MeshContact chk;
         if (cols[c].bvh->closestToPoint(cols[c].toLocal(q), kFar, chk) && chk.inside) {
-          const Vec3 nw = cols[c].R * chk.normal;
-          Vec3 d = (q - p).normalized();
-          d -= nw * (std::min(d.dot(nw), 0.0f) - 0.01f);
-          q = p + len * d.normalized();
+          q = turnOntoTangentPlane(p, q, len, cols[c].R * chk.normal);
         }
       }
       for (int c = 0; c < ncol; ++c) {
@@ -549,10 +556,7 @@ SkeletonResult fieldsForSkeleton(const SkeletonPool& pool, NodeState& ns, int s,
             if (cols[c].field->empty() || cols[c].field->sample(cols[c].toLocal(q), g) >= 0.0f ||
                 !(g.squaredNorm() > 1e-12f))
               continue;
-            const Vec3 nw = cols[c].R * g.normalized();
-            Vec3 dir = (q - p).normalized();
-            dir -= nw * (std::min(dir.dot(nw), 0.0f) - 0.01f);
-            q = p + len * dir.normalized();
+            q = turnOntoTangentPlane(p, q, len, cols[c].R * g.normalized());
           }
         }
         // the node against the true meshes: outside still while it has moved less than the

@@ -13,9 +13,10 @@
 //
 // Samples are trilinear in the vertices' distances, with the trilinear gradient as the
 // outward direction. The trilinear value errs from the true distance by about h²·κ/8 where the
-// surface is smooth (κ its curvature: 0.02 mm for a 4 mm grid on a 9 cm head) and by up to
-// about h/2 at edges and in creases, so a field collision is approximate: the collision
-// measures penetration against the true mesh all the same (collision.h).
+// surface is smooth (κ its curvature: 0.02 mm for a 4 mm grid on a 9 cm head) and more at
+// edges and in creases (up to 0.2 h measured on the built-in head's jaw and neck, at most
+// about h/2), so a field collision is approximate: the collision measures penetration
+// against the true mesh all the same (collision.h).
 //
 // The grid spans the mesh's bounds and `band` around them; a point outside it is farther than
 // band from the mesh and samples as +band. The spacing grows where the grid would need more
