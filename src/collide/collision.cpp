@@ -55,12 +55,13 @@ void grow(std::vector<T>& v, std::size_t n, const T& value) {
 }
 
 using ResponseVolume = CollisionScratch::ResponseVolume;
+using PairResponse = CollisionScratch::PairResponse;
 
-ResponseVolume responseVolume(const Model& model, const CollisionWorld& world,
-                              const HairSegments& segs, int g) {
+// What the response and the sum read of hair volume g.
+void volumeRecords(const Model& model, const CollisionWorld& world, const HairSegments& segs, int g,
+                   ResponseVolume& v, CollisionScratch::SumTarget& target) {
   const SkeletonPool& pool = volumePool(model, segs.group[g] != 0, segs.level[g]);
   const int o = pool.node_offset[segs.skeleton[g]] + segs.index[g];
-  ResponseVolume v;
   v.a = Vec3(segs.ax[g], segs.ay[g], segs.az[g]);
   v.b = Vec3(segs.bx[g], segs.by[g], segs.bz[g]);
   v.va = segs.va[g];
@@ -68,15 +69,15 @@ ResponseVolume responseVolume(const Model& model, const CollisionWorld& world,
   v.rest_a = pool.rest_position[o];
   v.rest_b = pool.rest_position[o + 1];
   v.r = segs.r[g];
-  v.strands = segs.strands[g];
   v.rest_half = segs.isStrip(g) && !world.restStripWidth().empty()
                     ? world.restStripWidth()[o + 1].norm()
                     : 0.0f;
-  v.slot = segs.group[g] ? CollisionScratch::kSlots - 1 : segs.level[g];
-  v.node = segs.node[g];
-  v.skeleton = segs.skeleton[g];
-  v.root = segs.index[g] == 0;
-  return v;
+  target.node = segs.node[g];
+  target.skeleton = segs.skeleton[g];
+  target.strands = segs.strands[g];
+  target.slot =
+      static_cast<std::uint8_t>(segs.group[g] ? CollisionScratch::kSlots - 1 : segs.level[g]);
+  target.root = segs.index[g] == 0;
 }
 
 // How far the cores of volumes x and y may overlap beyond `reach` and still not be pushed
@@ -105,71 +106,68 @@ float along(const Vec3& p, const Vec3& a, const Vec3& b) {
   return dd > 1e-20f ? std::clamp((p - a).dot(d) / dd, 0.0f, 1.0f) : 0.5f;
 }
 
-// Volume v's side of a contact's correction, at parameter t along it: the weights of its
-// two nodes (a root's 0: roots follow the head).
-CollisionScratch::PairResponse::Side correctionSide(const ResponseVolume& v, float t,
-                                                    const Vec3& dx, const Vec3& dv) {
-  CollisionScratch::PairResponse::Side sd;
-  sd.slot = v.slot;
-  sd.node = v.node;
-  sd.skeleton = v.skeleton;
-  sd.f[0] = v.root ? 0.0f : 1.0f - t;
-  sd.f[1] = t;
-  sd.dx = dx;
-  sd.dv = dv;
-  return sd;
-}
-
-// Adds one side of a contact's correction to the sums of its nodes.
-void addCorrection(const CollisionScratch::PairResponse::Side& sd, CollisionScratch::NodeSums& w) {
-  for (int e = 0; e < 2; ++e) {
-    const int node = sd.node + e;
-    const float f = sd.f[e];
-    if (f <= 0.0f) continue;
-    CollisionScratch::NodeSum& sum = w.sums[sd.slot][node];
+// Adds side e (0: the contact's first volume, moved against the normal; 1: its second) of a
+// pushing contact's correction to the sums of the volume's nodes, by its share of the move (the
+// other volume's part of the mass) and where along it the contact is.
+void addCorrection(const PairResponse& pr, int e,
+                   const std::vector<CollisionScratch::SumTarget>& targets,
+                   CollisionScratch::NodeSums& w) {
+  const CollisionScratch::SumTarget& v = targets[pr.volume[e]];
+  const float other = targets[pr.volume[1 - e]].strands;
+  const float share = (e == 0 ? -other : other) / (v.strands + other);
+  const float px = share * pr.push, pv = share * pr.damp;
+  // one add of eight lanes: the seven sums depend on the last add to the node (often the
+  // contact before), which eight scalar adds through memory would wait on one by one
+  const CollisionScratch::NodeSum add = {px * pr.normal[0],
+                                         px * pr.normal[1],
+                                         px * pr.normal[2],
+                                         pv * pr.normal[0],
+                                         pv * pr.normal[1],
+                                         pv * pr.normal[2],
+                                         1.0f,
+                                         0.0f};
+  const float t = pr.at[e];
+  const float f[2] = {v.root ? 0.0f : 1.0f - t, t};  // a root's start follows the head
+  for (int k = 0; k < 2; ++k) {
+    if (f[k] <= 0.0f) continue;
+    const int node = v.node + k;
+    CollisionScratch::NodeSum& sum = w.sums[v.slot][node];
     if (sum[6] == 0.0f) {
-      w.touched[sd.slot].push_back(node);
-      if (sd.slot == CollisionScratch::kSlots - 1) w.touched_group.push_back(sd.skeleton);
+      w.touched[v.slot].push_back(node);
+      if (v.slot == CollisionScratch::kSlots - 1) w.touched_group.push_back(v.skeleton);
     }
-    // one add of eight lanes: the seven sums depend on the last add to the node (often the
-    // contact before), which eight scalar adds through memory would wait on one by one
-    const CollisionScratch::NodeSum add = {sd.dx.x(), sd.dx.y(), sd.dx.z(), sd.dv.x(),
-                                           sd.dv.y(), sd.dv.z(), 1.0f,      0.0f};
-    sum += f * add;
+    sum += f[k] * add;
   }
 }
 
-// The push and damping of contact c between volumes x = c.a and y = c.b, and the correction
-// of each side.
-void respond(const CollisionParams& P, const HairContact& c, const ResponseVolume& x,
-             const ResponseVolume& y, CollisionScratch::PairResponse& pr) {
+// The push and damping of contact c between volumes x = c.a and y = c.b: false when it does
+// not push (its overlap is within the pair's overlap at rest).
+bool respond(const CollisionParams& P, const HairContact& c, const ResponseVolume& x,
+             const ResponseVolume& y, PairResponse& pr) {
   // only the overlap beyond the pair's overlap at rest is pushed out
   const float reach = x.r + y.r;
   const float allowed = restAllowance(x, y, reach);
   const float excess = -c.distance - allowed;
-  pr.push = 0.0f;
-  if (excess <= kRestSlack) return;
-  pr.push = std::min(excess, P.max_push);
+  if (excess <= kRestSlack) return false;
   const float s = along(c.on_a, x.a, x.b), t = along(c.on_b, y.a, y.b);
   // the approaching speed of the two volumes at their closest points, damped
   auto velocityAt = [](const ResponseVolume& v, float u) {
     return Vec3((1 - u) * v.va + u * v.vb);
   };
   const float vn = (velocityAt(y, t) - velocityAt(x, s)).dot(c.normal);
-  const float j = vn < 0.0f ? -P.hair_damping * vn : 0.0f;
-  // shared by mass: a's share of the move is b's share of the mass
-  const float ma = x.strands, mb = y.strands;
-  const float wa = mb / (ma + mb), wb = ma / (ma + mb);
-  pr.side[0] = correctionSide(x, s, -pr.push * wa * c.normal, -j * wa * c.normal);
-  pr.side[1] = correctionSide(y, t, pr.push * wb * c.normal, j * wb * c.normal);
+  pr.volume[0] = c.a;
+  pr.volume[1] = c.b;
+  pr.at[0] = s;
+  pr.at[1] = t;
+  pr.normal[0] = c.normal.x(), pr.normal[1] = c.normal.y(), pr.normal[2] = c.normal.z();
+  pr.push = std::min(excess, P.max_push);
+  pr.damp = vn < 0.0f ? -P.hair_damping * vn : 0.0f;
+  return true;
 }
 
 void hairHair(const Model& model, const CollisionWorld& world, State& state,
               const CollisionParams& P, CollisionScratch& w, CollisionStats& out) {
   HairSegments& segs = w.segments;
-  HairGrid& grid = w.grid;
-  grid.findContactsInChunks(segs, P.cell_size, w.grid_stats);
-  out.hair_pairs_tested = w.grid_stats.tested;
   constexpr int kParts = CollisionScratch::kSumParts;
   for (CollisionScratch::NodeSums& part : w.parts) {
     for (int k = 0; k < CollisionScratch::kSlots; ++k) {
@@ -180,42 +178,57 @@ void hairHair(const Model& model, const CollisionWorld& world, State& state,
     }
     part.touched_group.clear();
   }
-  // what the responses read of each volume, in one record
-  if (static_cast<int>(w.volumes.size()) < segs.count) w.volumes.resize(segs.count);
+  // what the responses and the sums read of each volume
+  if (static_cast<int>(w.volumes.size()) < segs.count) {
+    w.volumes.resize(segs.count);
+    w.targets.resize(segs.count);
+  }
   tbb::parallel_for(tbb::blocked_range<int>(0, segs.count, 1024), [&](const auto& r) {
-    for (int g = r.begin(); g != r.end(); ++g) w.volumes[g] = responseVolume(model, world, segs, g);
+    for (int g = r.begin(); g != r.end(); ++g)
+      volumeRecords(model, world, segs, g, w.volumes[g], w.targets[g]);
   });
-  // each pair's push and damping, in parallel, read in place from the grid's chunks
-  const int nchunk = grid.chunkCount();
+  // each pair's push and damping where the grid finds it, in parallel, kept by grid chunk
+  struct Respond final : HairGrid::ContactSink {
+    const CollisionParams& P;
+    CollisionScratch& w;
+    Respond(const CollisionParams& p, CollisionScratch& s) : P(p), w(s) {}
+    void chunks(int n) override {
+      if (static_cast<int>(w.responses.size()) < n) w.responses.resize(n);
+      for (int k = 0; k < n; ++k) w.responses[k].clear();
+      w.response_chunks = n;
+    }
+    void contact(int k, const HairContact& c) override {
+      PairResponse pr;
+      if (respond(P, c, w.volumes[c.a], w.volumes[c.b], pr)) w.responses[k].push_back(pr);
+    }
+  } sink(P, w);
+  w.grid.findContacts(segs, P.cell_size, sink, w.grid_stats);
+  out.hair_pairs_tested = w.grid_stats.tested;
+  const int nchunk = w.response_chunks;
   w.chunk_first.assign(static_cast<std::size_t>(nchunk) + 1, 0);
   for (int k = 0; k < nchunk; ++k)
-    w.chunk_first[k + 1] = w.chunk_first[k] + static_cast<int>(grid.chunkContacts(k).size());
+    w.chunk_first[k + 1] = w.chunk_first[k] + static_cast<int>(w.responses[k].size());
   const int nc = w.chunk_first[nchunk];
-  if (static_cast<int>(w.responses.size()) < nc) w.responses.resize(nc);
-  tbb::parallel_for(tbb::blocked_range<int>(0, nchunk, 4), [&](const auto& r) {
-    for (int k = r.begin(); k != r.end(); ++k) {
-      const std::vector<HairContact>& cs = grid.chunkContacts(k);
-      for (std::size_t j = 0; j < cs.size(); ++j)
-        respond(P, cs[j], w.volumes[cs[j].a], w.volumes[cs[j].b],
-                w.responses[w.chunk_first[k] + j]);
-    }
-  });
-  // summed per node: each part's contacts in order into its own sums, then the parts in
+  out.hair_contacts = nc;
+  // summed per node: each part's responses in order into its own sums, then the parts in
   // order per node (so independent of the thread count)
-  w.part_pushes.assign(kParts, 0);
   tbb::parallel_for(0, kParts, [&](int h) {
     const int begin = static_cast<int>(static_cast<std::int64_t>(nc) * h / kParts);
     const int end = static_cast<int>(static_cast<std::int64_t>(nc) * (h + 1) / kParts);
-    for (int k = begin; k < end; ++k) {
-      const CollisionScratch::PairResponse& pr = w.responses[k];
-      if (pr.push == 0.0f) continue;
-      ++w.part_pushes[h];
-      addCorrection(pr.side[0], w.parts[h]);
-      addCorrection(pr.side[1], w.parts[h]);
+    // the chunk holding response `begin`
+    int k = static_cast<int>(std::upper_bound(w.chunk_first.begin(), w.chunk_first.end(), begin) -
+                             w.chunk_first.begin()) -
+            1;
+    for (int j = begin; j < end; ++k) {
+      const std::vector<PairResponse>& rs = w.responses[k];
+      const int last = std::min(end, w.chunk_first[k + 1]);
+      for (; j < last; ++j) {
+        const PairResponse& pr = rs[j - w.chunk_first[k]];
+        addCorrection(pr, 0, w.targets, w.parts[h]);
+        addCorrection(pr, 1, w.targets, w.parts[h]);
+      }
     }
   });
-  out.hair_contacts = 0;
-  for (const int n : w.part_pushes) out.hair_contacts += n;
   const int gs = CollisionScratch::kSlots - 1;
   CollisionScratch::NodeSums& sum0 = w.parts[0];
   for (int h = 1; h < kParts; ++h) {

@@ -107,18 +107,28 @@ struct CollisionScratch {
   HairSegments segments;
   HairGrid grid;
   GridStats grid_stats;
-  // each contact's response, computed in parallel, then summed (see kSumParts): the
-  // push apart (m, 0: within the rest overlap) and, per volume, the correction it takes
+  // a pushing contact's response, computed where the grid finds it (in parallel), then
+  // summed (see kSumParts): volume[0] moves by −(its share)·(push, damp)·normal and volume[1]
+  // by +(its share)·(push, damp)·normal, a share being the other volume's part of the pair's
+  // mass, spread over each volume's two nodes by where along it the contact is
   struct PairResponse {
-    float push;
-    struct Side {
-      int slot, node;  // the slot and node at the volume's start (node + 1 at its end)
-      int skeleton;    // the volume's skeleton (a strand group's cluster)
-      float f[2];      // the correction's weight at the start and end node (0: a root)
-      Vec3 dx, dv;     // the correction of position and velocity
-    } side[2];
+    int volume[2];
+    float at[2];      // where along each core (0: its start, 1: its end)
+    float normal[3];  // from volume[0]'s core to volume[1]'s
+    float push;       // m, the overlap pushed out (beyond the rest overlap, at most max_push)
+    float damp;       // m/s, the approaching speed taken off
   };
-  std::vector<PairResponse> responses;
+  std::vector<std::vector<PairResponse>> responses;  // by grid chunk, in the grid's order
+  int response_chunks = 0;
+  // what the sum reads of a volume: where its correction goes and its mass
+  struct SumTarget {
+    int node;           // the core's start in the slot's sums (its end is node + 1)
+    int skeleton;       // its skeleton (a strand group's cluster)
+    float strands;      // mass in strands
+    std::uint8_t slot;  // the sums its correction goes to
+    bool root;          // the root segment: its start follows the head (no correction)
+  };
+  std::vector<SumTarget> targets;  // (segments)
   // per level, per node i ≥ 1 (the segment ending at it), per mesh (0 head, 1 body): the
   // clearance found and the segment's ends in the mesh's frame when it was found (with
   // fields: the node's own clearance, and the node in b)
@@ -144,7 +154,7 @@ struct CollisionScratch {
     std::vector<int> touched_group;                // the cluster of each touched group node
   };
   std::array<NodeSums, kSumParts> parts;
-  std::vector<int> chunk_first;  // each grid chunk's first contact (the responses' index)
+  std::vector<int> chunk_first;  // each grid chunk's first response (in all the chunks')
   // what the response of a contact reads of each of its two volumes, in one record: contacts
   // pair volumes at random, and a record is two cache lines where the volumes' arrays are a
   // line each
@@ -153,14 +163,9 @@ struct CollisionScratch {
     Vec3 va, vb;          // its ends' velocities
     Vec3 rest_a, rest_b;  // the core at rest (head frame)
     float r;              // radius
-    float strands;        // mass in strands
     float rest_half;      // a strip's rest half width (0: a line)
-    int slot, node;       // the sums its correction goes to (node: the core's start)
-    int skeleton;         // its skeleton (a strand group's cluster)
-    bool root;            // the root segment: its start follows the head
   };
   std::vector<ResponseVolume> volumes;  // (segments)
-  std::vector<int> part_pushes;         // the contacts that push, per part
 };
 
 /// Detects and resolves the frame's collisions for every active skeleton of `state`, the

@@ -290,17 +290,30 @@ void bruteForceContacts(const HairSegments& segs, std::vector<HairContact>& out)
 
 void HairGrid::findContacts(const HairSegments& segs, float cell_size,
                             std::vector<HairContact>& out, GridStats& stats) {
-  findContactsInChunks(segs, cell_size, stats);
+  struct Collect final : ContactSink {
+    std::vector<std::vector<HairContact>>& found;
+    int count = 0;
+    explicit Collect(std::vector<std::vector<HairContact>>& f) : found(f) {}
+    void chunks(int n) override {
+      count = n;
+      if (static_cast<int>(found.size()) < n) found.resize(n);
+      for (int k = 0; k < n; ++k) found[k].clear();
+    }
+    void contact(int k, const HairContact& c) override { found[k].push_back(c); }
+  } collect(found_);
+  findContacts(segs, cell_size, collect, stats);
   out.clear();
-  for (int k = 0; k < chunk_count_; ++k)
-    out.insert(out.end(), chunks_[k].contacts.begin(), chunks_[k].contacts.end());
+  for (int k = 0; k < collect.count; ++k) out.insert(out.end(), found_[k].begin(), found_[k].end());
 }
 
-void HairGrid::findContactsInChunks(const HairSegments& segs, float cell_size, GridStats& stats) {
+void HairGrid::findContacts(const HairSegments& segs, float cell_size, ContactSink& sink,
+                            GridStats& stats) {
   stats = GridStats{};
-  chunk_count_ = 0;
   const int n = segs.count;
-  if (n < 2) return;
+  if (n < 2) {
+    sink.chunks(0);
+    return;
+  }
   // bounds of the hair
   float lo[3] = {segs.lox[0], segs.loy[0], segs.loz[0]};
   float hi[3] = {segs.hix[0], segs.hiy[0], segs.hiz[0]};
@@ -363,7 +376,8 @@ void HairGrid::findContactsInChunks(const HairSegments& segs, float cell_size, G
   // its own list, the lists joined in chunk order (the same order for any thread count)
   constexpr int kChunk = 32;
   const int nchunk = (static_cast<int>(busy_cells_.size()) + kChunk - 1) / kChunk;
-  if (static_cast<int>(chunks_.size()) < nchunk) chunks_.resize(nchunk);
+  chunks_.assign(static_cast<std::size_t>(nchunk), Chunk{});
+  sink.chunks(nchunk);
   tbb::parallel_for(tbb::blocked_range<int>(0, nchunk, 1), [&](const tbb::blocked_range<int>& r) {
     // one cell's entries, sorted by the lower x of their bounds, with what the sweep and
     // the test of two lines read (kept per thread)
@@ -374,9 +388,10 @@ void HairGrid::findContactsInChunks(const HairSegments& segs, float cell_size, G
     HairContact c;
     for (int k = r.begin(); k != r.end(); ++k) {
       Chunk& out_k = chunks_[k];
-      out_k.contacts.clear();
-      const auto emit = [&](const HairContact& found) { out_k.contacts.push_back(found); };
-      out_k.candidates = out_k.tested = 0;
+      const auto emit = [&](const HairContact& found) {
+        ++out_k.contacts;
+        sink.contact(k, found);
+      };
       const int end = std::min<int>(static_cast<int>(busy_cells_.size()), (k + 1) * kChunk);
       for (int q = k * kChunk; q < end; ++q) {
         const int id = busy_cells_[q];
@@ -445,11 +460,10 @@ void HairGrid::findContactsInChunks(const HairSegments& segs, float cell_size, G
       }
     }
   });
-  chunk_count_ = nchunk;
-  for (int k = 0; k < nchunk; ++k) {
-    stats.candidates += chunks_[k].candidates;
-    stats.tested += chunks_[k].tested;
-    stats.contacts += static_cast<int>(chunks_[k].contacts.size());
+  for (const Chunk& chunk : chunks_) {
+    stats.candidates += chunk.candidates;
+    stats.tested += chunk.tested;
+    stats.contacts += static_cast<int>(chunk.contacts);
   }
 }
 

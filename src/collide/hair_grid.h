@@ -48,11 +48,21 @@ class HairGrid {
   /// its order do not depend on threads.
   void findContacts(const HairSegments& segs, float cell_size, std::vector<HairContact>& out,
                     GridStats& stats);
-  /// The same, the contacts left in the grid's chunks: chunk 0's, then chunk 1's … is the
-  /// order findContacts gives (for callers that read them in place rather than copied).
-  void findContactsInChunks(const HairSegments& segs, float cell_size, GridStats& stats);
-  int chunkCount() const { return chunk_count_; }
-  const std::vector<HairContact>& chunkContacts(int k) const { return chunks_[k].contacts; }
+  /// The same, each contact handed to `sink` as it is found, by the thread that found it:
+  /// the grid's work comes in chunks, and chunk 0's contacts, then chunk 1's … is the order
+  /// findContacts gives (for callers that respond to contacts where they are found rather
+  /// than store them).
+  class ContactSink {
+   public:
+    /// Before the parallel pass: the chunks there will be.
+    virtual void chunks(int count) = 0;
+    /// The contacts of chunk k, in order (each chunk is one thread's at a time).
+    virtual void contact(int k, const HairContact& c) = 0;
+
+   protected:
+    ~ContactSink() = default;
+  };
+  void findContacts(const HairSegments& segs, float cell_size, ContactSink& sink, GridStats& stats);
 
  private:
   std::vector<int> cell_start_;    // (ncell+1)
@@ -76,11 +86,10 @@ class HairGrid {
   };
   struct CellBounds;
   struct Chunk {
-    std::vector<HairContact> contacts;
-    std::int64_t candidates = 0, tested = 0;
+    std::int64_t candidates = 0, tested = 0, contacts = 0;
   };
   std::vector<Chunk> chunks_;
-  int chunk_count_ = 0;
+  std::vector<std::vector<HairContact>> found_;  // findContacts's, by chunk
 };
 
 /// Whether the grid would test the pair at all (different skeletons, not two levels of
