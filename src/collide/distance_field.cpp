@@ -15,6 +15,8 @@ void DistanceField::build(const TriangleMesh& mesh, const MeshBvh& bvh, float sp
   Vec3 lo, hi;
   if (bvh.empty() || !mesh.bounds(lo, hi) || !(spacing > 0.0f) || !(band > 0.0f)) return;
   band_ = band;
+  lo_ = lo;
+  hi_ = hi;
   origin_ = lo - Vec3::Constant(band);
   const Vec3 extent = hi - lo + Vec3::Constant(2.0f * band);
   h_ = spacing;
@@ -109,16 +111,21 @@ float DistanceField::sample(const Vec3& p, Vec3& gradient) const {
 }
 
 float DistanceField::clearance(const Vec3& p) const {
-  int i, j, k;
-  Vec3 f;
-  if (empty() || !cellOf(p, i, j, k, f)) return 0.0f;
   // m: far above the float rounding of a vertex's distance and of |p − v|
   constexpr float kRounding = 1e-6f;
+  if (empty()) return 0.0f;
+  int i, j, k;
+  Vec3 f;
+  if (!cellOf(p, i, j, k, f)) {
+    // off the grid (which holds the bounds and band around them): outside the bounds
+    const float out = (lo_ - p).cwiseMax(p - hi_).cwiseMax(0.0f).norm() - kRounding;
+    return std::isfinite(out) ? std::max(out, 0.0f) : 0.0f;
+  }
   float best = 0.0f;
   for (int c = 0; c < 8; ++c) {
     const int vi = i + (c & 1), vj = j + ((c >> 1) & 1), vk = k + (c >> 2);
     const float d = d_[index(vi, vj, vk)];
-    if (!(d > 0.0f && d < band_)) continue;  // inside, or beyond the band (the fill's side)
+    if (!(d > 0.0f)) continue;  // inside
     best = std::max(best, d - (p - vertexPosition(vi, vj, vk)).norm() - kRounding);
   }
   return best;

@@ -48,12 +48,14 @@ class DistanceField {
   float sample(const Vec3& p, Vec3& gradient) const;
 
   /// A certain lower bound of p's distance to the mesh where p is certainly outside, else 0:
-  /// the most, over the corners v of p's cell whose exact distance D(v) is outside and within
-  /// band, of D(v) − |p − v| (less a rounding allowance). No surface lies within D(v) of v,
-  /// so a p nearer to v than that is on v's side, outside, and at least that far from the
-  /// surface: exact reasoning on exact vertex values. (On an open mesh "on v's side" is the
-  /// topological truth, which the pseudo-normal's inside may contradict near the holes, as
-  /// the clearance bounds of the exact collision may.)
+  /// the most, over the corners v of p's cell that are outside, of D(v) − |p − v| (less a
+  /// rounding allowance), where D(v) is the vertex's exact distance or, beyond band, band
+  /// (which its distance is at least). No surface lies within D(v) of v, so a p nearer to v
+  /// than that is on v's side, outside, and at least that far from the surface: exact
+  /// reasoning on exact vertex values. Off the grid, p is outside the mesh's bounds, and its
+  /// distance from them bounds its distance from the mesh. (On an open mesh "on v's side" is
+  /// the topological truth, which the pseudo-normal's inside may contradict near the holes,
+  /// as the clearance bounds of the exact collision may.)
   float clearance(const Vec3& p) const;
 
   /// The value stored at vertex (i, j, k): the exact signed distance within band, else ±band.
@@ -71,6 +73,7 @@ class DistanceField {
   }
 
   Vec3 origin_{0, 0, 0};
+  Vec3 lo_{0, 0, 0}, hi_{0, 0, 0};  // the mesh's bounds
   float h_ = 0.0f, inv_h_ = 0.0f, band_ = 0.0f;
   int n_[3] = {0, 0, 0};
   std::vector<float> d_;

@@ -128,21 +128,29 @@ TEST(DistanceField, ClearanceIsACertainLowerBoundOfTheDistanceOutside) {
     Built b;
     build(b, style::proceduralHead(rings), 0.003f, 0.02f);
     test::Random rng(40 + rings);
-    int certain = 0, outside = 0;
-    for (int t = 0; t < 20000 / kDivisor; ++t) {
-      const Eigen::Vector3i tri = b.mesh.triangles[rng.index(b.mesh.triangleCount())];
-      const Vec3 p = b.mesh.positions[tri[0]] + rng.uni(0, 0.015f) * rng.dir();
-      MeshContact hit;
-      ASSERT_TRUE(b.bvh.closestToPoint(p, 1.0f, hit));
-      const float bound = b.field.clearance(p);
-      outside += hit.inside ? 0 : 1;
-      if (bound <= 0.0f) continue;
-      ++certain;
-      EXPECT_FALSE(hit.inside) << t;
-      EXPECT_LE(bound, hit.distance) << t;
+    // near the surface (within band), and out to 8 cm: beyond band and off the grid
+    for (const float reach : {0.015f, 0.08f}) {
+      int certain = 0, outside = 0, far = 0, far_certain = 0;
+      for (int t = 0; t < 20000 / kDivisor; ++t) {
+        const Eigen::Vector3i tri = b.mesh.triangles[rng.index(b.mesh.triangleCount())];
+        const Vec3 p = b.mesh.positions[tri[0]] + rng.uni(0, reach) * rng.dir();
+        MeshContact hit;
+        ASSERT_TRUE(b.bvh.closestToPoint(p, 1.0f, hit));
+        const float bound = b.field.clearance(p);
+        outside += hit.inside ? 0 : 1;
+        const bool beyond = !hit.inside && hit.distance > b.field.band();
+        far += beyond;
+        if (bound <= 0.0f) continue;
+        ++certain;
+        far_certain += beyond;
+        EXPECT_FALSE(hit.inside) << t;
+        EXPECT_LE(bound, hit.distance) << t;
+      }
+      std::printf("rings %d, within %g m: %d of %d outside shown outside (%d of %d beyond band)\n",
+                  rings, reach, certain, outside, far_certain, far);
+      EXPECT_GT(certain, outside / 2);
+      EXPECT_EQ(far_certain, far);  // every point beyond band is shown outside
     }
-    std::printf("rings %d: %d of %d outside shown outside\n", rings, certain, outside);
-    EXPECT_GT(certain, outside / 2);
   }
 }
 
@@ -175,6 +183,17 @@ TEST(DistanceField, PointsOffTheGridAreFarOutside) {
   EXPECT_EQ(b.field.sample(Vec3(5, 5, 5), g), b.field.band());
   EXPECT_EQ(g, Vec3::Zero());
   EXPECT_EQ(b.field.sample(Vec3(std::nanf(""), 0, 0), g), b.field.band());
+  // and certainly outside, by at least their distance from the mesh's bounds
+  Vec3 lo, hi;
+  ASSERT_TRUE(b.mesh.bounds(lo, hi));
+  const Vec3 far(5, 5, 5);
+  const float bound = b.field.clearance(far);
+  EXPECT_NEAR(bound, (far - hi).norm(), 1e-5f);
+  MeshContact hit;
+  ASSERT_TRUE(b.bvh.closestToPoint(far, 100.0f, hit));
+  EXPECT_FALSE(hit.inside);
+  EXPECT_LE(bound, hit.distance);
+  EXPECT_EQ(b.field.clearance(Vec3(std::nanf(""), 0, 0)), 0.0f);
 }
 
 }  // namespace
