@@ -62,8 +62,6 @@ void volumeRecords(const Model& model, const CollisionWorld& world, const HairSe
                    ResponseVolume& v, CollisionScratch::SumTarget& target) {
   const SkeletonPool& pool = volumePool(model, segs.group[g] != 0, segs.level[g]);
   const int o = pool.node_offset[segs.skeleton[g]] + segs.index[g];
-  v.a = Vec3(segs.ax[g], segs.ay[g], segs.az[g]);
-  v.b = Vec3(segs.bx[g], segs.by[g], segs.bz[g]);
   v.va = segs.va[g];
   v.vb = segs.vb[g];
   v.rest_a = pool.rest_position[o];
@@ -97,13 +95,6 @@ float restAllowance(const ResponseVolume& x, const ResponseVolume& y, float reac
   const float rest =
       std::max(0.0f, coreLineDistance(x.rest_a, x.rest_b, y.rest_a, y.rest_b) - half);
   return std::max(0.0f, reach - rest);
-}
-
-// Parameter of point p along a → b, in [0, 1].
-float along(const Vec3& p, const Vec3& a, const Vec3& b) {
-  const Vec3 d = b - a;
-  const float dd = d.squaredNorm();
-  return dd > 1e-20f ? std::clamp((p - a).dot(d) / dd, 0.0f, 1.0f) : 0.5f;
 }
 
 // Adds side e (0: the contact's first volume, moved against the normal; 1: its second) of a
@@ -149,7 +140,7 @@ bool respond(const CollisionParams& P, const HairContact& c, const ResponseVolum
   const float allowed = restAllowance(x, y, reach);
   const float excess = -c.distance - allowed;
   if (excess <= kRestSlack) return false;
-  const float s = along(c.on_a, x.a, x.b), t = along(c.on_b, y.a, y.b);
+  const float s = c.at_a, t = c.at_b;
   // the approaching speed of the two volumes at their closest points, damped
   auto velocityAt = [](const ResponseVolume& v, float u) {
     return Vec3((1 - u) * v.va + u * v.vb);

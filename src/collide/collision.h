@@ -155,11 +155,10 @@ struct CollisionScratch {
   };
   std::array<NodeSums, kSumParts> parts;
   std::vector<int> chunk_first;  // each grid chunk's first response (in all the chunks')
-  // what the response of a contact reads of each of its two volumes, in one record: contacts
-  // pair volumes at random, and a record is two cache lines where the volumes' arrays are a
-  // line each
+  // what the response of a contact reads of each of its two volumes, in one 56-byte record:
+  // contacts pair volumes at random, and a record is one or two cache lines where the
+  // volumes' separate arrays would be a line each
   struct ResponseVolume {
-    Vec3 a, b;            // the core
     Vec3 va, vb;          // its ends' velocities
     Vec3 rest_a, rest_b;  // the core at rest (head frame)
     float r;              // radius

@@ -94,8 +94,17 @@ struct HairGrid::CellBounds {
 
 namespace {
 
-// Fills `c` for volumes a < b whose cores are d apart, when they overlap (nearer than reach).
-bool contactFrom(const CoreDistance& d, int a, int b, float reach, HairContact& c) {
+// Parameter of point p along a → b, in [0, 1].
+float along(const Vec3& p, const Vec3& a, const Vec3& b) {
+  const Vec3 d = b - a;
+  const float dd = d.squaredNorm();
+  return dd > 1e-20f ? std::clamp((p - a).dot(d) / dd, 0.0f, 1.0f) : 0.5f;
+}
+
+// Fills `c` for volumes a < b whose cores (centre lines a0–a1, b0–b1) are d apart, when they
+// overlap (nearer than reach).
+bool contactFrom(const CoreDistance& d, int a, int b, const Vec3& a0, const Vec3& a1,
+                 const Vec3& b0, const Vec3& b1, float reach, HairContact& c) {
   if (!(d.distance < reach)) return false;
   c.a = a;
   c.b = b;
@@ -103,13 +112,15 @@ bool contactFrom(const CoreDistance& d, int a, int b, float reach, HairContact& 
   c.on_a = d.on_a;
   c.on_b = d.on_b;
   c.normal = d.normal;
+  c.at_a = along(d.on_a, a0, a1);
+  c.at_b = along(d.on_b, b0, b1);
   return true;
 }
 
 // The same for two line volumes whose cores are a0–a1 and b0–b1, by their exact distance.
 bool exactLineContact(int a, int b, const Vec3& a0, const Vec3& a1, const Vec3& b0, const Vec3& b1,
                       float reach, HairContact& c) {
-  return contactFrom(segmentSegment(a0, a1, b0, b1), a, b, reach, c);
+  return contactFrom(segmentSegment(a0, a1, b0, b1), a, b, a0, a1, b0, b1, reach, c);
 }
 
 // Pairs of line volumes tested eight at a time: the closest parameters in float (Ericson
@@ -192,6 +203,8 @@ struct LineBatch {
         c.on_a = Vec3(pa[0][k], pa[1][k], pa[2][k]);
         c.on_b = Vec3(pb[0][k], pb[1][k], pb[2][k]);
         c.normal = Vec3(diff[0][k], diff[1][k], diff[2][k]) / d[k];
+        c.at_a = s[k];
+        c.at_b = t[k];
         emit(c);
         continue;
       }
@@ -277,7 +290,7 @@ bool overlapPair(const HairSegments& s, int a, int b, HairContact& c) {
     std::swap(d.on_a, d.on_b);
     d.normal = -d.normal;
   }
-  return contactFrom(d, a, b, reach, c);
+  return contactFrom(d, a, b, a0, a1, b0, b1, reach, c);
 }
 
 void bruteForceContacts(const HairSegments& segs, std::vector<HairContact>& out) {

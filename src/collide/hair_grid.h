@@ -20,12 +20,15 @@
 namespace hairlod::collide {
 
 /// An overlapping pair of segments a < b: their volumes are `distance` apart (negative:
-/// overlapping), on_a/on_b the closest points of the cores, normal from a's core to b's.
+/// overlapping), on_a/on_b the closest points of the cores, normal from a's core to b's;
+/// at_a/at_b where on_a and on_b lie along the cores, from start (0) to end (1) (a strip's
+/// point projected on its centre line).
 struct HairContact {
   int a = 0, b = 0;
   float distance = 0.0f;
   Vec3 on_a{0, 0, 0}, on_b{0, 0, 0};
   Vec3 normal{0, 0, 1};
+  float at_a = 0.0f, at_b = 0.0f;
 };
 
 struct GridStats {

@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <random>
+#include <tuple>
 #include <vector>
 
 namespace hairlod::collide {
@@ -145,6 +146,16 @@ TEST(HairGrid, ContactsMatchTheExactVolumeDistance) {
     const float d = s.isStrip(c.a) || s.isStrip(c.b) ? distance(s.rect(c.a), s.rect(c.b))
                                                      : distance(s.line(c.a), s.line(c.b));
     EXPECT_NEAR(c.distance, d, 1e-6f);
+    // where along the cores: the closest points' parameters on the centre lines
+    for (const auto& [g, at, on] :
+         {std::tuple{c.a, c.at_a, c.on_a}, std::tuple{c.b, c.at_b, c.on_b}}) {
+      const Vec3 a0(s.ax[g], s.ay[g], s.az[g]), a1(s.bx[g], s.by[g], s.bz[g]);
+      EXPECT_GE(at, 0.0f);
+      EXPECT_LE(at, 1.0f);
+      const Vec3 d1 = a1 - a0;
+      const float dd = d1.squaredNorm();  // (a point's: 0.5)
+      EXPECT_NEAR(at, dd > 1e-20f ? std::clamp((on - a0).dot(d1) / dd, 0.0f, 1.0f) : 0.5f, 1e-4f);
+    }
   }
 }
 
