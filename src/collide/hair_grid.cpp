@@ -438,13 +438,19 @@ void HairGrid::findContacts(const HairSegments& segs, float cell_size, ContactSi
         }
         const int m = static_cast<int>(cell.size());
         bounds.fill(cell);
+        // the entries whose bounds start in this cell along x come last (sorted by lower x); a
+        // pair of two that start before it is owned by a cell before it
+        int native = 0;
+        while (native < m && cell[native].cx < cx) ++native;
         for (int i = 0; i < m; ++i) {
           const Entry& ei = cell[i];
-          // sweep: only the entries whose x extent starts inside this one's
-          int jend = i + 1;
+          // sweep: only the entries whose x extent starts inside this one's (and, for one that
+          // starts before this cell, in this cell)
+          const int jbegin = ei.cx == cx ? i + 1 : std::max(i + 1, native);
+          int jend = jbegin;
           while (jend < m && cell[jend].lox <= ei.hix) ++jend;
-          out_k.candidates += jend - i - 1;
-          for (int j0 = i + 1; j0 < jend; j0 += 8) {
+          out_k.candidates += jend - jbegin;
+          for (int j0 = jbegin; j0 < jend; j0 += 8) {
             // of eight candidates, those whose bounds overlap this one's and whose pair this
             // cell owns: it holds the lower corner of the bounds' intersection (whose cell is
             // the larger of the two lower corners', cellOf being monotonic)
