@@ -4,8 +4,11 @@
 #include <tbb/combinable.h>
 #include <tbb/parallel_for.h>
 
+#include <immintrin.h>
+
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 
 #include "core/frames.h"
@@ -62,14 +65,14 @@ void volumeRecords(const Model& model, const CollisionWorld& world, const HairSe
                    ResponseVolume& v, CollisionScratch::SumTarget& target) {
   const SkeletonPool& pool = volumePool(model, segs.group[g] != 0, segs.level[g]);
   const int o = pool.node_offset[segs.skeleton[g]] + segs.index[g];
-  v.va = segs.va[g];
-  v.vb = segs.vb[g];
-  v.rest_a = pool.rest_position[o];
-  v.rest_b = pool.rest_position[o + 1];
-  v.r = segs.r[g];
-  v.rest_half = segs.isStrip(g) && !world.restStripWidth().empty()
-                    ? world.restStripWidth()[o + 1].norm()
-                    : 0.0f;
+  const Vec3 fields[4] = {segs.va[g], segs.vb[g], pool.rest_position[o], pool.rest_position[o + 1]};
+  for (int e = 0; e < 4; ++e)
+    for (int x = 0; x < 3; ++x) v.f[3 * e + x] = fields[e][x];
+  v.f[ResponseVolume::kR] = segs.r[g];
+  v.f[ResponseVolume::kHalf] = segs.isStrip(g) && !world.restStripWidth().empty()
+                                   ? world.restStripWidth()[o + 1].norm()
+                                   : 0.0f;
+  v.f[14] = v.f[15] = 0.0f;
   target.node = segs.node[g];
   target.skeleton = segs.skeleton[g];
   target.strands = segs.strands[g];
@@ -84,17 +87,111 @@ void volumeRecords(const Model& model, const CollisionWorld& world, const HairSe
 // less their half widths (a rectangle lies within its half width of its centre line), which
 // errs toward letting a pair overlap. Most pairs lie farther apart at rest than their reach:
 // the gap between the rest segments' bounds shows that first (with a margin far above the
-// float error of the distance, so the answer is what the distance would give).
+// float error of the distance, so the answer is what the distance would give); respond()
+// tests that gap eight pairs at a time and calls this for the others.
 float restAllowance(const ResponseVolume& x, const ResponseVolume& y, float reach) {
-  const float half = x.rest_half + y.rest_half;
-  const Vec3 gap = (y.rest_a.cwiseMin(y.rest_b) - x.rest_a.cwiseMax(x.rest_b))
-                       .cwiseMax(x.rest_a.cwiseMin(x.rest_b) - y.rest_a.cwiseMax(y.rest_b))
-                       .cwiseMax(0.0f);
-  constexpr float kBoundsMargin = 1e-5f;  // m
-  if (gap.norm() - half >= reach + kBoundsMargin) return 0.0f;
+  const float half = x.rest_half() + y.rest_half();
   const float rest =
-      std::max(0.0f, coreLineDistance(x.rest_a, x.rest_b, y.rest_a, y.rest_b) - half);
+      std::max(0.0f, coreLineDistance(x.rest_a(), x.rest_b(), y.rest_a(), y.rest_b()) - half);
   return std::max(0.0f, reach - rest);
+}
+constexpr float kBoundsMargin = 1e-5f;  // m
+
+typedef float F8 __attribute__((vector_size(32)));
+typedef int I8 __attribute__((vector_size(32)));
+
+// Eight 16-float records as sixteen lanes of eight: lane q of out[f] is field f of record q.
+void transpose(const ResponseVolume* const rec[8], F8 out[16]) {
+  static_assert(sizeof(ResponseVolume) == 16 * sizeof(float));
+#if defined(__AVX__)
+  for (int half = 0; half < 2; ++half) {
+    __m256 r[8];
+    for (int q = 0; q < 8; ++q) r[q] = _mm256_load_ps(rec[q]->f + 8 * half);
+    __m256 t[8], u[8];
+    for (int q = 0; q < 4; ++q) {
+      t[2 * q] = _mm256_unpacklo_ps(r[2 * q], r[2 * q + 1]);
+      t[2 * q + 1] = _mm256_unpackhi_ps(r[2 * q], r[2 * q + 1]);
+    }
+    for (int q = 0; q < 2; ++q) {
+      u[4 * q + 0] = _mm256_shuffle_ps(t[4 * q], t[4 * q + 2], _MM_SHUFFLE(1, 0, 1, 0));
+      u[4 * q + 1] = _mm256_shuffle_ps(t[4 * q], t[4 * q + 2], _MM_SHUFFLE(3, 2, 3, 2));
+      u[4 * q + 2] = _mm256_shuffle_ps(t[4 * q + 1], t[4 * q + 3], _MM_SHUFFLE(1, 0, 1, 0));
+      u[4 * q + 3] = _mm256_shuffle_ps(t[4 * q + 1], t[4 * q + 3], _MM_SHUFFLE(3, 2, 3, 2));
+    }
+    for (int q = 0; q < 4; ++q) {
+      const __m256 lo = _mm256_permute2f128_ps(u[q], u[q + 4], 0x20);
+      const __m256 hi = _mm256_permute2f128_ps(u[q], u[q + 4], 0x31);
+      std::memcpy(&out[8 * half + q], &lo, sizeof lo);
+      std::memcpy(&out[8 * half + q + 4], &hi, sizeof hi);
+    }
+  }
+#else
+  for (int f = 0; f < 16; ++f)
+    for (int q = 0; q < 8; ++q) out[f][q] = rec[q]->f[f];
+#endif
+}
+
+// The push and damping of contacts c[0 .. n) (n ≤ 8, contact q between volumes c[q].a and
+// c[q].b), eight at a time: a record for each that pushes (its overlap beyond the pair's
+// overlap at rest), in order, appended to `out`.
+void respond(const CollisionParams& P, const HairContact* c, int n,
+             const std::vector<ResponseVolume>& volumes, std::vector<PairResponse>& out) {
+  const ResponseVolume *xs[8], *ys[8];
+  F8 dist, nx, ny, nz, s, t;
+  for (int q = 0; q < 8; ++q) {
+    const HairContact& k = c[q < n ? q : 0];  // spare lanes repeat the first contact
+    xs[q] = &volumes[k.a];
+    ys[q] = &volumes[k.b];
+    dist[q] = k.distance;
+    nx[q] = k.normal.x(), ny[q] = k.normal.y(), nz[q] = k.normal.z();
+    s[q] = k.at_a, t[q] = k.at_b;
+  }
+  using V = ResponseVolume;
+  F8 x[16], y[16];
+  transpose(xs, x);
+  transpose(ys, y);
+  const F8 reach = x[V::kR] + y[V::kR], half = x[V::kHalf] + y[V::kHalf];
+  // the gap between the rest cores' bounds
+  F8 gap2{};
+  for (int e = 0; e < 3; ++e) {
+    const F8 xa = x[V::kRestA + e], xb = x[V::kRestB + e];
+    const F8 ya = y[V::kRestA + e], yb = y[V::kRestB + e];
+    const F8 xlo = xa < xb ? xa : xb, xhi = xa < xb ? xb : xa;
+    const F8 ylo = ya < yb ? ya : yb, yhi = ya < yb ? yb : ya;
+    F8 g = ylo - xhi;
+    g = g > xlo - yhi ? g : xlo - yhi;
+    g = g > 0.0f ? g : F8{};
+    gap2 += g * g;
+  }
+  F8 gap;
+  for (int q = 0; q < 8; ++q) gap[q] = std::sqrt(gap2[q]);
+  const I8 near_at_rest = gap - half < reach + kBoundsMargin;
+  F8 allowed{};
+  for (int q = 0; q < n; ++q)
+    if (near_at_rest[q]) allowed[q] = restAllowance(*xs[q], *ys[q], reach[q]);
+  const F8 excess = -dist - allowed;
+  const I8 pushes = excess > kRestSlack;
+  // the approaching speed of the two volumes at their closest points, damped
+  F8 vn{};
+  const F8 nn[3] = {nx, ny, nz};
+  for (int e = 0; e < 3; ++e) {
+    const F8 vx = (1.0f - s) * x[V::kVa + e] + s * x[V::kVb + e];
+    const F8 vy = (1.0f - t) * y[V::kVa + e] + t * y[V::kVb + e];
+    vn += (vy - vx) * nn[e];
+  }
+  const F8 push = excess < P.max_push ? excess : F8{} + P.max_push;
+  const F8 damp = vn < 0.0f ? -P.hair_damping * vn : F8{};
+  for (int q = 0; q < n; ++q) {
+    if (!pushes[q]) continue;
+    PairResponse& pr = out.emplace_back();
+    pr.volume[0] = c[q].a;
+    pr.volume[1] = c[q].b;
+    pr.at[0] = s[q];
+    pr.at[1] = t[q];
+    pr.normal[0] = nx[q], pr.normal[1] = ny[q], pr.normal[2] = nz[q];
+    pr.push = push[q];
+    pr.damp = damp[q];
+  }
 }
 
 // Adds side e (0: the contact's first volume, moved against the normal; 1: its second) of a
@@ -131,31 +228,6 @@ void addCorrection(const PairResponse& pr, int e,
   }
 }
 
-// The push and damping of contact c between volumes x = c.a and y = c.b: false when it does
-// not push (its overlap is within the pair's overlap at rest).
-bool respond(const CollisionParams& P, const HairContact& c, const ResponseVolume& x,
-             const ResponseVolume& y, PairResponse& pr) {
-  // only the overlap beyond the pair's overlap at rest is pushed out
-  const float reach = x.r + y.r;
-  const float allowed = restAllowance(x, y, reach);
-  const float excess = -c.distance - allowed;
-  if (excess <= kRestSlack) return false;
-  const float s = c.at_a, t = c.at_b;
-  // the approaching speed of the two volumes at their closest points, damped
-  auto velocityAt = [](const ResponseVolume& v, float u) {
-    return Vec3((1 - u) * v.va + u * v.vb);
-  };
-  const float vn = (velocityAt(y, t) - velocityAt(x, s)).dot(c.normal);
-  pr.volume[0] = c.a;
-  pr.volume[1] = c.b;
-  pr.at[0] = s;
-  pr.at[1] = t;
-  pr.normal[0] = c.normal.x(), pr.normal[1] = c.normal.y(), pr.normal[2] = c.normal.z();
-  pr.push = std::min(excess, P.max_push);
-  pr.damp = vn < 0.0f ? -P.hair_damping * vn : 0.0f;
-  return true;
-}
-
 void hairHair(const Model& model, const CollisionWorld& world, State& state,
               const CollisionParams& P, CollisionScratch& w, CollisionStats& out) {
   HairSegments& segs = w.segments;
@@ -188,9 +260,8 @@ void hairHair(const Model& model, const CollisionWorld& world, State& state,
       for (int k = 0; k < n; ++k) w.responses[k].clear();
       w.response_chunks = n;
     }
-    void contact(int k, const HairContact& c) override {
-      PairResponse pr;
-      if (respond(P, c, w.volumes[c.a], w.volumes[c.b], pr)) w.responses[k].push_back(pr);
+    void contacts(int k, const HairContact* c, int n) override {
+      respond(P, c, n, w.volumes, w.responses[k]);
     }
   } sink(P, w);
   w.grid.findContacts(segs, P.cell_size, sink, w.grid_stats);

@@ -155,14 +155,16 @@ struct CollisionScratch {
   };
   std::array<NodeSums, kSumParts> parts;
   std::vector<int> chunk_first;  // each grid chunk's first response (in all the chunks')
-  // what the response of a contact reads of each of its two volumes, in one 56-byte record:
-  // contacts pair volumes at random, and a record is one or two cache lines where the
-  // volumes' separate arrays would be a line each
-  struct ResponseVolume {
-    Vec3 va, vb;          // its ends' velocities
-    Vec3 rest_a, rest_b;  // the core at rest (head frame)
-    float r;              // radius
-    float rest_half;      // a strip's rest half width (0: a line)
+  // what the response of a contact reads of each of its two volumes, in one 64-byte record
+  // (contacts pair volumes at random; the response reads eight records at once as lanes):
+  // its ends' velocities, its core at rest (head frame), its radius and a strip's rest half
+  // width (0: a line)
+  struct alignas(64) ResponseVolume {
+    static constexpr int kVa = 0, kVb = 3, kRestA = 6, kRestB = 9, kR = 12, kHalf = 13;
+    float f[16];
+    Vec3 rest_a() const { return {f[kRestA], f[kRestA + 1], f[kRestA + 2]}; }
+    Vec3 rest_b() const { return {f[kRestB], f[kRestB + 1], f[kRestB + 2]}; }
+    float rest_half() const { return f[kHalf]; }
   };
   std::vector<ResponseVolume> volumes;  // (segments)
 };

@@ -151,7 +151,7 @@ struct LineBatch {
     return ++n == kLanes;
   }
 
-  // tests the queued pairs; emit(contact) for each overlapping one, in the order queued
+  // tests the queued pairs; emit(contacts, n) with the overlapping ones, in the order queued
   template <class Emit>
   void flush(const Emit& emit) {
     if (n == 0) return;
@@ -193,9 +193,11 @@ struct LineBatch {
     for (int k = 0; k < kLanes; ++k) d[k] = std::sqrt(dd[k]);
     const I8 apart = valid & (d > reach + kFloatSlack);
     const I8 overlap = valid & (d < reach - kFloatSlack) & (d > kFloatSlack);
-    HairContact c;
+    HairContact found[kLanes];
+    int nfound = 0;
     for (int k = 0; k < n; ++k) {
       if (apart[k]) continue;
+      HairContact& c = found[nfound];
       if (overlap[k]) {
         c.a = a[k];
         c.b = b[k];
@@ -205,13 +207,14 @@ struct LineBatch {
         c.normal = Vec3(diff[0][k], diff[1][k], diff[2][k]) / d[k];
         c.at_a = s[k];
         c.at_b = t[k];
-        emit(c);
+        ++nfound;
         continue;
       }
       const Vec3* e = ends[k];
-      if (exactLineContact(a[k], b[k], e[0], e[1], e[2], e[3], reach[k], c)) emit(c);
+      if (exactLineContact(a[k], b[k], e[0], e[1], e[2], e[3], reach[k], c)) ++nfound;
     }
     n = 0;
+    if (nfound > 0) emit(found, nfound);
   }
 };
 
@@ -221,8 +224,8 @@ bool lineContact(int a, int b, const Vec3& a0, const Vec3& a1, const Vec3& b0, c
   LineBatch one;
   one.add(a, b, a0, a1, b0, b1, reach);
   bool hit = false;
-  one.flush([&](const HairContact& found) {
-    c = found;
+  one.flush([&](const HairContact* found, int) {
+    c = found[0];
     hit = true;
   });
   return hit;
@@ -312,7 +315,9 @@ void HairGrid::findContacts(const HairSegments& segs, float cell_size,
       if (static_cast<int>(found.size()) < n) found.resize(n);
       for (int k = 0; k < n; ++k) found[k].clear();
     }
-    void contact(int k, const HairContact& c) override { found[k].push_back(c); }
+    void contacts(int k, const HairContact* c, int n) override {
+      found[k].insert(found[k].end(), c, c + n);
+    }
   } collect(found_);
   findContacts(segs, cell_size, collect, stats);
   out.clear();
@@ -401,9 +406,9 @@ void HairGrid::findContacts(const HairSegments& segs, float cell_size, ContactSi
     HairContact c;
     for (int k = r.begin(); k != r.end(); ++k) {
       Chunk& out_k = chunks_[k];
-      const auto emit = [&](const HairContact& found) {
-        ++out_k.contacts;
-        sink.contact(k, found);
+      const auto emit = [&](const HairContact* found, int nfound) {
+        out_k.contacts += nfound;
+        sink.contacts(k, found, nfound);
       };
       const int end = std::min<int>(static_cast<int>(busy_cells_.size()), (k + 1) * kChunk);
       for (int q = k * kChunk; q < end; ++q) {
@@ -468,7 +473,7 @@ void HairGrid::findContacts(const HairSegments& segs, float cell_size, ContactSi
               if (ea.strip | eb.strip) {
                 // in the order found: the lines waiting before it first
                 lines.flush(emit);
-                if (overlapPair(segs, ea.seg, eb.seg, c)) emit(c);
+                if (overlapPair(segs, ea.seg, eb.seg, c)) emit(&c, 1);
               } else if (lines.add(ea.seg, eb.seg, ea.a, ea.b, eb.a, eb.b, ea.r + eb.r)) {
                 lines.flush(emit);
               }

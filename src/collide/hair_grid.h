@@ -59,8 +59,9 @@ class HairGrid {
    public:
     /// Before the parallel pass: the chunks there will be.
     virtual void chunks(int count) = 0;
-    /// The contacts of chunk k, in order (each chunk is one thread's at a time).
-    virtual void contact(int k, const HairContact& c) = 0;
+    /// The next n contacts of chunk k, in order, at most eight at a time (each chunk is one
+    /// thread's at a time).
+    virtual void contacts(int k, const HairContact* c, int n) = 0;
 
    protected:
     ~ContactSink() = default;
