@@ -74,7 +74,6 @@ void volumeRecords(const Model& model, const CollisionWorld& world, const HairSe
                                    : 0.0f;
   v.f[14] = v.f[15] = 0.0f;
   target.node = segs.node[g];
-  target.skeleton = segs.skeleton[g];
   target.strands = segs.strands[g];
   target.slot =
       static_cast<std::uint8_t>(segs.group[g] ? CollisionScratch::kSlots - 1 : segs.level[g]);
@@ -220,10 +219,7 @@ void addCorrection(const PairResponse& pr, int e,
     if (f[k] <= 0.0f) continue;
     const int node = v.node + k;
     CollisionScratch::NodeSum& sum = w.sums[v.slot][node];
-    if (sum[6] == 0.0f) {
-      w.touched[v.slot].push_back(node);
-      if (v.slot == CollisionScratch::kSlots - 1) w.touched_group.push_back(v.skeleton);
-    }
+    if (sum[6] == 0.0f) w.touched[v.slot].push_back(node);
     sum += f[k] * add;
   }
 }
@@ -239,7 +235,6 @@ void hairHair(const Model& model, const CollisionWorld& world, State& state,
       grow(part.sums[k], nn, CollisionScratch::NodeSum{});
       part.touched[k].clear();
     }
-    part.touched_group.clear();
   }
   // what the responses and the sums read of each volume
   if (static_cast<int>(w.volumes.size()) < segs.count) {
@@ -299,10 +294,7 @@ void hairHair(const Model& model, const CollisionWorld& world, State& state,
       for (std::size_t k = 0; k < part.touched[slot].size(); ++k) {
         const int node = part.touched[slot][k];
         CollisionScratch::NodeSum& into = sum0.sums[slot][node];
-        if (into[6] == 0.0f) {
-          sum0.touched[slot].push_back(node);
-          if (slot == gs) sum0.touched_group.push_back(part.touched_group[k]);
-        }
+        if (into[6] == 0.0f) sum0.touched[slot].push_back(node);
         into += part.sums[slot][node];
         part.sums[slot][node] = CollisionScratch::NodeSum{};
       }
@@ -322,24 +314,28 @@ void hairHair(const Model& model, const CollisionWorld& world, State& state,
       }
     });
   }
-  // a group's correction moves every strand of the group alike
+  // a group's correction moves every strand of the group alike: cluster by cluster (each
+  // cluster's strands lie together in the strand arrays), every node once, in parallel
+  if (sum0.touched[gs].empty()) return;
   const SkeletonPool& clusters = model.pool(Level::Cluster);
   const SkeletonPool& strands = model.pool(Level::Strand);
   NodeState& sn = state.level(Level::Strand);
-  const std::vector<int>& touched = sum0.touched[gs];
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, touched.size(), 256), [&](const auto& r) {
-    for (std::size_t k = r.begin(); k != r.end(); ++k) {
-      const int node = touched[k], c = sum0.touched_group[k];
-      const int i = node - clusters.node_offset[c];
-      CollisionScratch::NodeSum& sum = sum0.sums[gs][node];
-      const float inv = 1.0f / sum[6];
-      const Vec3 dx = inv * Vec3(sum[0], sum[1], sum[2]), dv = inv * Vec3(sum[3], sum[4], sum[5]);
-      for (int m = clusters.child_begin[c]; m < clusters.child_begin[c + 1]; ++m) {
-        const int j = strands.node_offset[m] + i;
-        sn.setPosition(j, sn.position(j) + dx);
-        sn.setVelocity(j, sn.velocity(j) + dv);
+  std::vector<CollisionScratch::NodeSum>& group_sums = sum0.sums[gs];
+  tbb::parallel_for(tbb::blocked_range<int>(0, clusters.skeleton_count, 16), [&](const auto& r) {
+    for (int c = r.begin(); c != r.end(); ++c) {
+      for (int node = clusters.node_offset[c]; node < clusters.node_offset[c + 1]; ++node) {
+        CollisionScratch::NodeSum& sum = group_sums[node];
+        if (sum[6] == 0.0f) continue;
+        const int i = node - clusters.node_offset[c];
+        const float inv = 1.0f / sum[6];
+        const Vec3 dx = inv * Vec3(sum[0], sum[1], sum[2]), dv = inv * Vec3(sum[3], sum[4], sum[5]);
+        for (int m = clusters.child_begin[c]; m < clusters.child_begin[c + 1]; ++m) {
+          const int j = strands.node_offset[m] + i;
+          sn.setPosition(j, sn.position(j) + dx);
+          sn.setVelocity(j, sn.velocity(j) + dv);
+        }
+        sum = CollisionScratch::NodeSum{};
       }
-      sum = CollisionScratch::NodeSum{};
     }
   });
 }

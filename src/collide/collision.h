@@ -123,7 +123,6 @@ struct CollisionScratch {
   // what the sum reads of a volume: where its correction goes and its mass
   struct SumTarget {
     int node;           // the core's start in the slot's sums (its end is node + 1)
-    int skeleton;       // its skeleton (a strand group's cluster)
     float strands;      // mass in strands
     std::uint8_t slot;  // the sums its correction goes to
     bool root;          // the root segment: its start follows the head (no correction)
@@ -151,7 +150,6 @@ struct CollisionScratch {
   struct NodeSums {
     std::array<std::vector<NodeSum>, kSlots> sums;
     std::array<std::vector<int>, kSlots> touched;  // the nodes with a correction, by slot
-    std::vector<int> touched_group;                // the cluster of each touched group node
   };
   std::array<NodeSums, kSumParts> parts;
   std::vector<int> chunk_first;  // each grid chunk's first response (in all the chunks')
