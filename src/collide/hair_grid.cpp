@@ -2,6 +2,7 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_sort.h>
 
 #include <immintrin.h>
 
@@ -360,11 +361,41 @@ void HairGrid::findContacts(const HairSegments& segs, float cell_size, ContactSi
     return std::clamp(static_cast<int>((v - lo[k]) * inv_h), 0, dim[k] - 1);
   };
   // each segment's cells (its bounds' corners'), once: the counting sort's two passes and
-  // the sweep's owner test read them
+  // the sweep's owner test read them; and what the sweep and the tests read of it, in one
+  // record (a cell copies its entries' records: one read each instead of one per array)
   seg_cells_.resize(static_cast<std::size_t>(n));
-  for (int s = 0; s < n; ++s)
-    seg_cells_[s] = {{cellOf(segs.lox[s], 0), cellOf(segs.loy[s], 1), cellOf(segs.loz[s], 2)},
-                     {cellOf(segs.hix[s], 0), cellOf(segs.hiy[s], 1), cellOf(segs.hiz[s], 2)}};
+  packed_.resize(static_cast<std::size_t>(n));
+  by_lox_.resize(static_cast<std::size_t>(n));
+  tbb::parallel_for(tbb::blocked_range<int>(0, n, 1024), [&](const tbb::blocked_range<int>& r) {
+    for (int s = r.begin(); s != r.end(); ++s) {
+      const SegmentCells sc = {
+          {cellOf(segs.lox[s], 0), cellOf(segs.loy[s], 1), cellOf(segs.loz[s], 2)},
+          {cellOf(segs.hix[s], 0), cellOf(segs.hiy[s], 1), cellOf(segs.hiz[s], 2)}};
+      seg_cells_[s] = sc;
+      packed_[s] = {segs.lox[s],
+                    segs.hix[s],
+                    segs.loy[s],
+                    segs.hiy[s],
+                    segs.loz[s],
+                    segs.hiz[s],
+                    s,
+                    sc.lo[0],
+                    sc.lo[1],
+                    sc.lo[2],
+                    {segs.ax[s], segs.ay[s], segs.az[s]},
+                    {segs.bx[s], segs.by[s], segs.bz[s]},
+                    segs.r[s],
+                    segs.skeleton[s],
+                    segs.section[s],
+                    segs.level[s],
+                    segs.isStrip(s)};
+      by_lox_[s] = {segs.lox[s], s};
+    }
+  });
+  // the segments by the lower x of their bounds (then index: a total order, so the sort's
+  // result is unique): the counting sort below, taking them in this order, leaves every
+  // cell's entries sorted for the sweep
+  tbb::parallel_sort(by_lox_.begin(), by_lox_.end());
   // counting sort of (cell, segment) entries
   cell_start_.assign(static_cast<std::size_t>(ncell) + 1, 0);
   for (int s = 0; s < n; ++s) {
@@ -382,7 +413,7 @@ void HairGrid::findContacts(const HairSegments& segs, float cell_size, ContactSi
   stats.entries = entries;
   if (static_cast<int>(cell_entries_.size()) < entries) cell_entries_.resize(entries);
   cursor_.assign(cell_start_.begin(), cell_start_.end() - 1);
-  for (int s = 0; s < n; ++s) {
+  for (const auto& [lox, s] : by_lox_) {
     const int *c0 = seg_cells_[s].lo, *c1 = seg_cells_[s].hi;
     for (int z = c0[2]; z <= c1[2]; ++z)
       for (int y = c0[1]; y <= c1[1]; ++y)
@@ -400,7 +431,6 @@ void HairGrid::findContacts(const HairSegments& segs, float cell_size, ContactSi
     // one cell's entries, sorted by the lower x of their bounds, with what the sweep and
     // the test of two lines read (kept per thread)
     static thread_local std::vector<Entry> cell;
-    static thread_local std::vector<std::pair<float, int>> order;
     static thread_local CellBounds bounds;
     LineBatch lines;
     HairContact c;
@@ -414,33 +444,9 @@ void HairGrid::findContacts(const HairSegments& segs, float cell_size, ContactSi
       for (int q = k * kChunk; q < end; ++q) {
         const int id = busy_cells_[q];
         const int cx = id % dim[0], cy = (id / dim[0]) % dim[1], cz = id / (dim[0] * dim[1]);
-        order.clear();
-        for (int e = cell_start_[id]; e < cell_start_[id + 1]; ++e) {
-          const int g = cell_entries_[e];
-          order.emplace_back(segs.lox[g], g);
-        }
-        std::sort(order.begin(), order.end());
         cell.clear();
-        for (const auto& [lox, g] : order) {
-          const int* c0 = seg_cells_[g].lo;
-          cell.push_back({lox,
-                          segs.hix[g],
-                          segs.loy[g],
-                          segs.hiy[g],
-                          segs.loz[g],
-                          segs.hiz[g],
-                          g,
-                          c0[0],
-                          c0[1],
-                          c0[2],
-                          {segs.ax[g], segs.ay[g], segs.az[g]},
-                          {segs.bx[g], segs.by[g], segs.bz[g]},
-                          segs.r[g],
-                          segs.skeleton[g],
-                          segs.section[g],
-                          segs.level[g],
-                          segs.isStrip(g)});
-        }
+        for (int e = cell_start_[id]; e < cell_start_[id + 1]; ++e)
+          cell.push_back(packed_[cell_entries_[e]]);
         const int m = static_cast<int>(cell.size());
         bounds.fill(cell);
         // the entries whose bounds start in this cell along x come last (sorted by lower x); a

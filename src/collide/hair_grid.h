@@ -13,6 +13,7 @@
 // touch; a hair does not collide with itself here), and two levels of one section (a
 // fading section's old and new level are the same hair).
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 #include "collide/hair_segments.h"
@@ -77,6 +78,7 @@ class HairGrid {
     int lo[3], hi[3];  // the cells of a segment's bounds' lower and upper corners
   };
   std::vector<SegmentCells> seg_cells_;
+  std::vector<std::pair<float, int>> by_lox_;  // (lower x, segment), sorted
   struct Entry {
     float lox, hix, loy, hiy, loz, hiz;
     int seg;
@@ -88,6 +90,7 @@ class HairGrid {
     std::uint8_t level;
     bool strip;
   };
+  std::vector<Entry> packed_;  // (segments)
   struct CellBounds;
   struct Chunk {
     std::int64_t candidates = 0, tested = 0, contacts = 0;
