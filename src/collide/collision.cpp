@@ -374,6 +374,29 @@ void hairHair(const Model& model, const CollisionWorld& world, State& state,
   return p + len * d.normalized();
 }
 
+// The last resort for the tip q of segment p → q (length len) found inside a surface after
+// the rounds: turned onto the tangent plane of each surface it is inside (insideOf(x, c,
+// outward): whether x is inside surface c, and its outward normal there). With two surfaces,
+// a tip still inside one sits in the concave crease where they meet (the neck entering the
+// body), where a turn out of one goes into the other, or inside both where the solids
+// overlap: the segment then leaves p along the bisector of the surfaces' outward directions
+// at p (outwardAt(p, c), zero where there is none), the way out of the crease.
+template <class InsideOf, class OutwardAt>
+Vec3 turnOutOfSurfaces(const Vec3& p, Vec3 q, float len, int ncol, const InsideOf& insideOf,
+                       const OutwardAt& outwardAt) {
+  bool inside = false;
+  Vec3 outward;
+  for (int c = 0; c < ncol; ++c) {
+    if (!insideOf(q, c, outward)) continue;
+    q = turnOntoTangentPlane(p, q, len, outward);
+    inside = true;
+  }
+  if (!inside || ncol < 2 || !(insideOf(q, 0, outward) || insideOf(q, 1, outward))) return q;
+  Vec3 away = Vec3::Zero();
+  for (int c = 0; c < ncol; ++c) away += outwardAt(p, c);
+  return away.squaredNorm() > 1e-12f ? Vec3(p + len * away.normalized()) : q;
+}
+
 // Head and body for one skeleton, root outward: the segments in contact, the queries made
 // and the deepest node left inside.
 struct SkeletonResult {
@@ -546,15 +569,24 @@ SkeletonResult meshesForSkeleton(const SkeletonPool& pool, NodeState& ns, int s,
         res.penetration = std::max(res.penetration, chk.distance);
     } else if (moved) {
       // the rounds ended with a move: restore the length, and if the tip is still inside
-      // turn the segment onto the tangent plane there (outside a locally convex surface
-      // whenever the parent is outside); then measure what is left
+      // turn it out (turnOutOfSurfaces: onto the tangent plane there, outside a locally convex
+      // surface whenever the parent is outside); then measure what is left
       q = p + len * (q - p).normalized();
-      for (int c = 0; c < ncol; ++c) {
-        MeshContact chk;
-        if (cols[c].bvh->closestToPoint(cols[c].toLocal(q), kFar, chk) && chk.inside) {
-          q = turnOntoTangentPlane(p, q, len, cols[c].R * chk.normal);
-        }
-      }
+      q = turnOutOfSurfaces(
+          p, q, len, ncol,
+          [&](const Vec3& x, int c, Vec3& outward) {
+            MeshContact chk;
+            if (!cols[c].bvh->closestToPoint(cols[c].toLocal(x), kFar, chk) || !chk.inside)
+              return false;
+            outward = cols[c].R * chk.normal;
+            return true;
+          },
+          [&](const Vec3& x, int c) {
+            MeshContact at;
+            return cols[c].bvh->closestToPoint(cols[c].toLocal(x), kFar, at)
+                       ? Vec3(cols[c].R * at.normal)
+                       : Vec3(Vec3::Zero());
+          });
       for (int c = 0; c < ncol; ++c) {
         MeshContact chk;
         cache[c].distance[node] = -1.0f;
@@ -620,15 +652,24 @@ SkeletonResult fieldsForSkeleton(const SkeletonPool& pool, NodeState& ns, int s,
         }
         if (sc.touched) {
           q = p + len * (q - p).normalized();
-          // still inside (a segment pointing into the surface): turned onto the tangent plane
-          // there, as the exact collision does
-          for (int c = 0; c < ncol; ++c) {
-            Vec3 g;
-            if (cols[c].field->empty() || cols[c].field->sample(cols[c].toLocal(q), g) >= 0.0f ||
-                !(g.squaredNorm() > 1e-12f))
-              continue;
-            q = turnOntoTangentPlane(p, q, len, cols[c].R * g.normalized());
-          }
+          // still inside: out as the exact collision turns (turnOutOfSurfaces), by the gradients
+          q = turnOutOfSurfaces(
+              p, q, len, ncol,
+              [&](const Vec3& x, int c, Vec3& outward) {
+                Vec3 g;
+                if (cols[c].field->empty() ||
+                    cols[c].field->sample(cols[c].toLocal(x), g) >= 0.0f ||
+                    !(g.squaredNorm() > 1e-12f))
+                  return false;
+                outward = cols[c].R * g.normalized();
+                return true;
+              },
+              [&](const Vec3& x, int c) {
+                Vec3 g = Vec3::Zero();
+                if (!cols[c].field->empty()) cols[c].field->sample(cols[c].toLocal(x), g);
+                return g.squaredNorm() > 1e-12f ? Vec3(cols[c].R * g.normalized())
+                                                : Vec3(Vec3::Zero());
+              });
         }
         // the node against the true meshes: outside still while it has moved less than the
         // clearance it was last measured at (1-Lipschitz), or outside for certain by the

@@ -166,41 +166,46 @@ TEST(Collision, HairHairResponseReducesOverlap) {
 }
 
 TEST(Collision, HairLandsOnTheShouldersNotInThem) {
-  SceneDesc sc = shakingScene(500, 20);
-  sc.hair.style.length = 0.5f;  // long enough to reach the shoulders
-  Model m = style::buildModel(sc);
-  m.head.body = style::proceduralShoulders();
-  const Controls c = Controls::fromScene(sc);
-  State s = sim::makeState(m, c, LodMode::Strands);
-  sim::Stepper st;
-  // a known limit: a node caught in the crease where the neck enters the body, pushed out
-  // of each into the other, can stay inside one of them for a frame (up to ~19 mm seen);
-  // most frames leave nothing inside
-  int clean = 0;
-  float worst = 0.0f;
-  for (int f = 0; f < 45; ++f) {
-    sim::step(m, s, c, 1.0 / 30, st);
-    ASSERT_EQ(s.stats.resets, 0) << "frame " << f;
-    clean += s.stats.max_penetration_mm <= 0.5f ? 1 : 0;
-    worst = std::max(worst, s.stats.max_penetration_mm);
-  }
-  std::printf("shoulders: %d of 45 frames with nothing inside, worst %.2f mm\n", clean, worst);
-  EXPECT_LE(worst, 30.0f);
-  collide::CollisionWorld world;
-  world.build(m);
-  // some hair rests on the body (nodes within a few millimetres of it), none inside it
-  int near_body = 0;
-  float in_body = 0.0f;
-  const NodeState& ns = s.level(Level::Strand);
-  for (int i = 0; i < m.pool(Level::Strand).node_total; ++i) {
-    collide::MeshContact hit;
-    if (world.body().closestToPoint(ns.position(i) - s.head_translation, 0.004f, hit)) {
-      ++near_body;
-      if (hit.inside) in_body = std::max(in_body, hit.distance);
+  // by the meshes' hierarchies and by their distance fields. Hair caught in the crease where
+  // the neck enters the body, where a push out of one goes into the other, leaves it along
+  // the way out of the crease (turnOutOfSurfaces): no frame leaves a node inside either
+  for (const auto surface :
+       {PhysicsDesc::CollisionSurface::Mesh, PhysicsDesc::CollisionSurface::Field}) {
+    SceneDesc sc = shakingScene(500, 20);
+    sc.hair.style.length = 0.5f;  // long enough to reach the shoulders
+    sc.physics.collision_surface = surface;
+    Model m = style::buildModel(sc);
+    m.head.body = style::proceduralShoulders();
+    const Controls c = Controls::fromScene(sc);
+    State s = sim::makeState(m, c, LodMode::Strands);
+    sim::Stepper st;
+    const char* name = surface == PhysicsDesc::CollisionSurface::Mesh ? "mesh" : "field";
+    float worst = 0.0f;
+    for (int f = 0; f < 45; ++f) {
+      sim::step(m, s, c, 1.0 / 30, st);
+      ASSERT_EQ(s.stats.resets, 0) << name << " frame " << f;
+      EXPECT_LE(s.stats.max_penetration_mm, 0.5f) << name << " frame " << f;
+      worst = std::max(worst, s.stats.max_penetration_mm);
     }
+    std::printf("shoulders (%s): worst %.3f mm inside over 45 frames\n", name, worst);
+    collide::CollisionWorld world;
+    world.build(m);
+    // some hair rests on the body (nodes within a few millimetres of it), none inside it or
+    // the head (checked again by the hierarchies, apart from the step's own measurement)
+    int near_body = 0;
+    float in_body = 0.0f;
+    const NodeState& ns = s.level(Level::Strand);
+    for (int i = 0; i < m.pool(Level::Strand).node_total; ++i) {
+      collide::MeshContact hit;
+      if (world.body().closestToPoint(ns.position(i) - s.head_translation, 0.004f, hit)) {
+        ++near_body;
+        if (hit.inside) in_body = std::max(in_body, hit.distance);
+      }
+    }
+    EXPECT_GT(near_body, 20) << name;
+    EXPECT_LE(in_body, 0.5e-3f) << name;
+    EXPECT_LE(collide::maxPenetration(m, world, s, headMotion(s)), 0.5e-3f) << name;
   }
-  EXPECT_GT(near_body, 20);
-  EXPECT_LE(in_body, 0.5e-3f);
 }
 
 TEST(Collision, HeadOffLetsHairIn) {
