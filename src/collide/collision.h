@@ -8,9 +8,10 @@
 //     approaching velocity is damped. Hair that overlapped at rest (neighbouring roots, a
 //     strip's side-by-side clusters) may overlap as much as it did at rest: only the
 //     overlap beyond the rest overlap is pushed out, so the rest shape is not fought.
-//     Corrections are summed per node and averaged (Jacobi): the grid's contacts in two
-//     fixed halves, each in order, then half by half per node, so the result does not
-//     depend on threads.
+//     The response is computed where the grid finds the contacts (HairGrid::ContactSink),
+//     eight at a time. Corrections are summed per node and averaged (Jacobi): the pushing
+//     contacts in two fixed halves, each in order, then half by half per node, so the result
+//     does not depend on threads.
 //  2. Head and body, per skeleton from the root outward: each segment's volume is queried
 //     against the meshes' hierarchies (MeshBvh) in their own frames; a segment that comes
 //     nearer than its radius plus `offset` is turned about its (already final) parent node
