@@ -72,7 +72,7 @@ void volumeRecords(const Model& model, const CollisionWorld& world, const HairSe
   v.f[ResponseVolume::kHalf] = segs.isStrip(g) && !world.restStripWidth().empty()
                                    ? world.restStripWidth()[o + 1].norm()
                                    : 0.0f;
-  v.f[14] = v.f[15] = 0.0f;
+  v.f[14] = v.f[15] = 0.0f;  // (padding to 64 bytes)
   target.node = segs.node[g];
   target.strands = segs.strands[g];
   target.slot =

@@ -421,8 +421,8 @@ void HairGrid::findContacts(const HairSegments& segs, float cell_size, ContactSi
           cell_entries_[cursor_[(z * dim[1] + y) * dim[0] + x]++] = s;
   }
 
-  // pairs, cell by cell in parallel: busy cells in fixed chunks, each chunk's contacts in
-  // its own list, the lists joined in chunk order (the same order for any thread count)
+  // pairs, cell by cell in parallel: busy cells in fixed chunks, each chunk's contacts handed
+  // to the sink in order (chunk by chunk: the same order for any thread count)
   constexpr int kChunk = 32;
   const int nchunk = (static_cast<int>(busy_cells_.size()) + kChunk - 1) / kChunk;
   chunks_.assign(static_cast<std::size_t>(nchunk), Chunk{});

@@ -35,7 +35,8 @@ struct HairContact {
 struct GridStats {
   int cells = 0;                // cells of the grid
   int entries = 0;              // (segment, cell) entries
-  std::int64_t candidates = 0;  // pairs sharing a cell and overlapping along x (per cell)
+  std::int64_t candidates = 0;  // pairs the sweeps look at: sharing a cell, overlapping along
+                                //   x, one of them starting in the cell along x (per cell)
   std::int64_t tested = 0;      // pairs tested by exact distance (each pair at most once)
   int contacts = 0;
   float cell_size = 0.0f;
