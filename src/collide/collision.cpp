@@ -611,90 +611,215 @@ constexpr int kFieldRounds = 4;
 // surface: pushing its tip ⊥ it would take it far; it is pushed along the gradient instead
 constexpr float kTurnable = 0.05f;
 
-SkeletonResult fieldsForSkeleton(const SkeletonPool& pool, NodeState& ns, int s,
-                                 const Collider* cols, int ncol, const CollisionParams& P,
-                                 std::array<CollisionScratch::Clearance, 2>& cache) {
-  return walkSkeleton(
-      pool, ns, s, P,
-      [&](const SkeletonSegment& seg, Vec3& q, SurfaceContact& sc, SkeletonResult& res) {
-        const Vec3& p = seg.p;
-        const float len = seg.length, reach = seg.reach;
-        for (int round = 0; round < kFieldRounds; ++round) {
-          const Vec3 e = q - p;
-          const float el = e.norm();
-          if (el > 1e-12f) q = p + (len / el) * e;
-          bool moved = false;
-          for (int c = 0; c < ncol; ++c) {
-            const Collider& col = cols[c];
-            if (col.field->empty()) continue;
-            const Vec3 local = col.toLocal(q);
-            Vec3 g;
-            const float d = col.field->sample(local, g);
-            if (d >= reach) continue;
-            // out along the gradient; where it vanishes (deep inside, where the field is flat
-            // at −band), away from the mesh's centre
-            const float gl = g.norm();
-            const Vec3 nl =
-                gl > 1e-6f ? Vec3(g / gl) : Vec3(local - col.bvh->boundingSphere().p).normalized();
-            const Vec3 normal = col.R * nl;
-            sc.normal = normal;
-            // the segment turned about p (the tip moved ⊥ the segment) so that the tip gains the
-            // shortfall along the gradient; a segment pointing into the surface is turned toward it
-            const float shortfall = reach + kPushSlack - d;
-            const Vec3 u = (q - p).normalized();
-            const Vec3 t = normal - normal.dot(u) * u;
-            const float tt = t.squaredNorm();
-            q += tt > kTurnable ? Vec3((shortfall / tt) * t) : Vec3(shortfall * normal);
-            sc.velocity = col.velocity(local - d * nl);
-            moved = sc.touched = true;
-          }
-          if (!moved) break;
-        }
-        if (sc.touched) {
-          q = p + len * (q - p).normalized();
-          // still inside: out as the exact collision turns (turnOutOfSurfaces), by the gradients
-          q = turnOutOfSurfaces(
-              p, q, len, ncol,
-              [&](const Vec3& x, int c, Vec3& outward) {
-                Vec3 g;
-                if (cols[c].field->empty() ||
-                    cols[c].field->sample(cols[c].toLocal(x), g) >= 0.0f ||
-                    !(g.squaredNorm() > 1e-12f))
-                  return false;
-                outward = cols[c].R * g.normalized();
-                return true;
-              },
-              [&](const Vec3& x, int c) {
-                Vec3 g = Vec3::Zero();
-                if (!cols[c].field->empty()) cols[c].field->sample(cols[c].toLocal(x), g);
-                return g.squaredNorm() > 1e-12f ? Vec3(cols[c].R * g.normalized())
-                                                : Vec3(Vec3::Zero());
-              });
-        }
-        // the node against the true meshes: outside still while it has moved less than the
-        // clearance it was last measured at (1-Lipschitz), or outside for certain by the
-        // field's vertices, else a point query near last time's triangle
-        const int node = seg.node;
-        for (int c = 0; c < ncol; ++c) {
-          CollisionScratch::Clearance& cl = cache[c];
-          const Vec3 local = cols[c].toLocal(q);
-          if (cl.distance[node] >= 0.0f && (local - cl.b[node]).norm() < cl.distance[node])
-            continue;
-          cl.b[node] = local;
-          // outside for certain by the field's exact vertex values (most hair near the surface)
-          const float certain = cols[c].field->clearance(local);
-          if (certain > 0.0f) {
-            cl.distance[node] = certain;
-            continue;
-          }
-          ++res.queries;
-          MeshContact hit;
-          if (!cols[c].bvh->closestToPoint(local, kFar, hit, cl.hint[node])) continue;  // (empty)
-          cl.hint[node] = hit.triangle;
-          cl.distance[node] = hit.inside ? -1.0f : hit.distance;
-          if (hit.inside) res.penetration = std::max(res.penetration, hit.distance);
-        }
-      });
+// The node ending segment `seg` (at q) against the true meshes: outside still while it has
+// moved less than the clearance it was last measured at (1-Lipschitz), or outside for certain
+// by the field's exact vertex values, else a point query near last time's triangle. `skip`:
+// which meshes the caller has shown it outside of by the first test.
+void measureFieldNode(int node, const Vec3& q, const Collider* cols, int ncol, unsigned skip,
+                      std::array<CollisionScratch::Clearance, 2>& cache, SkeletonResult& res) {
+  for (int c = 0; c < ncol; ++c) {
+    if (skip >> c & 1) continue;
+    CollisionScratch::Clearance& cl = cache[c];
+    const Vec3 local = cols[c].toLocal(q);
+    if (cl.distance[node] >= 0.0f && (local - cl.b[node]).norm() < cl.distance[node]) continue;
+    cl.b[node] = local;
+    // outside for certain by the field's exact vertex values (most hair near the surface)
+    const float certain = cols[c].field->clearance(local);
+    if (certain > 0.0f) {
+      cl.distance[node] = certain;
+      continue;
+    }
+    ++res.queries;
+    MeshContact hit;
+    if (!cols[c].bvh->closestToPoint(local, kFar, hit, cl.hint[node])) continue;  // (empty)
+    cl.hint[node] = hit.triangle;
+    cl.distance[node] = hit.inside ? -1.0f : hit.distance;
+    if (hit.inside) res.penetration = std::max(res.penetration, hit.distance);
+  }
+}
+
+// Segment `seg`'s tip q moved out of the fields (see collision.h), then measured.
+void fieldSegment(const SkeletonSegment& seg, Vec3& q, SurfaceContact& sc, SkeletonResult& res,
+                  const Collider* cols, int ncol,
+                  std::array<CollisionScratch::Clearance, 2>& cache) {
+  const Vec3& p = seg.p;
+  const float len = seg.length, reach = seg.reach;
+  for (int round = 0; round < kFieldRounds; ++round) {
+    const Vec3 e = q - p;
+    const float el = e.norm();
+    if (el > 1e-12f) q = p + (len / el) * e;
+    bool moved = false;
+    for (int c = 0; c < ncol; ++c) {
+      const Collider& col = cols[c];
+      if (col.field->empty()) continue;
+      const Vec3 local = col.toLocal(q);
+      Vec3 g;
+      const float d = col.field->sample(local, g);
+      if (d >= reach) continue;
+      // out along the gradient; where it vanishes (deep inside, where the field is flat
+      // at −band), away from the mesh's centre
+      const float gl = g.norm();
+      const Vec3 nl =
+          gl > 1e-6f ? Vec3(g / gl) : Vec3(local - col.bvh->boundingSphere().p).normalized();
+      const Vec3 normal = col.R * nl;
+      sc.normal = normal;
+      // the segment turned about p (the tip moved ⊥ the segment) so that the tip gains the
+      // shortfall along the gradient; a segment pointing into the surface is turned toward it
+      const float shortfall = reach + kPushSlack - d;
+      const Vec3 u = (q - p).normalized();
+      const Vec3 t = normal - normal.dot(u) * u;
+      const float tt = t.squaredNorm();
+      q += tt > kTurnable ? Vec3((shortfall / tt) * t) : Vec3(shortfall * normal);
+      sc.velocity = col.velocity(local - d * nl);
+      moved = sc.touched = true;
+    }
+    if (!moved) break;
+  }
+  if (sc.touched) {
+    q = p + len * (q - p).normalized();
+    // still inside: out as the exact collision turns (turnOutOfSurfaces), by the gradients
+    q = turnOutOfSurfaces(
+        p, q, len, ncol,
+        [&](const Vec3& x, int c, Vec3& outward) {
+          Vec3 g;
+          if (cols[c].field->empty() || cols[c].field->sample(cols[c].toLocal(x), g) >= 0.0f ||
+              !(g.squaredNorm() > 1e-12f))
+            return false;
+          outward = cols[c].R * g.normalized();
+          return true;
+        },
+        [&](const Vec3& x, int c) {
+          Vec3 g = Vec3::Zero();
+          if (!cols[c].field->empty()) cols[c].field->sample(cols[c].toLocal(x), g);
+          return g.squaredNorm() > 1e-12f ? Vec3(cols[c].R * g.normalized()) : Vec3(Vec3::Zero());
+        });
+  }
+  measureFieldNode(seg.node, q, cols, ncol, 0, cache, res);
+}
+
+// The field collision of the segment ending at `node` (the index-th of its skeleton) as
+// walkSkeleton does it: moved out, measured, its node given its response.
+void fieldNode(const SkeletonPool& pool, NodeState& ns, int node, int index, const Collider* cols,
+               int ncol, const CollisionParams& P,
+               std::array<CollisionScratch::Clearance, 2>& cache, SkeletonResult& res) {
+  const SkeletonSegment seg{node, index, ns.position(node - 1), pool.segment_length[node - 1],
+                            std::max(pool.radius[node - 1], pool.radius[node]) + P.offset};
+  Vec3 q = ns.position(node);
+  SurfaceContact sc;
+  fieldSegment(seg, q, sc, res, cols, ncol, cache);
+  if (sc.touched) ++res.contacts;
+  setResponse(ns, node, seg.p, q, sc.touched, sc.normal, sc.velocity, P.friction);
+}
+
+// The field's trilinear value at eight points (the mesh's frame), +band off the grid.
+F8 sampleField8(const DistanceField& field, const F8& x, const F8& y, const F8& z) {
+  float xs[8], ys[8], zs[8], d[8];
+  std::memcpy(xs, &x, sizeof xs);
+  std::memcpy(ys, &y, sizeof ys);
+  std::memcpy(zs, &z, sizeof zs);
+  field.sample8(xs, ys, zs, d);
+  F8 out;
+  std::memcpy(&out, d, sizeof out);
+  return out;
+}
+
+// Head and body by their distance fields for up to eight skeletons at once (skel[0 .. count),
+// one a lane), root outward. A node whose field value (after its length is restored from its
+// final parent) is at least its reach on every mesh is left where it is: its measurement's
+// first test and its velocity response run in lanes. The rest take fieldNode, one by one. A
+// lane computes what fieldNode would (the same arithmetic, to rounding): the result depends on
+// the skeleton and its inputs, not on which lanes it shares.
+SkeletonResult fieldsForSkeletons(const SkeletonPool& pool, NodeState& ns, const int* skel,
+                                  int count, const Collider* cols, int ncol,
+                                  const CollisionParams& P,
+                                  std::array<CollisionScratch::Clearance, 2>& cache) {
+  SkeletonResult res;
+  int o[8], n[8], most = 0;
+  for (int q = 0; q < 8; ++q) {
+    const int s = skel[q < count ? q : 0];  // spare lanes repeat the first (never written)
+    o[q] = pool.node_offset[s];
+    n[q] = q < count ? pool.nodeCount(s) : 0;
+    most = std::max(most, n[q]);
+  }
+  for (int i = 1; i < most; ++i) {
+    // the lanes whose skeleton has ended (or that have none) read a live lane's node
+    int live = 0;
+    while (n[live] <= i) ++live;
+    int node[8];
+    F8 px, py, pz, qx, qy, qz, len, reach;
+    for (int q = 0; q < 8; ++q) {
+      node[q] = i < n[q] ? o[q] + i : o[live] + i;
+      const int k = node[q];
+      px[q] = ns.px[k - 1], py[q] = ns.py[k - 1], pz[q] = ns.pz[k - 1];
+      qx[q] = ns.px[k], qy[q] = ns.py[k], qz[q] = ns.pz[k];
+      len[q] = pool.segment_length[k - 1];
+      reach[q] = std::max(pool.radius[k - 1], pool.radius[k]) + P.offset;
+    }
+    // the length from the final parent
+    const F8 ex = qx - px, ey = qy - py, ez = qz - pz;
+    F8 el;
+    for (int q = 0; q < 8; ++q) el[q] = std::sqrt(ex[q] * ex[q] + ey[q] * ey[q] + ez[q] * ez[q]);
+    const I8 long_enough = el > 1e-12f;
+    const F8 f = long_enough ? len / el : F8{} + 1.0f;
+    const F8 rx = px + f * ex, ry = py + f * ey, rz = pz + f * ez;
+    // near a surface (by the field), or not a lane this time
+    I8 near = I8{} + 0;
+    for (int q = 0; q < 8; ++q) near[q] = i < n[q] ? 0 : -1;
+    F8 lx[2], ly[2], lz[2];
+    for (int c = 0; c < ncol; ++c) {
+      const Collider& col = cols[c];
+      const F8 wx = rx - col.T.x(), wy = ry - col.T.y(), wz = rz - col.T.z();
+      lx[c] = col.R(0, 0) * wx + col.R(1, 0) * wy + col.R(2, 0) * wz;
+      ly[c] = col.R(0, 1) * wx + col.R(1, 1) * wy + col.R(2, 1) * wz;
+      lz[c] = col.R(0, 2) * wx + col.R(1, 2) * wy + col.R(2, 2) * wz;
+      if (col.field->empty()) continue;
+      near |= sampleField8(*col.field, lx[c], ly[c], lz[c]) < reach;
+    }
+    // the measurement's first test: moved less than the clearance last measured
+    unsigned measured[8] = {};
+    for (int c = 0; c < ncol; ++c) {
+      const CollisionScratch::Clearance& cl = cache[c];
+      F8 dist, bx, by, bz;
+      for (int q = 0; q < 8; ++q) {
+        const int k = node[q];
+        dist[q] = cl.distance[k];
+        bx[q] = cl.b[k].x(), by[q] = cl.b[k].y(), bz[q] = cl.b[k].z();
+      }
+      const F8 mx = lx[c] - bx, my = ly[c] - by, mz = lz[c] - bz;
+      F8 moved;
+      for (int q = 0; q < 8; ++q)
+        moved[q] = std::sqrt(mx[q] * mx[q] + my[q] * my[q] + mz[q] * mz[q]);
+      const I8 still = (dist >= 0.0f) & (moved < dist);
+      for (int q = 0; q < 8; ++q) measured[q] |= still[q] ? 1u << c : 0u;
+    }
+    // the velocity: no stretching speed relative to the parent
+    F8 vx, vy, vz, wx, wy, wz;
+    for (int q = 0; q < 8; ++q) {
+      const int k = node[q];
+      vx[q] = ns.vx[k], vy[q] = ns.vy[k], vz[q] = ns.vz[k];
+      wx[q] = ns.vx[k - 1], wy[q] = ns.vy[k - 1], wz[q] = ns.vz[k - 1];
+    }
+    const F8 dx = rx - px, dy = ry - py, dz = rz - pz;
+    F8 dl;
+    for (int q = 0; q < 8; ++q) dl[q] = std::sqrt(dx[q] * dx[q] + dy[q] * dy[q] + dz[q] * dz[q]);
+    const F8 inv = dl > 0.0f ? 1.0f / dl : F8{} + 1.0f;
+    const F8 ux = dx * inv, uy = dy * inv, uz = dz * inv;
+    const F8 stretch = (vx - wx) * ux + (vy - wy) * uy + (vz - wz) * uz;
+    const F8 nvx = vx - ux * stretch, nvy = vy - uy * stretch, nvz = vz - uz * stretch;
+    for (int q = 0; q < 8; ++q) {
+      if (i >= n[q]) continue;
+      const int k = node[q];
+      if (near[q]) {
+        fieldNode(pool, ns, k, i, cols, ncol, P, cache, res);
+        continue;
+      }
+      ns.px[k] = rx[q], ns.py[k] = ry[q], ns.pz[k] = rz[q];
+      ns.vx[k] = nvx[q], ns.vy[k] = nvy[q], ns.vz[k] = nvz[q];
+      if (measured[q] != (1u << ncol) - 1)
+        measureFieldNode(k, Vec3(rx[q], ry[q], rz[q]), cols, ncol, measured[q], cache, res);
+    }
+  }
+  return res;
 }
 
 }  // namespace
@@ -750,19 +875,37 @@ CollisionStats collide(const Model& model, const CollisionWorld& world, State& s
       float penetration = 0.0f;
     };
     tbb::combinable<Acc> acc;
-    tbb::parallel_for(tbb::blocked_range<int>(0, pool.skeleton_count, 64), [&](const auto& r) {
-      Acc& a = acc.local();
-      int seed[2] = {-1, -1};  // hints for root segments never queried (they change the cost)
-      for (int s = r.begin(); s != r.end(); ++s) {
-        if (!sectionSimulated(state, lv, pool.section[s])) continue;
-        const SkeletonResult k =
-            P.field ? fieldsForSkeleton(pool, ns, s, cols, ncol, P, w.clearance[li])
-                    : meshesForSkeleton(pool, ns, s, cols, ncol, P, w.clearance[li], seed);
-        a.contacts += k.contacts;
-        a.queries += k.queries;
-        a.penetration = std::max(a.penetration, k.penetration);
-      }
-    });
+    if (P.field) {
+      // eight skeletons at a time, in fixed groups (lanes change the cost, never the result)
+      const int groups = (pool.skeleton_count + 7) / 8;
+      tbb::parallel_for(tbb::blocked_range<int>(0, groups, 8), [&](const auto& r) {
+        Acc& a = acc.local();
+        for (int g = r.begin(); g != r.end(); ++g) {
+          int skel[8], count = 0;
+          for (int s = 8 * g; s < std::min(8 * g + 8, pool.skeleton_count); ++s)
+            if (sectionSimulated(state, lv, pool.section[s])) skel[count++] = s;
+          if (count == 0) continue;
+          const SkeletonResult k =
+              fieldsForSkeletons(pool, ns, skel, count, cols, ncol, P, w.clearance[li]);
+          a.contacts += k.contacts;
+          a.queries += k.queries;
+          a.penetration = std::max(a.penetration, k.penetration);
+        }
+      });
+    } else {
+      tbb::parallel_for(tbb::blocked_range<int>(0, pool.skeleton_count, 64), [&](const auto& r) {
+        Acc& a = acc.local();
+        int seed[2] = {-1, -1};  // hints for root segments never queried (they change the cost)
+        for (int s = r.begin(); s != r.end(); ++s) {
+          if (!sectionSimulated(state, lv, pool.section[s])) continue;
+          const SkeletonResult k =
+              meshesForSkeleton(pool, ns, s, cols, ncol, P, w.clearance[li], seed);
+          a.contacts += k.contacts;
+          a.queries += k.queries;
+          a.penetration = std::max(a.penetration, k.penetration);
+        }
+      });
+    }
     acc.combine_each([&](const Acc& a) {
       out.head_contacts += a.contacts;
       out.head_queries += a.queries;

@@ -3,6 +3,8 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#include <immintrin.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -108,6 +110,60 @@ float DistanceField::sample(const Vec3& p, Vec3& gradient) const {
   gradient =
       inv_h_ * Vec3((1 - tz) * dx0 + tz * dx1, (1 - tz) * (x10 - x00) + tz * (x11 - x01), y1 - y0);
   return y0 + tz * (y1 - y0);
+}
+
+void DistanceField::sample8(const float* x, const float* y, const float* z, float* out) const {
+#if defined(__AVX2__)
+  if (empty()) {
+    for (int q = 0; q < 8; ++q) out[q] = std::numeric_limits<float>::infinity();
+    return;
+  }
+  const __m256 inv = _mm256_set1_ps(inv_h_);
+  const __m256 fx =
+      _mm256_mul_ps(_mm256_sub_ps(_mm256_loadu_ps(x), _mm256_set1_ps(origin_.x())), inv);
+  const __m256 fy =
+      _mm256_mul_ps(_mm256_sub_ps(_mm256_loadu_ps(y), _mm256_set1_ps(origin_.y())), inv);
+  const __m256 fz =
+      _mm256_mul_ps(_mm256_sub_ps(_mm256_loadu_ps(z), _mm256_set1_ps(origin_.z())), inv);
+  // on the grid (false for a NaN); the rest read vertex 0 and take +band
+  const __m256 zero = _mm256_setzero_ps();
+  __m256 on =
+      _mm256_and_ps(_mm256_cmp_ps(fx, zero, _CMP_GE_OQ), _mm256_cmp_ps(fy, zero, _CMP_GE_OQ));
+  on = _mm256_and_ps(on, _mm256_cmp_ps(fz, zero, _CMP_GE_OQ));
+  on = _mm256_and_ps(on,
+                     _mm256_cmp_ps(fx, _mm256_set1_ps(static_cast<float>(n_[0] - 1)), _CMP_LE_OQ));
+  on = _mm256_and_ps(on,
+                     _mm256_cmp_ps(fy, _mm256_set1_ps(static_cast<float>(n_[1] - 1)), _CMP_LE_OQ));
+  on = _mm256_and_ps(on,
+                     _mm256_cmp_ps(fz, _mm256_set1_ps(static_cast<float>(n_[2] - 1)), _CMP_LE_OQ));
+  const __m256 gx = _mm256_and_ps(fx, on), gy = _mm256_and_ps(fy, on), gz = _mm256_and_ps(fz, on);
+  const __m256i i = _mm256_min_epi32(_mm256_cvttps_epi32(gx), _mm256_set1_epi32(n_[0] - 2));
+  const __m256i j = _mm256_min_epi32(_mm256_cvttps_epi32(gy), _mm256_set1_epi32(n_[1] - 2));
+  const __m256i k = _mm256_min_epi32(_mm256_cvttps_epi32(gz), _mm256_set1_epi32(n_[2] - 2));
+  const __m256 tx = _mm256_sub_ps(gx, _mm256_cvtepi32_ps(i));
+  const __m256 ty = _mm256_sub_ps(gy, _mm256_cvtepi32_ps(j));
+  const __m256 tz = _mm256_sub_ps(gz, _mm256_cvtepi32_ps(k));
+  const int sy = n_[0], sz = n_[0] * n_[1];
+  const __m256i o = _mm256_add_epi32(_mm256_add_epi32(_mm256_mullo_epi32(k, _mm256_set1_epi32(sz)),
+                                                      _mm256_mullo_epi32(j, _mm256_set1_epi32(sy))),
+                                     i);
+  const float* d = d_.data();
+  const auto at = [&](int offset) {
+    return _mm256_i32gather_ps(d, _mm256_add_epi32(o, _mm256_set1_epi32(offset)), 4);
+  };
+  const auto lerp = [](__m256 a, __m256 b, __m256 t) {
+    return _mm256_add_ps(a, _mm256_mul_ps(t, _mm256_sub_ps(b, a)));
+  };
+  const __m256 x00 = lerp(at(0), at(1), tx), x10 = lerp(at(sy), at(sy + 1), tx);
+  const __m256 x01 = lerp(at(sz), at(sz + 1), tx), x11 = lerp(at(sz + sy), at(sz + sy + 1), tx);
+  const __m256 v = lerp(lerp(x00, x10, ty), lerp(x01, x11, ty), tz);
+  _mm256_storeu_ps(out, _mm256_blendv_ps(_mm256_set1_ps(band_), v, on));
+#else
+  for (int q = 0; q < 8; ++q) {
+    Vec3 g;
+    out[q] = sample(Vec3(x[q], y[q], z[q]), g);
+  }
+#endif
 }
 
 float DistanceField::clearance(const Vec3& p) const {

@@ -47,6 +47,10 @@ class DistanceField {
   /// zero outside the grid, where the distance is +band; an empty field: +∞).
   float sample(const Vec3& p, Vec3& gradient) const;
 
+  /// sample()'s value (without the gradient) at eight points at once: out[q] at (x[q], y[q],
+  /// z[q]), to rounding the same.
+  void sample8(const float* x, const float* y, const float* z, float* out) const;
+
   /// A certain lower bound of p's distance to the mesh where p is certainly outside, else 0:
   /// the most, over the corners v of p's cell that are outside, of D(v) − |p − v| (less a
   /// rounding allowance), where D(v) is the vertex's exact distance or, beyond band, band

@@ -154,6 +154,44 @@ TEST(DistanceField, ClearanceIsACertainLowerBoundOfTheDistanceOutside) {
   }
 }
 
+TEST(DistanceField, EightSamplesAtOnceAreTheSamplesOneByOne) {
+  // random points in and around the grid (a quarter off it), the grid's corners and far faces
+  // (where the cell index is clamped), and a NaN: sample8 against sample, to rounding
+  Built b;
+  build(b, style::proceduralHead(16), 0.004f, 0.02f);
+  Vec3 lo, hi;
+  ASSERT_TRUE(b.mesh.bounds(lo, hi));
+  const Vec3 g0 = b.field.vertexPosition(0, 0, 0);
+  const Vec3 g1 = b.field.vertexPosition(b.field.dimension(0) - 1, b.field.dimension(1) - 1,
+                                         b.field.dimension(2) - 1);
+  test::Random rng(5);
+  std::vector<Vec3> points = {g0, g1, Vec3(g1.x(), g0.y(), g1.z()), Vec3(std::nanf(""), 0, 0)};
+  for (int t = 0; t < 4000; ++t) {
+    const Vec3 span = g1 - g0;
+    points.push_back(g0 + Vec3(rng.uni(-0.15f, 1.15f) * span.x(), rng.uni(-0.15f, 1.15f) * span.y(),
+                               rng.uni(-0.15f, 1.15f) * span.z()));
+  }
+  while (points.size() % 8) points.push_back(0.5f * (lo + hi));
+  int off = 0;
+  for (std::size_t k = 0; k < points.size(); k += 8) {
+    float x[8], y[8], z[8], d[8];
+    for (int q = 0; q < 8; ++q)
+      x[q] = points[k + q].x(), y[q] = points[k + q].y(), z[q] = points[k + q].z();
+    b.field.sample8(x, y, z, d);
+    for (int q = 0; q < 8; ++q) {
+      Vec3 g;
+      const float one = b.field.sample(points[k + q], g);
+      if (one == b.field.band()) ++off;
+      EXPECT_NEAR(d[q], one, 1e-6f) << "point " << k + q;
+    }
+  }
+  EXPECT_GT(off, 500);  // (off the grid, or far: both +band)
+  DistanceField empty;
+  float x[8] = {}, d[8];
+  empty.sample8(x, x, x, d);
+  for (const float v : d) EXPECT_EQ(v, std::numeric_limits<float>::infinity());
+}
+
 TEST(DistanceField, EmptyMeshGivesAnEmptyField) {
   Built b;
   build(b, TriangleMesh{}, 0.003f, 0.02f);
