@@ -644,6 +644,7 @@ void fieldSegment(const SkeletonSegment& seg, Vec3& q, SurfaceContact& sc, Skele
                   std::array<CollisionScratch::Clearance, 2>& cache) {
   const Vec3& p = seg.p;
   const float len = seg.length, reach = seg.reach;
+  bool clear = false;  // the last round found the tip clear of every field
   for (int round = 0; round < kFieldRounds; ++round) {
     const Vec3 e = q - p;
     const float el = e.norm();
@@ -673,26 +674,32 @@ void fieldSegment(const SkeletonSegment& seg, Vec3& q, SurfaceContact& sc, Skele
       sc.velocity = col.velocity(local - d * nl);
       moved = sc.touched = true;
     }
-    if (!moved) break;
+    if (!moved) {
+      clear = true;
+      break;
+    }
   }
   if (sc.touched) {
     q = p + len * (q - p).normalized();
-    // still inside: out as the exact collision turns (turnOutOfSurfaces), by the gradients
-    q = turnOutOfSurfaces(
-        p, q, len, ncol,
-        [&](const Vec3& x, int c, Vec3& outward) {
-          Vec3 g;
-          if (cols[c].field->empty() || cols[c].field->sample(cols[c].toLocal(x), g) >= 0.0f ||
-              !(g.squaredNorm() > 1e-12f))
-            return false;
-          outward = cols[c].R * g.normalized();
-          return true;
-        },
-        [&](const Vec3& x, int c) {
-          Vec3 g = Vec3::Zero();
-          if (!cols[c].field->empty()) cols[c].field->sample(cols[c].toLocal(x), g);
-          return g.squaredNorm() > 1e-12f ? Vec3(cols[c].R * g.normalized()) : Vec3(Vec3::Zero());
-        });
+    // still inside: out as the exact collision turns (turnOutOfSurfaces), by the gradients.
+    // Not when the last round found the tip at least its reach outside every field: the
+    // length's restoring moved it by a rounding since, which leaves it outside
+    if (!clear)
+      q = turnOutOfSurfaces(
+          p, q, len, ncol,
+          [&](const Vec3& x, int c, Vec3& outward) {
+            Vec3 g;
+            if (cols[c].field->empty() || cols[c].field->sample(cols[c].toLocal(x), g) >= 0.0f ||
+                !(g.squaredNorm() > 1e-12f))
+              return false;
+            outward = cols[c].R * g.normalized();
+            return true;
+          },
+          [&](const Vec3& x, int c) {
+            Vec3 g = Vec3::Zero();
+            if (!cols[c].field->empty()) cols[c].field->sample(cols[c].toLocal(x), g);
+            return g.squaredNorm() > 1e-12f ? Vec3(cols[c].R * g.normalized()) : Vec3(Vec3::Zero());
+          });
   }
   measureFieldNode(seg.node, q, cols, ncol, 0, cache, res);
 }
