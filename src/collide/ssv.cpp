@@ -1,5 +1,6 @@
 #include "collide/ssv.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace hairlod::collide {
@@ -48,6 +49,57 @@ void keepNearer(const ClosestPair& cand, ClosestPair* best, double* best2) {
     *best = cand;
     *best2 = d2;
   }
+}
+
+typedef double D4 __attribute__((vector_size(32)));
+typedef long long L4 __attribute__((vector_size(32)));
+
+D4 clamp01(D4 x) {
+  x = x < 0.0 ? D4{} : x;
+  return x > 1.0 ? D4{} + 1.0 : x;
+}
+
+// The squared distances of edge i of corners a (from a.p[i] to a.p[i + 1]) against the four
+// edges of corners b, four lanes at once, by the arithmetic of detail::segmentSegment (its
+// cases as lane selects): to rounding what it gives for each pair.
+D4 edgeEdgeDistances2(const Corners& a, int i, const Corners& b) {
+  const Vec3d p1 = a.p[i], d1 = a.p[(i + 1) % 4] - a.p[i];
+  D4 p2[3], d2[3];
+  for (int x = 0; x < 3; ++x) {
+    p2[x] = D4{b.p[0][x], b.p[1][x], b.p[2][x], b.p[3][x]};
+    d2[x] = D4{b.p[1][x], b.p[2][x], b.p[3][x], b.p[0][x]} - p2[x];
+  }
+  D4 r[3];
+  for (int x = 0; x < 3; ++x) r[x] = p1[x] - p2[x];
+  const double aa = d1.squaredNorm();
+  const D4 e = d2[0] * d2[0] + d2[1] * d2[1] + d2[2] * d2[2];
+  const D4 f = d2[0] * r[0] + d2[1] * r[1] + d2[2] * r[2];
+  const D4 c = d1[0] * r[0] + d1[1] * r[1] + d1[2] * r[2];
+  const D4 bb = d1[0] * d2[0] + d1[1] * d2[1] + d1[2] * d2[2];
+  const L4 point_b = e <= kPointLength2;
+  D4 s{}, t{};
+  if (aa <= kPointLength2) {
+    // a point against segments (or points: s = t = 0)
+    t = point_b ? D4{} : clamp01(f / e);
+  } else {
+    const D4 s_point = clamp01(-c / aa);  // against a point of b
+    const D4 denom = aa * e - bb * bb;
+    const D4 s0 = denom > kParallel * aa * e ? clamp01((bb * f - c * e) / denom) : D4{};
+    const D4 t0 = (bb * s0 + f) / e;
+    const L4 below = t0 < 0.0;
+    const L4 above = t0 > 1.0;
+    const D4 s_above = clamp01((bb - c) / aa);
+    s = below ? s_point : above ? s_above : s0;
+    t = below ? D4{} : above ? D4{} + 1.0 : t0;
+    s = point_b ? s_point : s;
+    t = point_b ? D4{} : t;
+  }
+  D4 d2sum{};
+  for (int x = 0; x < 3; ++x) {
+    const D4 g = r[x] + s * d1[x] - t * d2[x];
+    d2sum += g * g;
+  }
+  return d2sum;
 }
 
 }  // namespace
@@ -110,13 +162,26 @@ ClosestPair rectangleRectangle(const RectD& a, const RectD& b) {
     keepNearer({cp.on_b, cp.on_a}, &best, &best2);
   }
 
-  // edge against edge
+  // edge against edge: the sixteen distances four at a time first, then exactly (in order,
+  // as the full search would) only the pairs within kScreen of the least found. The lanes
+  // differ from the exact distances by their rounding (their products may be contracted
+  // otherwise), which a nearly parallel pair's ill-conditioned parameters turn into at most
+  // about length × √ε_double ≈ 1.5e-8 × length of distance: far below kScreen for edges up to
+  // a metre, so a pair screened out cannot be the nearest, and the result is what the search
+  // over all sixteen gives, bit for bit
+  constexpr double kScreen = 1e-7;  // m
+  D4 lane2[4];
+  double least2 = best2;
   for (int i = 0; i < 4; ++i) {
-    for (int j = 0; j < 4; ++j) {
-      keepNearer(segmentSegment(ka.p[i], ka.p[(i + 1) % 4], kb.p[j], kb.p[(j + 1) % 4]), &best,
-                 &best2);
-    }
+    lane2[i] = edgeEdgeDistances2(ka, i, kb);
+    for (int j = 0; j < 4; ++j) least2 = std::min(least2, lane2[i][j]);
   }
+  const double reach = std::sqrt(least2) + kScreen;
+  for (int i = 0; i < 4; ++i)
+    for (int j = 0; j < 4; ++j)
+      if (lane2[i][j] <= reach * reach)
+        keepNearer(segmentSegment(ka.p[i], ka.p[(i + 1) % 4], kb.p[j], kb.p[(j + 1) % 4]), &best,
+                   &best2);
   return best;
 }
 

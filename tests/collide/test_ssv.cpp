@@ -708,6 +708,61 @@ TEST(SsvProperties, ClosestPointsOnCoresAndNormals) {
   checkResults(rectRectCases(35));
 }
 
+// rectangleRectangle takes the exact edge–edge distance only for the edge pairs its lanes find
+// near the least: the distance it returns is the least over all its candidates (the eight
+// corners against the other rectangle, the sixteen edge pairs), to rounding. Cases: the
+// random ones, and stacked strips (a second rectangle turned by 1e-7 … 1e-2 rad and moved off
+// the first by up to 5 mm, at hair scale), where parallel edges tie and the lanes'
+// parameters are ill-conditioned.
+TEST(SsvProperties, RectangleRectangleIsTheLeastOverAllItsCandidates) {
+  std::vector<RectRect> cases = rectRectCases(41);
+  Gen g(42);
+  for (int i = 0; i < kCases; ++i) {
+    RectSSV a = g.rect();
+    a.c *= 0.1f, a.hu *= 0.02f, a.hv *= 0.05f;
+    RectSSV b = a;
+    const Vec3 axis = g.dir();
+    const float angle = std::pow(10.0f, g.uni(-7.0f, -2.0f));
+    b.u = Eigen::AngleAxisf(angle, axis) * a.u;
+    b.v = Eigen::AngleAxisf(angle, axis) * a.v;
+    b.c = a.c + g.uni(-0.005f, 0.005f) * g.dir() + g.uni(-1.5f, 1.5f) * a.hu * a.u;
+    if (g.chance(0.3f)) b.hu = a.hu * g.uni(0.5f, 1.5f);
+    cases.push_back({a, b});
+  }
+  const auto cornersOf = [](const detail::RectD& r, Vec3d k[4]) {
+    // as rectangleRectangle builds them
+    const Vec3d eu = r.hu * r.u, ev = r.hv * r.v;
+    k[0] = r.c - eu - ev, k[1] = r.c + eu - ev, k[2] = r.c + eu + ev, k[3] = r.c - eu + ev;
+  };
+  const auto dist2 = [](const detail::ClosestPair& cp) {
+    return (cp.on_b - cp.on_a).squaredNorm();
+  };
+  int failures = 0, compared = 0;
+  for (std::size_t n = 0; n < cases.size(); n += kSampleStride) {
+    const detail::RectD ra = detail::toRectD(cases[n].first), rb = detail::toRectD(cases[n].second);
+    const double got = dist2(detail::rectangleRectangle(ra, rb));
+    if (got == 0.0) continue;  // an edge through the other: the crossing test, before the edges
+    Vec3d ka[4], kb[4];
+    cornersOf(ra, ka);
+    cornersOf(rb, kb);
+    double least = std::numeric_limits<double>::infinity();
+    for (int k = 0; k < 4; ++k) {
+      least = std::min(least, dist2(detail::pointRectangle(ka[k], rb)));
+      least = std::min(least, dist2(detail::pointRectangle(kb[k], ra)));
+      for (int j = 0; j < 4; ++j)
+        least = std::min(
+            least, dist2(detail::segmentSegment(ka[k], ka[(k + 1) % 4], kb[j], kb[(j + 1) % 4])));
+    }
+    ++compared;
+    // (to rounding, 1e-12 of the unit cases' metre: the library and the test may contract
+    // the corners' products differently)
+    if (!(std::abs(std::sqrt(got) - std::sqrt(least)) <= 1e-12) && ++failures <= 5)
+      ADD_FAILURE() << "case " << n << ": " << got << " against " << least;
+  }
+  EXPECT_EQ(failures, 0);
+  EXPECT_GT(compared, static_cast<int>(cases.size() / kSampleStride) / 2);
+}
+
 TEST(SsvProperties, SymmetricInArguments) {
   constexpr float kSym = 1e-6f;
   for (const auto& [a, b] : lineLineCases(41)) {
