@@ -285,12 +285,12 @@ bool overlapPair(const HairSegments& s, int a, int b, HairContact& c) {
   if (separationLowerBound(s, a, b) > reach + kFloatSlack) return false;
   CoreDistance d;
   if (ra && rb) {
-    d = rectangleRectangle(s.rect(a), s.rect(b));
+    d = rectangleRectangleCores(s.rectD(a), s.rectD(b));
   } else if (rb) {
-    d = segmentRectangle(a0, a1, s.rect(b));
+    d = segmentRectangleCore(a0, a1, s.rectD(b));
   } else {
     // the rectangle is b's argument: swap and turn the result back
-    d = segmentRectangle(b0, b1, s.rect(a));
+    d = segmentRectangleCore(b0, b1, s.rectD(a));
     std::swap(d.on_a, d.on_b);
     d.normal = -d.normal;
   }

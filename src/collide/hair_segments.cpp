@@ -29,6 +29,7 @@ void HairSegments::resize(int n) {
   grow(group, n);
   grow(va, n);
   grow(vb, n);
+  rects.clear();
 }
 
 void HairSegments::setVolume(int g, const Vec3& a, const Vec3& b, const Vec3& w, float radius) {
@@ -40,6 +41,7 @@ void HairSegments::setVolume(int g, const Vec3& a, const Vec3& b, const Vec3& w,
   const Vec3 lo = a.cwiseMin(b) - ext, hi = a.cwiseMax(b) + ext;
   lox[g] = lo.x(), loy[g] = lo.y(), loz[g] = lo.z();
   hix[g] = hi.x(), hiy[g] = hi.y(), hiz[g] = hi.z();
+  if (g < static_cast<int>(rects.size())) rects[g] = detail::toRectD(rect(g));
 }
 
 RectSSV stripVolume(const Vec3& a, const Vec3& b, const Vec3& w, float radius) {
@@ -84,6 +86,12 @@ void HairSegments::gather(const Model& model, const State& state, StrandVolumes 
     }
   }
   resize(total);
+  // the strips come first (level order): their rectangles are kept
+  int strip_volumes = 0;
+  for (const Run& run : runs)
+    if (run.level == levelIndex(Level::Strip))
+      strip_volumes += volumePool(model, run.group != 0, run.level).nodeCount(run.skeleton) - 1;
+  rects.resize(strip_volumes);
 
   const Mat3 R = state.head_rotation;
   const SkeletonPool& strand_pool = model.pool(Level::Strand);

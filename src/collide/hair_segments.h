@@ -51,6 +51,10 @@ struct HairSegments {
   std::vector<std::uint8_t> group;  // 1: a strand group (skeleton is the cluster; node is the
                                     //   cluster's node, the strands move with it)
   float mean_length = 0.0f;         // m, mean core length (sets the grid's cell size)
+  // the strip volumes' rectangles in double (what the rectangle distances work on), kept by
+  // setVolume for volumes below rects.size(): gather sizes it to its strips, which come first;
+  // resize empties it (rectD then builds a rectangle where it is asked for)
+  std::vector<detail::RectD> rects;
   // the active skeletons and their first segment (scratch of gather)
   struct Run {
     int level, skeleton, first, group;
@@ -70,6 +74,10 @@ struct HairSegments {
   LineSSV line(int s) const { return {{ax[s], ay[s], az[s]}, {bx[s], by[s], bz[s]}, r[s]}; }
   /// A strip segment's rectangle-swept sphere (a line's as a rectangle of zero width).
   RectSSV rect(int s) const;
+  /// Its core in double, detail::toRectD(rect(s)): kept by gather for the strips.
+  detail::RectD rectD(int s) const {
+    return s < static_cast<int>(rects.size()) ? rects[s] : detail::toRectD(rect(s));
+  }
 };
 
 /// The pool whose nodes a hair volume lies on: a strand group's is its cluster's, the

@@ -187,17 +187,22 @@ ClosestPair rectangleRectangle(const RectD& a, const RectD& b) {
 
 }  // namespace detail
 
-CoreDistance segmentRectangle(const Vec3& a0, const Vec3& a1, const RectSSV& rect) {
-  const detail::RectD r = detail::toRectD(rect);
+CoreDistance segmentRectangleCore(const Vec3& a0, const Vec3& a1, const detail::RectD& r) {
   const Vec3d p = a0.cast<double>();
   const Vec3d q = a1.cast<double>();
   return detail::finish(detail::segmentRectangle(p, q, r), r.n, r.c - 0.5 * (p + q));
 }
 
-CoreDistance rectangleRectangle(const RectSSV& a, const RectSSV& b) {
-  const detail::RectD ra = detail::toRectD(a);
-  const detail::RectD rb = detail::toRectD(b);
+CoreDistance segmentRectangle(const Vec3& a0, const Vec3& a1, const RectSSV& rect) {
+  return segmentRectangleCore(a0, a1, detail::toRectD(rect));
+}
+
+CoreDistance rectangleRectangleCores(const detail::RectD& ra, const detail::RectD& rb) {
   return detail::finish(detail::rectangleRectangle(ra, rb), ra.n, rb.c - ra.c);
+}
+
+CoreDistance rectangleRectangle(const RectSSV& a, const RectSSV& b) {
+  return rectangleRectangleCores(detail::toRectD(a), detail::toRectD(b));
 }
 
 }  // namespace hairlod::collide

@@ -243,9 +243,13 @@ inline CoreDistance pointRectangle(const Vec3& p, const RectSSV& rect) {
 
 /// Closest points of segment a0–a1 and the core of `rect` (rect.r is not used).
 CoreDistance segmentRectangle(const Vec3& a0, const Vec3& a1, const RectSSV& rect);
+/// The same for the core in double (detail::toRectD of the rectangle, built once).
+CoreDistance segmentRectangleCore(const Vec3& a0, const Vec3& a1, const detail::RectD& rect);
 
 /// Closest points of the cores of two rectangles (their radii are not used).
 CoreDistance rectangleRectangle(const RectSSV& a, const RectSSV& b);
+/// The same for the cores in double (detail::toRectD of each, built once).
+CoreDistance rectangleRectangleCores(const detail::RectD& a, const detail::RectD& b);
 
 /// SSV distances: core distance − r_a − r_b; negative is a penetration depth.
 inline float distance(const PointSSV& a, const PointSSV& b) {
