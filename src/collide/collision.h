@@ -30,7 +30,8 @@
 //     its reach is moved out along the field's gradient by the shortfall, its segment turned
 //     about its parent and its length kept, with the same velocity response. Approximate
 //     (the field errs by up to about half its spacing at edges and in creases) and far
-//     cheaper: a trilinear sample per node and mesh instead of a segment query.
+//     cheaper: a trilinear sample per node and mesh instead of a segment query, eight
+//     skeletons at once in lanes (those near a surface one by one).
 //  3. max_penetration: every node of every active skeleton against the true meshes, after
 //     the response (nodes skipped in 2 are provably outside by their clearance; with fields,
 //     each node is measured by a point query unless it moved less than the clearance its
