@@ -275,13 +275,9 @@ bool overlapPair(const HairSegments& s, int a, int b, HairContact& c) {
   const Vec3 b0(s.ax[b], s.ay[b], s.az[b]), b1(s.bx[b], s.by[b], s.bz[b]);
   const bool ra = s.isStrip(a), rb = s.isStrip(b);
   if (!ra && !rb) return lineContact(a, b, a0, a1, b0, b1, reach, c);
-  // a rectangle lies within its half width of its centre line: the centre lines' distance
-  // less both half widths bounds the cores' distance from below
-  const float hw = std::sqrt(s.wx[a] * s.wx[a] + s.wy[a] * s.wy[a] + s.wz[a] * s.wz[a]) +
-                   std::sqrt(s.wx[b] * s.wx[b] + s.wy[b] * s.wy[b] + s.wz[b] * s.wz[b]);
-  if (coreLineDistance(a0, a1, b0, b1) - hw > reach + kFloatSlack) return false;
-  // wide strips pass that bound at a few cm: separating axes decide most apart pairs
-  // before the exact rectangle distances
+  // separating axes decide most apart pairs before the exact rectangle distances. (The
+  // centre lines' distance less both half widths, a bound too, rejected 6 % of the default
+  // head's strip pairs, nearly all of which the axes reject as well: not worth its cost)
   if (separationLowerBound(s, a, b) > reach + kFloatSlack) return false;
   CoreDistance d;
   if (ra && rb) {
