@@ -420,24 +420,28 @@ struct SurfaceContact {
   Vec3 normal = Vec3::UnitY(), velocity = Vec3::Zero();
 };
 
-// Walks skeleton s from the root outward: resolve(segment, q, contact, result) moves the tip q
-// of each segment (whose parent is final) out of the surfaces, then the node takes q and its
-// velocity response.
+// The segment ending at `node` (the index-th of its skeleton, its parent final):
+// resolve(segment, q, contact, result) moves its tip q out of the surfaces, then the node
+// takes q and its velocity response.
+template <class Resolve>
+void walkNode(const SkeletonPool& pool, NodeState& ns, int node, int index,
+              const CollisionParams& P, const Resolve& resolve, SkeletonResult& res) {
+  const SkeletonSegment seg{node, index, ns.position(node - 1), pool.segment_length[node - 1],
+                            std::max(pool.radius[node - 1], pool.radius[node]) + P.offset};
+  Vec3 q = ns.position(node);
+  SurfaceContact sc;
+  resolve(seg, q, sc, res);
+  if (sc.touched) ++res.contacts;
+  setResponse(ns, node, seg.p, q, sc.touched, sc.normal, sc.velocity, P.friction);
+}
+
+// Walks skeleton s from the root outward, node by node (walkNode).
 template <class Resolve>
 SkeletonResult walkSkeleton(const SkeletonPool& pool, NodeState& ns, int s,
                             const CollisionParams& P, const Resolve& resolve) {
   SkeletonResult res;
   const int o = pool.node_offset[s], n = pool.nodeCount(s);
-  for (int i = 1; i < n; ++i) {
-    const int node = o + i;
-    const SkeletonSegment seg{node, i, ns.position(node - 1), pool.segment_length[node - 1],
-                              std::max(pool.radius[node - 1], pool.radius[node]) + P.offset};
-    Vec3 q = ns.position(node);
-    SurfaceContact sc;
-    resolve(seg, q, sc, res);
-    if (sc.touched) ++res.contacts;
-    setResponse(ns, node, seg.p, q, sc.touched, sc.normal, sc.velocity, P.friction);
-  }
+  for (int i = 1; i < n; ++i) walkNode(pool, ns, o + i, i, P, resolve, res);
   return res;
 }
 
@@ -704,18 +708,17 @@ void fieldSegment(const SkeletonSegment& seg, Vec3& q, SurfaceContact& sc, Skele
   measureFieldNode(seg.node, q, cols, ncol, 0, cache, res);
 }
 
-// The field collision of the segment ending at `node` (the index-th of its skeleton) as
-// walkSkeleton does it: moved out, measured, its node given its response.
+// The field collision of the segment ending at `node` (the index-th of its skeleton), one by
+// one: moved out, measured, its node given its response.
 void fieldNode(const SkeletonPool& pool, NodeState& ns, int node, int index, const Collider* cols,
                int ncol, const CollisionParams& P,
                std::array<CollisionScratch::Clearance, 2>& cache, SkeletonResult& res) {
-  const SkeletonSegment seg{node, index, ns.position(node - 1), pool.segment_length[node - 1],
-                            std::max(pool.radius[node - 1], pool.radius[node]) + P.offset};
-  Vec3 q = ns.position(node);
-  SurfaceContact sc;
-  fieldSegment(seg, q, sc, res, cols, ncol, cache);
-  if (sc.touched) ++res.contacts;
-  setResponse(ns, node, seg.p, q, sc.touched, sc.normal, sc.velocity, P.friction);
+  walkNode(
+      pool, ns, node, index, P,
+      [&](const SkeletonSegment& seg, Vec3& q, SurfaceContact& sc, SkeletonResult& r) {
+        fieldSegment(seg, q, sc, r, cols, ncol, cache);
+      },
+      res);
 }
 
 // The field's trilinear value at eight points (the mesh's frame), +band off the grid.
