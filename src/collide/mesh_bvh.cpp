@@ -787,9 +787,10 @@ bool MeshBvh::search(const Query<K>& q, float max_distance, MeshContact& out, in
   // the bound: the nearest triangle so far, or max_distance, plus the rounding slack
   float bound = max_distance + q.slack;
   Candidate c;
+  int seeded = -1;  // the hint's slot, once considered: the leaves skip it
   const auto consider = [&](int slot) {
     // against a contact (distance 0) only a lower index can win, and only by touching too
-    if (best.d2 == 0.0 && tri_index_[slot] > best.triangle) return;
+    if (slot == seeded || (best.d2 == 0.0 && tri_index_[slot] > best.triangle)) return;
     exact(q, slot, c, best.d2);
     if (better(c, best) && within(c, max_distance)) {
       best = c;
@@ -797,7 +798,10 @@ bool MeshBvh::search(const Query<K>& q, float max_distance, MeshContact& out, in
     }
   };
   // the hint's triangle seeds the bound
-  if (hint >= 0 && hint < triangleCount()) consider(tri_slot_[hint]);
+  if (hint >= 0 && hint < triangleCount()) {
+    consider(tri_slot_[hint]);
+    seeded = tri_slot_[hint];
+  }
 
   const auto leaf = [&](int begin, int count) {
     for (int b = begin; b < begin + count; b += 4) {
