@@ -797,10 +797,24 @@ bool MeshBvh::search(const Query<K>& q, float max_distance, MeshContact& out, in
       bound = static_cast<float>(std::sqrt(c.d2)) + q.slack;
     }
   };
-  // the hint's triangle seeds the bound
+  // the hint seeds the bound. Points and segments: the float distances of the hint's block
+  // (four triangles near one another), each short of the exact one by at most the screen's
+  // allowance, bound the nearest from above with no exact test (the hint is often not the
+  // nearest: hair moves millimetres a frame relative to the head). Rectangles, which have no
+  // float screen: the hint's exact distance
   if (hint >= 0 && hint < triangleCount()) {
-    consider(tri_slot_[hint]);
-    seeded = tri_slot_[hint];
+    if constexpr (K <= 1) {
+      float d2[4];
+      const int block = tri_slot_[hint] >> 2;
+      blockDistances(q, block, d2);
+      float least = kInf;
+      for (int k = 0; k < 4; ++k)
+        if (tri_index_[4 * block + k] >= 0) least = std::min(least, d2[k]);
+      bound = std::min(bound, std::sqrt(least) + q.screen + q.slack);
+    } else {
+      consider(tri_slot_[hint]);
+      seeded = tri_slot_[hint];
+    }
   }
 
   const auto leaf = [&](int begin, int count) {
