@@ -817,38 +817,70 @@ bool MeshBvh::search(const Query<K>& q, float max_distance, MeshContact& out, in
     }
   }
 
-  const auto leaf = [&](int begin, int count) {
-    for (int b = begin; b < begin + count; b += 4) {
-      const int lanes = (1 << std::min(count - (b - begin), 4)) - 1;
-      int near = trianglesNear(q, b >> 2, bound) & lanes;
-      if constexpr (K <= 1) {
-        // the float distances screen the block: its triangles nearest first, each computed
-        // exactly unless its float distance is beyond the bound by more than float's error
+  if constexpr (K <= 1) {
+    // the float distances screen the triangles: one whose float distance is beyond the
+    // bound by more than float's error cannot be the nearest, and the others wait, each
+    // lowering the bound to its float distance plus that error, until the traversal is done
+    // (or kWaiting wait): then they are computed exactly, nearest float distance first, while
+    // one can still win. Taking them as they came, most exact distances were of triangles
+    // that a nearer one, found later, beat.
+    constexpr int kWaiting = 64;
+    float wait_d2[kWaiting];
+    int wait_slot[kWaiting];
+    int waiting = 0;
+    const auto settle = [&] {
+      for (int i = 1; i < waiting; ++i) {
+        const float d2 = wait_d2[i];
+        const int slot = wait_slot[i];
+        int j = i;
+        for (; j > 0 && (wait_d2[j - 1] > d2 || (wait_d2[j - 1] == d2 && wait_slot[j - 1] > slot));
+             --j)
+          wait_d2[j] = wait_d2[j - 1], wait_slot[j] = wait_slot[j - 1];
+        wait_d2[j] = d2, wait_slot[j] = slot;
+      }
+      for (int i = 0; i < waiting; ++i) {
+        const float limit = bound + q.screen;
+        if (!(wait_d2[i] <= limit * limit)) break;  // so are the rest
+        consider(wait_slot[i]);
+      }
+      waiting = 0;
+    };
+    const auto leaf = [&](int begin, int count) {
+      for (int b = begin; b < begin + count; b += 4) {
+        const int lanes = (1 << std::min(count - (b - begin), 4)) - 1;
+        int near = trianglesNear(q, b >> 2, bound) & lanes;
         if (near == 0) continue;
         float d2[4];
         blockDistances(q, b >> 2, d2);
-        while (near != 0) {
-          int k = __builtin_ctz(near);
-          for (int m = near & (near - 1); m != 0; m &= m - 1)
-            if (d2[__builtin_ctz(m)] < d2[k]) k = __builtin_ctz(m);
+        for (; near != 0; near &= near - 1) {
+          const int k = __builtin_ctz(near);
           const float limit = bound + q.screen;
-          if (!(d2[k] <= limit * limit)) break;  // so are the rest (the bound only shrinks)
-          near &= ~(1 << k);
-          consider(b + k);
+          if (!(d2[k] <= limit * limit)) continue;
+          if (waiting == kWaiting) settle();
+          wait_d2[waiting] = d2[k], wait_slot[waiting] = b + k, ++waiting;
+          bound = std::min(bound, std::sqrt(d2[k]) + q.screen + q.slack);
         }
-        continue;
       }
-      while (near != 0) {
-        const int k = __builtin_ctz(near);
-        const float before = bound;
-        consider(b + k);
-        near &= near - 1;
-        // a nearer triangle: the rest of the block against the new bound
-        if (bound < before && near != 0) near &= trianglesNear(q, b >> 2, bound);
+    };
+    traverse(q, bound, leaf);
+    settle();
+  } else {
+    const auto leaf = [&](int begin, int count) {
+      for (int b = begin; b < begin + count; b += 4) {
+        const int lanes = (1 << std::min(count - (b - begin), 4)) - 1;
+        int near = trianglesNear(q, b >> 2, bound) & lanes;
+        while (near != 0) {
+          const int k = __builtin_ctz(near);
+          const float before = bound;
+          consider(b + k);
+          near &= near - 1;
+          // a nearer triangle: the rest of the block against the new bound
+          if (bound < before && near != 0) near &= trianglesNear(q, b >> 2, bound);
+        }
       }
-    }
-  };
-  traverse(q, bound, leaf);
+    };
+    traverse(q, bound, leaf);
+  }
   if (best.triangle < 0) return false;
   finish(best, out);
   return true;
