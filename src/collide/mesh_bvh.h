@@ -29,11 +29,14 @@
 // slack (4e-6 of the coordinates' size). The triangle distances themselves are exact in
 // double (Ericson §5.1.5 for a point, then a crossing test plus the edge and corner cases for
 // segments and rectangles, see mesh_bvh.cpp). For points and segments a leaf's triangles are
-// first screened by their distances in float, four at a time, and only those within the
-// float error allowance of the bound (1e-5 of the coordinates' size plus 1e-4 of the
-// segment's length, ~50× the largest error measured) get the exact distance, nearest first.
-// So a query returns exactly what the brute force over every triangle returns, ties going to
-// the lowest triangle index, whatever the hint.
+// first screened by their distances in float, four at a time: those within the float error
+// allowance of the bound (1e-5 of the coordinates' size plus 1e-4 of the segment's length,
+// ~50× the largest error measured) wait, each lowering the bound to its float distance plus
+// the allowance, and after the traversal get the exact distance, nearest float distance
+// first, while one can still win. The hint seeds the bound with the float distances of its
+// block of four triangles (rectangles: with its exact distance). So a query returns exactly
+// what the brute force over every triangle returns, ties going to the lowest triangle index,
+// whatever the hint.
 //
 // Layout. The hierarchy is built binary (median split of the centroids along their longest
 // spread, rounded to whole leaves so that leaves are full; each node gets its sphere and its
@@ -45,13 +48,13 @@
 // those that can still win get the exact distance in double. The search is branch and
 // bound, nearest lane first.
 //
-// Cost, built-in head (4608 triangles, 2303 nodes), queries within 10 mm of its surface,
-// measured by bench/bench_mesh_bvh.cpp on the development machine (2 cores, shared, so
-// ±20 %), with last frame's triangle as hint: a point ~0.49 µs (nearest anywhere), ~0.20 µs
-// within 2 mm; a hair segment (5–20 mm) ~0.97 µs (1.3 µs lying along the surface), ~0.55 µs
-// within 2 mm. Without the hint the unbounded queries cost 1.5–2 times as much; within 2 mm
-// the hint hardly matters. (Before the float screen, measured the same hour: segments
-// 1.23 µs, 1.39 µs along, 0.68 µs within 2 mm; 2.9 µs without a hint.)
+// Cost, built-in head, queries within 10 mm of its surface, measured by
+// bench/bench_mesh_bvh.cpp on the development machine (2 cores, shared, so ±20 %), with last
+// frame's triangle as hint: a point ~0.44 µs (nearest anywhere), ~0.15 µs within 2 mm; a hair
+// segment (5–20 mm) ~0.88 µs (1.1 µs lying along the surface), ~0.46 µs within 2 mm. Without
+// the hint the unbounded queries cost 1.4–1.6 times as much. (Before the triangles waited
+// for their exact distances, measured the same hour: segments 0.94 µs, 1.23 µs along, 0.50 µs
+// within 2 mm; 1.7 µs without a hint, 2.1 µs along.)
 #include <cstdint>
 #include <vector>
 
