@@ -11,6 +11,7 @@
 #include <cstring>
 #include <limits>
 
+#include "collide/lanes.h"
 #include "core/frames.h"
 
 namespace hairlod::collide {
@@ -87,7 +88,8 @@ void volumeRecords(const Model& model, const CollisionWorld& world, const HairSe
 // errs toward letting a pair overlap. Most pairs lie farther apart at rest than their reach:
 // the gap between the rest segments' bounds shows that first (with a margin far above the
 // float error of the distance, so the answer is what the distance would give); respond()
-// tests that gap eight pairs at a time and calls this for the others.
+// tests that gap eight pairs at a time, and the rest distance of the others in lanes too
+// (lanes::closestLines), calling this where float cannot pick the closest points.
 float restAllowance(const ResponseVolume& x, const ResponseVolume& y, float reach) {
   const float half = x.rest_half() + y.rest_half();
   const float rest =
@@ -96,8 +98,8 @@ float restAllowance(const ResponseVolume& x, const ResponseVolume& y, float reac
 }
 constexpr float kBoundsMargin = 1e-5f;  // m
 
-typedef float F8 __attribute__((vector_size(32)));
-typedef int I8 __attribute__((vector_size(32)));
+using lanes::F8;
+using lanes::I8;
 
 // Eight 16-float records as sixteen lanes of eight: lane q of out[f] is field f of record q.
 void transpose(const ResponseVolume* const rec[8], F8 out[16]) {
@@ -166,8 +168,24 @@ void respond(const CollisionParams& P, const HairContact* c, int n,
   for (int q = 0; q < 8; ++q) gap[q] = std::sqrt(gap2[q]);
   const I8 near_at_rest = gap - half < reach + kBoundsMargin;
   F8 allowed{};
-  for (int q = 0; q < n; ++q)
-    if (near_at_rest[q]) allowed[q] = restAllowance(*xs[q], *ys[q], reach[q]);
+  if (const unsigned near = lanes::maskBits(near_at_rest) & ((1u << n) - 1u); near != 0) {
+    // the rest cores' distance in lanes, exact in double (restAllowance) where float cannot
+    // pick their closest points
+    F8 p1[3], d1[3], p2[3], d2[3];
+    for (int e = 0; e < 3; ++e) {
+      p1[e] = x[V::kRestA + e], d1[e] = x[V::kRestB + e] - x[V::kRestA + e];
+      p2[e] = y[V::kRestA + e], d2[e] = y[V::kRestB + e] - y[V::kRestA + e];
+    }
+    const lanes::ClosestLines cl = lanes::closestLines(p1, d1, p2, d2);
+    F8 rest = cl.distance - half;
+    rest = rest > 0.0f ? rest : F8{};
+    const F8 over = reach - rest;
+    allowed = near_at_rest & cl.valid & (over > 0.0f) ? over : F8{};
+    for (unsigned bits = near & ~lanes::maskBits(cl.valid); bits != 0; bits &= bits - 1) {
+      const int q = __builtin_ctz(bits);
+      allowed[q] = restAllowance(*xs[q], *ys[q], reach[q]);
+    }
+  }
   const F8 excess = -dist - allowed;
   const I8 pushes = excess > kRestSlack;
   // the approaching speed of the two volumes at their closest points, damped

@@ -4,13 +4,13 @@
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_sort.h>
 
-#include <immintrin.h>
-
 #include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <limits>
 #include <utility>
+
+#include "collide/lanes.h"
 
 namespace hairlod::collide {
 
@@ -45,19 +45,9 @@ inline bool closestParamsf(const Vec3& p1, const Vec3& d1, const Vec3& p2, const
 // than its reach less this certainly overlaps
 constexpr float kFloatSlack = 1e-5f;
 
-typedef float F8 __attribute__((vector_size(32)));
-typedef int I8 __attribute__((vector_size(32)));
-
-// Bit k set where lane k of the mask is.
-inline unsigned maskBits(I8 mask) {
-#if defined(__AVX__)
-  return static_cast<unsigned>(_mm256_movemask_ps(reinterpret_cast<__m256>(mask)));
-#else
-  unsigned bits = 0;
-  for (int k = 0; k < 8; ++k) bits |= (mask[k] & 1u) << k;
-  return bits;
-#endif
-}
+using lanes::F8;
+using lanes::I8;
+using lanes::maskBits;
 
 }  // namespace
 
@@ -163,35 +153,10 @@ struct LineBatch {
       }
       reach[k] = reach[0];
     }
-    const auto dot = [](const F8* u, const F8* v) {
-      return u[0] * v[0] + u[1] * v[1] + u[2] * v[2];
-    };
-    const auto clamp01 = [](F8 v) {
-      v = v < 0.0f ? F8{} : v;
-      return v > 1.0f ? F8{} + 1.0f : v;
-    };
-    F8 r[3];
-    for (int x = 0; x < 3; ++x) r[x] = p1[x] - p2[x];
-    const F8 aa = dot(d1, d1), ee = dot(d2, d2), bb = dot(d1, d2);
-    const F8 cc = dot(d1, r), ff = dot(d2, r);
-    const F8 denom = aa * ee - bb * bb;
-    // too near parallel (or too short) for float to pick the parameters well
-    const I8 valid = (aa > 1e-14f) & (ee > 1e-14f) & (denom >= 1e-4f * aa * ee);
-    // (the lanes that are not valid may divide by zero here: their results are not used)
-    F8 s = clamp01((bb * ff - cc * ee) / denom);
-    F8 t = (bb * s + ff) / ee;
-    const I8 below = (t < 0.0f), above = (t > 1.0f);
-    s = below ? clamp01(-cc / aa) : above ? clamp01((bb - cc) / aa) : s;
-    t = below ? F8{} : above ? F8{} + 1.0f : t;
-    F8 diff[3], pa[3], pb[3];
-    for (int x = 0; x < 3; ++x) {
-      pa[x] = p1[x] + s * d1[x];
-      pb[x] = p2[x] + t * d2[x];
-      diff[x] = pb[x] - pa[x];
-    }
-    const F8 dd = dot(diff, diff);
-    F8 d;
-    for (int k = 0; k < kLanes; ++k) d[k] = std::sqrt(dd[k]);
+    const lanes::ClosestLines cl = lanes::closestLines(p1, d1, p2, d2);
+    const F8 d = cl.distance, s = cl.s, t = cl.t;
+    const I8 valid = cl.valid;
+    const F8 *pa = cl.pa, *pb = cl.pb, *diff = cl.diff;
     const I8 apart = valid & (d > reach + kFloatSlack);
     const I8 overlap = valid & (d < reach - kFloatSlack) & (d > kFloatSlack);
     HairContact found[kLanes];
