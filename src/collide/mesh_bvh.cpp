@@ -633,8 +633,8 @@ F4 segmentSegment2(const V4& p, const V4& dq, float aa, float inv_aa, const V4& 
 }  // namespace
 
 template <int K>
-[[gnu::always_inline]] inline void MeshBvh::blockDistances(const Query<K>& q, int block,
-                                                           float out[4]) const {
+[[gnu::always_inline]] inline unsigned MeshBvh::blockDistances(const Query<K>& q, int block,
+                                                               float out[4]) const {
   // float distances of the query to the block's four triangles: the least of the
   // distances to the three edges and, where the triangle has a face, to the face where the
   // query's point (an endpoint, the crossing of the plane) projects inside it. Every
@@ -691,9 +691,11 @@ template <int K>
     best = ((ha <= 0.0f) == (hb >= 0.0f)) & (ha != hb) & inside(x) ? F4{} : best;
   }
   // a NaN (never seen; a degenerate case missed) must not skip a triangle: 0 sends it to
-  // the exact test
-  best = best == best ? best : F4{};
+  // the exact test (and the lanes returned, so that it bounds nothing from above)
+  const auto number = best == best;
+  best = number ? best : F4{};
   std::memcpy(out, &best, sizeof best);
+  return ~static_cast<unsigned>(_mm_movemask_ps(reinterpret_cast<F4>(number))) & 15u;
 }
 
 template <int K>
@@ -806,10 +808,10 @@ bool MeshBvh::search(const Query<K>& q, float max_distance, MeshContact& out, in
     if constexpr (K <= 1) {
       float d2[4];
       const int block = tri_slot_[hint] >> 2;
-      blockDistances(q, block, d2);
+      const unsigned unknown = blockDistances(q, block, d2);
       float least = kInf;
       for (int k = 0; k < 4; ++k)
-        if (tri_index_[4 * block + k] >= 0) least = std::min(least, d2[k]);
+        if (tri_index_[4 * block + k] >= 0 && !(unknown >> k & 1u)) least = std::min(least, d2[k]);
       bound = std::min(bound, std::sqrt(least) + q.screen + q.slack);
     } else {
       consider(tri_slot_[hint]);
@@ -851,14 +853,14 @@ bool MeshBvh::search(const Query<K>& q, float max_distance, MeshContact& out, in
         int near = trianglesNear(q, b >> 2, bound) & lanes;
         if (near == 0) continue;
         float d2[4];
-        blockDistances(q, b >> 2, d2);
+        const unsigned unknown = blockDistances(q, b >> 2, d2);
         for (; near != 0; near &= near - 1) {
           const int k = __builtin_ctz(near);
           const float limit = bound + q.screen;
           if (!(d2[k] <= limit * limit)) continue;
           if (waiting == kWaiting) settle();
           wait_d2[waiting] = d2[k], wait_slot[waiting] = b + k, ++waiting;
-          bound = std::min(bound, std::sqrt(d2[k]) + q.screen + q.slack);
+          if (!(unknown >> k & 1u)) bound = std::min(bound, std::sqrt(d2[k]) + q.screen + q.slack);
         }
       }
     };

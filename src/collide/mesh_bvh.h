@@ -190,7 +190,7 @@ class MeshBvh {
   template <int K>
   int trianglesNear(const Query<K>& q, int block, float bound) const;
   template <int K>
-  void blockDistances(const Query<K>& q, int block, float d2[4]) const;
+  unsigned blockDistances(const Query<K>& q, int block, float d2[4]) const;
   void finish(const Candidate& c, MeshContact& out) const;
   int buildNode(std::vector<detail::BvhVolume>& nodes, int node, int begin, int end,
                 int leaf_triangles, std::vector<int>& order, const std::vector<Vec3d>& centroid,
