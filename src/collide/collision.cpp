@@ -502,6 +502,16 @@ SkeletonResult meshesForSkeleton(const SkeletonPool& pool, NodeState& ns, int s,
           seen[c] = clear;
           continue;
         }
+        // a segment found clear last time whose parent is clear of the surface this frame (so
+        // its parent end is outside): first its bound by the field's exact vertex values (a
+        // few samples along it), then by the hierarchy's float distances (below)
+        if (i > 1 && parent_clear[c] >= reach && own > -kInf && !col.field->empty()) {
+          const float lower = col.field->segmentClearance(la, lb, reach);
+          if (lower >= reach) {
+            cl.distance[node] = seen[c] = lower, cl.a[node] = la, cl.b[node] = lb;
+            continue;
+          }
+        }
         ++res.queries;
         // not found within `look` means outside by more: the segment is not deeper inside
         // than its lower bound allows (the shift bounds that too, and looking that much
@@ -857,10 +867,13 @@ void CollisionWorld::build(const Model& model) {
   head_.build(model.head.mesh);
   body_.build(model.head.body);
   const PhysicsDesc& ph = model.scene.physics;
+  // with the meshes (the exact collision) the fields only bound segments' clearances, for
+  // which a coarse grid does as well (and builds in a fraction of the time)
   const bool fields = ph.collision_surface == PhysicsDesc::CollisionSurface::Field;
-  const float band = std::max(kFieldBand, 4.0f * ph.field_spacing);
-  head_field_.build(fields ? model.head.mesh : TriangleMesh{}, head_, ph.field_spacing, band);
-  body_field_.build(fields ? model.head.body : TriangleMesh{}, body_, ph.field_spacing, band);
+  const float spacing = fields ? ph.field_spacing : kClearanceFieldSpacing;
+  const float band = std::max(kFieldBand, 4.0f * spacing);
+  head_field_.build(model.head.mesh, head_, spacing, band);
+  body_field_.build(model.head.body, body_, spacing, band);
   const SkeletonPool& strips = model.pool(Level::Strip);
   rest_strip_width_.assign(static_cast<std::size_t>(strips.node_total), Vec3::Zero());
   if (strips.half_width.empty()) return;

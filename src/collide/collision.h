@@ -22,9 +22,10 @@
 //     (a per-segment clearance and the positions it was measured at: distance is
 //     1-Lipschitz, so a segment whose ends moved less than its clearance minus its reach
 //     is still clear) skip the query; a segment found clear last time whose parent is clear
-//     now is first bounded by the hierarchy's float distances alone (MeshBvh::
-//     segmentClearance), and takes the exact query only if that cannot show it clear. Both
-//     change the cost, never the result.
+//     now is first bounded by a coarse distance field's exact vertex values at a few points
+//     along it (DistanceField::segmentClearance), then by the hierarchy's float distances
+//     alone (MeshBvh::segmentClearance), and takes the exact query only if neither can show
+//     it clear. These change the cost, never the result.
 //     With `field` (the scene's collision_surface "field"), step 2 reads the meshes' signed
 //     distance fields instead (DistanceField, built with the world): each node nearer than
 //     its reach is moved out along the field's gradient by the shortfall, its segment turned
@@ -58,7 +59,7 @@ struct CollisionParams {
   float hair_damping = 0.5f;  // fraction of two hair volumes' approaching speed removed
   float max_push = 0.002f;    // m, the most a hair–hair contact moves a node in a frame
   StrandVolumes strands_as = StrandVolumes::Groups;
-  bool field = false;      // head and body by their distance fields (the world must have them)
+  bool field = false;      // head and body by their distance fields
   float cell_size = 0.0f;  // m, hair grid cell; 0: the mean segment length
 };
 
@@ -75,15 +76,17 @@ struct RigidMotion {
 /// the optional body (world frame at rest, moved by the head's translation only).
 class CollisionWorld {
  public:
-  /// The hierarchies, and the distance fields where the scene's collision_surface is
-  /// "field" (spacing field_spacing, exact within kFieldBand or four spacings of the surface).
+  /// The hierarchies and the distance fields (exact within kFieldBand or four spacings of
+  /// the surface): what collision_surface "field" collides with (spacing field_spacing),
+  /// else what bounds segments' clearances for the exact collision (kClearanceFieldSpacing).
   void build(const Model& model);
   bool builtFor(const Model& model) const { return model_ == &model; }
   const MeshBvh& head() const { return head_; }
   const MeshBvh& body() const { return body_; }
   const DistanceField& headField() const { return head_field_; }
   const DistanceField& bodyField() const { return body_field_; }
-  static constexpr float kFieldBand = 0.02f;  // m
+  static constexpr float kFieldBand = 0.02f;               // m
+  static constexpr float kClearanceFieldSpacing = 0.006f;  // m
   /// (nnode of the strip pool) each strip node's rest half width ⊥ its segment, head frame.
   const std::vector<Vec3>& restStripWidth() const { return rest_strip_width_; }
 

@@ -187,4 +187,20 @@ float DistanceField::clearance(const Vec3& p) const {
   return best;
 }
 
+float DistanceField::segmentClearance(const Vec3& a, const Vec3& b, float need) const {
+  if (empty()) return 0.0f;
+  const Vec3 d = b - a;
+  const float len = d.norm();
+  if (!std::isfinite(len)) return 0.0f;
+  // (at most 1024 points: a longer segment takes longer steps, a weaker bound)
+  const float want = std::ceil(len / (kSegmentStep * h_));
+  const int steps = want > 1024.0f ? 1024 : std::max(1, static_cast<int>(want));
+  const float half = 0.5f * len / static_cast<float>(steps);
+  float least = std::numeric_limits<float>::infinity();
+  for (int k = 0; k <= steps && least >= need; ++k)
+    least = std::min(least,
+                     clearance(a + (static_cast<float>(k) / static_cast<float>(steps)) * d) - half);
+  return std::max(least, 0.0f);
+}
+
 }  // namespace hairlod::collide

@@ -1,7 +1,8 @@
 #pragma once
 // DistanceField: the signed distance to a mesh (negative inside) sampled on a uniform grid
 // around it, for the fast head and body collision (`collision_surface: "field"`, what engines
-// use); the exact collision queries the hierarchy (MeshBvh) instead.
+// use); the exact collision queries the hierarchy (MeshBvh) instead, and keeps a coarse field
+// only for the certain clearance bounds of its vertex values (segmentClearance).
 //
 // Built once from the mesh's hierarchy. A grid vertex within `band` of the surface takes its
 // exact distance (MeshBvh::closestToPoint), signed by the pseudo-normal of the closest
@@ -61,6 +62,15 @@ class DistanceField {
   /// the topological truth, which the pseudo-normal's inside may contradict near the holes,
   /// as the clearance bounds of the exact collision may.)
   float clearance(const Vec3& p) const;
+
+  /// A certain lower bound of segment a–b's distance to the mesh where the whole segment is
+  /// certainly outside, else 0: the least clearance() at points along it at most
+  /// kSegmentStep spacings apart (its ends included), less half their step (every point of
+  /// the segment lies within that of one of them, and distance is 1-Lipschitz). It stops at
+  /// the first point that brings the bound below `need`, returning that bound (below need,
+  /// not the least).
+  static constexpr float kSegmentStep = 2.0f;
+  float segmentClearance(const Vec3& a, const Vec3& b, float need = 0.0f) const;
 
   /// The value stored at vertex (i, j, k): the exact signed distance within band, else ±band.
   float vertex(int i, int j, int k) const { return d_[index(i, j, k)]; }

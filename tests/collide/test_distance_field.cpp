@@ -154,6 +154,48 @@ TEST(DistanceField, ClearanceIsACertainLowerBoundOfTheDistanceOutside) {
   }
 }
 
+TEST(DistanceField, SegmentClearanceIsACertainLowerBoundOfTheSegmentsDistance) {
+  // hair-sized segments (2–30 mm, a few much longer) starting near the surface in random
+  // directions, about a quarter of them crossing it: the bound is positive only for segments
+  // wholly outside, and never above their exact distance; stopping at `need` returns a
+  // value below need exactly when the whole bound is
+  Built b;
+  build(b, style::proceduralHead(32), 0.003f, 0.02f);
+  test::Random rng(77);
+  int shown = 0, outside = 0, crossing = 0;
+  for (int t = 0; t < 20000 / kDivisor; ++t) {
+    const Eigen::Vector3i tri = b.mesh.triangles[rng.index(b.mesh.triangleCount())];
+    const Vec3 a = b.mesh.positions[tri[0]] + rng.uni(-0.002, 0.03) * rng.dir();
+    const float len = t % 50 == 0 ? rng.uni(0.1, 0.5) : rng.uni(0.002, 0.03);
+    const Vec3 e = a + len * rng.dir();
+    MeshContact hit;
+    ASSERT_TRUE(b.bvh.closestToSegment(a, e, 10.0f, hit));
+    const bool out = hit.distance > 0.0f && !hit.inside;
+    outside += out;
+    crossing += hit.distance == 0.0f;
+    const float bound = b.field.segmentClearance(a, e);
+    EXPECT_GE(bound, 0.0f) << t;
+    const float need = rng.uni(0.0, 0.01);
+    const float stopped = b.field.segmentClearance(a, e, need);
+    EXPECT_EQ(stopped < need, bound < need) << t;
+    if (!(stopped < need)) {
+      EXPECT_EQ(stopped, bound) << t;
+    }
+    if (bound <= 0.0f) continue;
+    ++shown;
+    EXPECT_TRUE(out) << t;
+    EXPECT_LE(bound, hit.distance) << t;
+  }
+  std::printf("%d of %d segments outside shown outside (%d crossing the surface)\n", shown, outside,
+              crossing);
+  EXPECT_GT(shown, outside / 3);
+  EXPECT_GT(crossing, 0);
+  // degenerate: a point, and NaN
+  const Vec3 p = b.mesh.positions[0] + Vec3(0.01f, 0.0f, 0.0f);
+  EXPECT_EQ(b.field.segmentClearance(p, p), std::max(b.field.clearance(p), 0.0f));
+  EXPECT_EQ(b.field.segmentClearance(p, Vec3(std::nanf(""), 0, 0)), 0.0f);
+}
+
 TEST(DistanceField, EightSamplesAtOnceAreTheSamplesOneByOne) {
   // random points in and around the grid (a quarter off it), the grid's corners and far faces
   // (where the cell index is clamped), and a NaN: sample8 against sample, to rounding
