@@ -591,13 +591,16 @@ SkeletonResult meshesForSkeleton(const SkeletonPool& pool, NodeState& ns, int s,
       // the tip, measured (near the triangle it left, which seeds the search); unless it
       // moved less than the segment's distance from the surface where it was pushed from:
       // then no point of the straight way there can have reached the surface (distance is
-      // 1-Lipschitz), so it is outside still (a shallow push, most resting hair)
+      // 1-Lipschitz), so it is outside still (a shallow push, most resting hair); or the
+      // field's vertex values show it outside (98 % of the rest on the shaking benchmark)
       q = p + len * (q - p).normalized();
       MeshContact chk;
       CollisionScratch::Clearance& cl = cache[0];
       constexpr float kRoundingSlack = 1e-6f;  // m, far above the float error of the two
+      const Vec3 local = cols[0].toLocal(q);
       if ((q - pushed_from).norm() >= pushed_clear - kRoundingSlack &&
-          cols[0].bvh->closestToPoint(cols[0].toLocal(q), kFar, chk, cl.hint[node]) && chk.inside)
+          !(cols[0].field->clearance(local) > 0.0f) &&
+          cols[0].bvh->closestToPoint(local, kFar, chk, cl.hint[node]) && chk.inside)
         res.penetration = std::max(res.penetration, chk.distance);
     } else if (moved) {
       // the rounds ended with a move: restore the length, and if the tip is still inside
