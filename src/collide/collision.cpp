@@ -869,14 +869,11 @@ void CollisionWorld::build(const Model& model) {
   model_ = &model;
   head_.build(model.head.mesh);
   body_.build(model.head.body);
-  const PhysicsDesc& ph = model.scene.physics;
-  // with the meshes (the exact collision) the fields only bound segments' clearances, for
-  // which a coarse grid does as well (and builds in a fraction of the time)
-  const bool fields = ph.collision_surface == PhysicsDesc::CollisionSurface::Field;
-  const float spacing = fields ? ph.field_spacing : kClearanceFieldSpacing;
-  const float band = std::max(kFieldBand, 4.0f * spacing);
-  head_field_.build(model.head.mesh, head_, spacing, band);
-  body_field_.build(model.head.body, body_, spacing, band);
+  head_field_ = DistanceField{};
+  body_field_ = DistanceField{};
+  fields_built_ = false;
+  if (model.scene.physics.collision_surface == PhysicsDesc::CollisionSurface::Field)
+    buildFields(model.scene.physics.field_spacing);
   const SkeletonPool& strips = model.pool(Level::Strip);
   rest_strip_width_.assign(static_cast<std::size_t>(strips.node_total), Vec3::Zero());
   if (strips.half_width.empty()) return;
@@ -890,6 +887,19 @@ void CollisionWorld::build(const Model& model) {
       rest_strip_width_[o + i] = w;
     }
   }
+}
+
+void CollisionWorld::buildFields(float spacing) {
+  const float band = std::max(kFieldBand, 4.0f * spacing);
+  head_field_.build(model_->head.mesh, head_, spacing, band);
+  body_field_.build(model_->head.body, body_, spacing, band);
+  fields_built_ = true;
+}
+
+void CollisionWorld::buildClearanceFields() {
+  // with the meshes the fields only bound clearances, for which a coarse grid does as well
+  // (and builds in a fraction of the time)
+  if (model_ != nullptr && !fields_built_) buildFields(kClearanceFieldSpacing);
 }
 
 CollisionStats collide(const Model& model, const CollisionWorld& world, State& state,

@@ -76,10 +76,15 @@ struct RigidMotion {
 /// the optional body (world frame at rest, moved by the head's translation only).
 class CollisionWorld {
  public:
-  /// The hierarchies and the distance fields (exact within kFieldBand or four spacings of
-  /// the surface): what collision_surface "field" collides with (spacing field_spacing),
-  /// else what bounds segments' clearances for the exact collision (kClearanceFieldSpacing).
+  /// The hierarchies, and where the scene's collision_surface is "field" the distance fields
+  /// it collides with (spacing field_spacing, exact within kFieldBand or four spacings of
+  /// the surface).
   void build(const Model& model);
+  /// With collision_surface "mesh", the same fields at kClearanceFieldSpacing, which the
+  /// exact collision uses to bound segments' clearances (so skipping queries; without them
+  /// it runs the same, only slower). Built once, on the first call after build(); ~14 ms
+  /// for the default head.
+  void buildClearanceFields();
   bool builtFor(const Model& model) const { return model_ == &model; }
   const MeshBvh& head() const { return head_; }
   const MeshBvh& body() const { return body_; }
@@ -91,9 +96,11 @@ class CollisionWorld {
   const std::vector<Vec3>& restStripWidth() const { return rest_strip_width_; }
 
  private:
+  void buildFields(float spacing);
   const Model* model_ = nullptr;
   MeshBvh head_, body_;
   DistanceField head_field_, body_field_;
+  bool fields_built_ = false;
   std::vector<Vec3> rest_strip_width_;
 };
 

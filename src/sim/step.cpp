@@ -92,7 +92,12 @@ void step(const Model& model, State& state, const Controls& controls, double dt,
   state.head_translation = k1.T.cast<float>();
   state.head_omega = k1.omega.cast<float>();
   // collisions: hair–hair, then head and body
-  if (!scratch.collision_world.builtFor(model)) scratch.collision_world.build(model);
+  // (the coarse fields that bound clearances from the second frame on: the first has no
+  // clearances to bound, and a throwaway stepper never needs them)
+  if (!scratch.collision_world.builtFor(model))
+    scratch.collision_world.build(model);
+  else
+    scratch.collision_world.buildClearanceFields();
   const collide::RigidMotion head_motion{k1.R.cast<float>(), k1.T.cast<float>(),
                                          k1.dR.cast<float>(), k1.dT.cast<float>()};
   const collide::CollisionStats cs =

@@ -122,6 +122,45 @@ TEST(Collision, ResultsDoNotDependOnThreads) {
   }
 }
 
+TEST(Collision, ClearanceFieldsChangeTheCostNotTheResult) {
+  // the exact collision with and without the coarse fields that bound clearances
+  // (CollisionWorld::buildClearanceFields): the same state bit for bit, fewer mesh queries
+  SceneDesc sc = shakingScene(900, 30);
+  sc.wind.speed = 3.0f;
+  const Model m = style::buildModel(sc);
+  Controls c = Controls::fromScene(sc);
+  c.head_collision = c.hair_collision = false;  // step() runs the dynamics; collide() below
+  int contacts = 0;
+  auto run = [&](bool fields, int& queries) {
+    State s = sim::makeState(m, c, LodMode::Strands);
+    sim::Stepper st;
+    collide::CollisionWorld world;
+    world.build(m);
+    if (fields) world.buildClearanceFields();
+    EXPECT_EQ(world.headField().empty(), !fields);
+    collide::CollisionScratch scratch;
+    queries = 0;
+    for (int f = 0; f < test::underSanitizer(20, 6); ++f) {
+      sim::step(m, s, c, 1.0 / 30, st);
+      const sim::HeadKinematics k = sim::headKinematics(c.motion, s.time);
+      const collide::RigidMotion motion{k.R.cast<float>(), k.T.cast<float>(), k.dR.cast<float>(),
+                                        k.dT.cast<float>()};
+      const collide::CollisionStats cs = collide::collide(
+          m, world, s, motion, sim::collisionParams(m, Controls::fromScene(sc)), scratch);
+      queries += cs.head_queries;
+      contacts += cs.head_contacts;
+    }
+    return s;
+  };
+  int with = 0, without = 0;
+  const State a = run(true, with), b = run(false, without);
+  EXPECT_EQ(a.level(Level::Strand).px, b.level(Level::Strand).px);
+  EXPECT_EQ(a.level(Level::Strand).vy, b.level(Level::Strand).vy);
+  std::printf("mesh queries over the frames: %d with the fields, %d without\n", with, without);
+  EXPECT_LT(with, without);
+  EXPECT_GT(contacts, 1000) << "the hair should touch the head";
+}
+
 // The total overlap of hair volumes beyond what they overlapped at rest.
 float excessOverlap(const Model& m, const State& s, collide::StrandVolumes as) {
   collide::HairSegments segs;
