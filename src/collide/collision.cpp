@@ -89,11 +89,12 @@ void volumeRecords(const Model& model, const CollisionWorld& world, const HairSe
 // the gap between the rest segments' bounds shows that first (with a margin far above the
 // float error of the distance, so the answer is what the distance would give); respond()
 // tests that gap eight pairs at a time, and the rest distance of the others in lanes too
-// (lanes::closestLines), calling this where float cannot pick the closest points.
+// (lanes::closestLines), calling this (the distance exact in double) where float cannot pick
+// the closest points.
 float restAllowance(const ResponseVolume& x, const ResponseVolume& y, float reach) {
   const float half = x.rest_half() + y.rest_half();
-  const float rest =
-      std::max(0.0f, coreLineDistance(x.rest_a(), x.rest_b(), y.rest_a(), y.rest_b()) - half);
+  const float rest = std::max(
+      0.0f, segmentSegment(x.rest_a(), x.rest_b(), y.rest_a(), y.rest_b()).distance - half);
   return std::max(0.0f, reach - rest);
 }
 constexpr float kBoundsMargin = 1e-5f;  // m

@@ -16,33 +16,11 @@ namespace hairlod::collide {
 
 namespace {
 
-// Closest parameters s, t of segments p1 + s·d1 and p2 + t·d2 in float (Ericson §5.1.9);
-// false when the segments are too near parallel (or too short) for float to pick s well,
-// where the caller goes to the exact test in double. Any s, t in [0, 1] bound the distance
-// from above; away from parallel the float s and t are the true ones to ~1e-6 relative, so
-// the distance they give is the true one to ~1e-6 of the segments' size.
-inline bool closestParamsf(const Vec3& p1, const Vec3& d1, const Vec3& p2, const Vec3& d2, float& s,
-                           float& t) {
-  const Vec3 r = p1 - p2;
-  const float a = d1.dot(d1), e = d2.dot(d2), b = d1.dot(d2);
-  const float c = d1.dot(r), f = d2.dot(r);
-  const float denom = a * e - b * b;
-  if (!(a > 1e-14f) || !(e > 1e-14f) || denom < 1e-4f * a * e) return false;
-  s = std::clamp((b * f - c * e) / denom, 0.0f, 1.0f);
-  t = (b * s + f) / e;
-  if (t < 0.0f) {
-    t = 0.0f;
-    s = std::clamp(-c / a, 0.0f, 1.0f);
-  } else if (t > 1.0f) {
-    t = 1.0f;
-    s = std::clamp((b - c) / a, 0.0f, 1.0f);
-  }
-  return true;
-}
-
-// float error allowance of closestParamsf for hair-sized segments (well above ~1e-6 of a
-// few centimetres): a pair farther than its reach plus this is certainly apart, one nearer
-// than its reach less this certainly overlaps
+// float error allowance of the lanes' closest points (lanes::closestLines: away from
+// parallel the float s and t are the true ones to ~1e-6 relative, so the distance they give
+// is the true one to ~1e-6 of the segments' size) for hair-sized segments, well above that
+// for a few centimetres: a pair farther than its reach plus this is certainly apart, one
+// nearer than its reach less this certainly overlaps
 constexpr float kFloatSlack = 1e-5f;
 
 using lanes::F8;
@@ -225,13 +203,6 @@ float separationLowerBound(const HairSegments& s, int a, int b) {
   for (int i = 0; i < 2; ++i)
     for (int j = 2; j < 4; ++j) along(e[i].cross(e[j]));
   return best;
-}
-
-float coreLineDistance(const Vec3& a0, const Vec3& a1, const Vec3& b0, const Vec3& b1) {
-  float s, t;
-  if (closestParamsf(a0, a1 - a0, b0, b1 - b0, s, t))
-    return ((b0 + t * (b1 - b0)) - (a0 + s * (a1 - a0))).norm();
-  return segmentSegment(a0, a1, b0, b1).distance;
 }
 
 bool overlapPair(const HairSegments& s, int a, int b, HairContact& c) {

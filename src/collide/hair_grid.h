@@ -116,9 +116,6 @@ bool overlapPair(const HairSegments& s, int a, int b, HairContact& c);
 /// separates them.
 float separationLowerBound(const HairSegments& s, int a, int b);
 
-/// The distance of two segment cores (float where that is exact enough, else double).
-float coreLineDistance(const Vec3& a0, const Vec3& a1, const Vec3& b0, const Vec3& b1);
-
 /// Every overlapping eligible pair by testing all pairs, sorted by (a, b) (the reference).
 void bruteForceContacts(const HairSegments& segs, std::vector<HairContact>& out);
 
