@@ -872,7 +872,6 @@ void CollisionWorld::build(const Model& model) {
   body_.build(model.head.body);
   head_field_ = DistanceField{};
   body_field_ = DistanceField{};
-  fields_built_ = false;
   if (model.scene.physics.collision_surface == PhysicsDesc::CollisionSurface::Field)
     buildFields(model.scene.physics.field_spacing);
   const SkeletonPool& strips = model.pool(Level::Strip);
@@ -894,13 +893,14 @@ void CollisionWorld::buildFields(float spacing) {
   const float band = std::max(kFieldBand, 4.0f * spacing);
   head_field_.build(model_->head.mesh, head_, spacing, band);
   body_field_.build(model_->head.body, body_, spacing, band);
-  fields_built_ = true;
 }
 
 void CollisionWorld::buildClearanceFields() {
   // with the meshes the fields only bound clearances, for which a coarse grid does as well
-  // (and builds in a fraction of the time)
-  if (model_ != nullptr && !fields_built_) buildFields(kClearanceFieldSpacing);
+  // (and builds in a fraction of the time). (With no meshes there is nothing to build: the
+  // fields stay empty and this costs a check a frame.)
+  if (model_ != nullptr && head_field_.empty() && body_field_.empty())
+    buildFields(kClearanceFieldSpacing);
 }
 
 CollisionStats collide(const Model& model, const CollisionWorld& world, State& state,

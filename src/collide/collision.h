@@ -100,7 +100,6 @@ class CollisionWorld {
   const Model* model_ = nullptr;
   MeshBvh head_, body_;
   DistanceField head_field_, body_field_;
-  bool fields_built_ = false;
   std::vector<Vec3> rest_strip_width_;
 };
 
