@@ -868,6 +868,7 @@ SkeletonResult fieldsForSkeletons(const SkeletonPool& pool, NodeState& ns, const
 
 void CollisionWorld::build(const Model& model) {
   model_ = &model;
+  model_id_ = model.id;
   head_.build(model.head.mesh);
   body_.build(model.head.body);
   head_field_ = DistanceField{};
@@ -914,6 +915,12 @@ CollisionStats collide(const Model& model, const CollisionWorld& world, State& s
   Collider cols[2];
   const int ncol = P.head ? colliders(world, head, cols) : 0;
   if (ncol == 0) return out;
+  // the clearances found last frame hold for the meshes they were found against
+  if (w.world_model != world.modelId()) {
+    for (auto& level : w.clearance)
+      for (CollisionScratch::Clearance& cl : level) cl = CollisionScratch::Clearance{};
+    w.world_model = world.modelId();
+  }
   for (int li = 0; li < kLevelCount; ++li) {
     const Level lv = static_cast<Level>(li);
     const SkeletonPool& pool = model.pools[li];

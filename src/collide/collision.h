@@ -85,7 +85,10 @@ class CollisionWorld {
   /// it runs the same, only slower). Built once, on the first call after build(); ~14 ms
   /// for the default head.
   void buildClearanceFields();
-  bool builtFor(const Model& model) const { return model_ == &model; }
+  /// Built for this model (at this address: the fields built later read it).
+  bool builtFor(const Model& model) const { return model_ == &model && model_id_ == model.id; }
+  /// The id of the model built for (Model::id), 0 before build().
+  std::uint64_t modelId() const { return model_id_; }
   const MeshBvh& head() const { return head_; }
   const MeshBvh& body() const { return body_; }
   const DistanceField& headField() const { return head_field_; }
@@ -98,6 +101,7 @@ class CollisionWorld {
  private:
   void buildFields(float spacing);
   const Model* model_ = nullptr;
+  std::uint64_t model_id_ = 0;
   MeshBvh head_, body_;
   DistanceField head_field_, body_field_;
   std::vector<Vec3> rest_strip_width_;
@@ -148,6 +152,7 @@ struct CollisionScratch {
     std::vector<int> hint;  // the triangle found last
   };
   std::array<std::array<Clearance, 2>, kLevelCount> clearance;
+  std::uint64_t world_model = 0;  // the world's modelId() the clearances were found in
   // hair–hair corrections, summed per node before they are applied: one slot per level,
   // and a last one for strand groups (by cluster node; the strands take their group's)
   static constexpr int kSlots = kLevelCount + 1;

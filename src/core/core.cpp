@@ -1,4 +1,5 @@
 #include <algorithm>
+#include <atomic>
 #include <iterator>
 
 #include "core/hair_curves.h"
@@ -78,6 +79,11 @@ void HairCurves::addCurve(const Vec3* p, int count) {
 
 void NodeState::resize(int n) {
   for (auto* a : {&px, &py, &pz, &vx, &vy, &vz}) a->assign(static_cast<std::size_t>(n), 0.0f);
+}
+
+std::uint64_t newModelId() {
+  static std::atomic<std::uint64_t> next{1};
+  return next.fetch_add(1, std::memory_order_relaxed);
 }
 
 std::size_t Model::memoryBytes() const {

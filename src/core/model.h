@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cstdint>
 #include <vector>
 
 #include "core/mesh.h"
@@ -89,7 +90,14 @@ struct Head {
   Vec3 part_direction{0, 0, 1};  // from ellipsoid centre to the parting point
 };
 
+/// A number no model made before in this process has (from 1).
+std::uint64_t newModelId();
+
 struct Model {
+  // this model's, new for each Model made (a copy has the original's: the same contents):
+  // what the caches kept for a model between frames (sim::Stepper) are keyed on, since a
+  // model assigned over another has its address
+  std::uint64_t id = newModelId();
   SceneDesc scene;  // the parameters it was built from
   Head head;
   std::array<SkeletonPool, kLevelCount> pools;  // indexed by levelIndex(Level)

@@ -52,6 +52,7 @@ int representative(const Section& sec, Level level) {
 }
 
 void Selector::prepare(const Model& model) {
+  model_id = model.id;
   const int ns = static_cast<int>(model.sections.size());
   const SkeletonPool& strands = model.pool(Level::Strand);
   node_base.assign(ns + 1, 0);

@@ -16,6 +16,7 @@
 // its level (it was not drawn on one side of the switch).
 
 #include <array>
+#include <cstdint>
 #include <vector>
 
 #include "core/controls.h"
@@ -55,8 +56,10 @@ struct Selector {
   std::vector<int> node_base;            // (nsection+1) first representative node of each
   std::vector<float> velocity_before;    // (3·nodes) representative velocities before dynamics
 
+  std::uint64_t model_id = 0;  // the model prepared for (Model::id), 0: none
+
   void prepare(const Model& model);
-  bool prepared(const Model& model) const { return node_base.size() == model.sections.size() + 1; }
+  bool prepared(const Model& model) const { return model_id == model.id; }
 };
 
 /// Screen length, occlusion and the wanted level of every section (into sel.measures).

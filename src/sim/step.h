@@ -22,6 +22,8 @@ State makeState(const Model& model, const Controls& controls, LodMode mode);
 State makeState(const Model& model, const Controls& controls);
 
 /// Scratch reused between steps so that step() allocates nothing after the first frame.
+/// What it keeps for a model is keyed on Model::id: given another model, it rebuilds that
+/// first and steps the new model as a new Stepper would.
 struct Stepper {
   FrameInputs inputs;
   lod::Selector selector;

@@ -77,5 +77,33 @@ TEST(Step, SteppingWithAndWithoutAScratchAgree) {
   EXPECT_EQ(a.level(Level::Strand).px, b.level(Level::Strand).px);
 }
 
+// A Stepper keeps what it built for a model (the head's and body's hierarchies, the
+// clearances found last frame, the level-of-detail measures). Given another model, even one
+// assigned over the first (the same address), it steps that one as a new Stepper does.
+TEST(Step, AStepperGivenAnotherModelStepsItAsANewOneDoes) {
+  SceneDesc first = smallScene(), second = smallScene();
+  second.hair.strands = 240;
+  second.body.mesh = "shoulders";
+  second.hair.style.length = 0.45f;
+  Model m = style::buildModel(first);
+  const Controls c = Controls::fromScene(m.scene);
+  State s = sim::makeState(m, c, sim::LodMode::Strands);
+  sim::Stepper reused;
+  for (int f = 0; f < 3; ++f) sim::step(m, s, c, 1.0 / 30, reused);
+  m = style::buildModel(second);
+  const Controls c2 = Controls::fromScene(m.scene);
+  State a = sim::makeState(m, c2, sim::LodMode::Strands), b = a;
+  sim::Stepper fresh;
+  for (int f = 0; f < 8; ++f) {
+    sim::step(m, a, c2, 1.0 / 30, reused);
+    sim::step(m, b, c2, 1.0 / 30, fresh);
+  }
+  EXPECT_GT(b.stats.head_contacts, 0);
+  for (int li = 0; li < kLevelCount; ++li) {
+    EXPECT_EQ(a.nodes[li].px, b.nodes[li].px);
+    EXPECT_EQ(a.nodes[li].vy, b.nodes[li].vy);
+  }
+}
+
 }  // namespace
 }  // namespace hairlod
