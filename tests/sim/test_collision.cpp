@@ -161,6 +161,45 @@ TEST(Collision, ClearanceFieldsChangeTheCostNotTheResult) {
   EXPECT_GT(contacts, 1000) << "the hair should touch the head";
 }
 
+TEST(Collision, AScratchGivenAnotherWorldForgetsItsClearances) {
+  // the clearances a scratch keeps (with which segments skip their queries) were found
+  // against one world's meshes: given a world built for another model (here the same hair
+  // with a head 4 % larger, which the hair that was clear now enters), it collides as a new
+  // scratch does
+  const Model small = style::buildModel(shakingScene(300, 20));
+  Model large = small;
+  large.id = newModelId();  // changed below: another model
+  Vec3 lo, hi;
+  ASSERT_TRUE(large.head.mesh.bounds(lo, hi));
+  const Vec3 centre = 0.5f * (lo + hi);
+  for (Vec3& p : large.head.mesh.positions) p = centre + 1.04f * (p - centre);
+  Controls c = Controls::fromScene(small.scene);
+  c.head_collision = c.hair_collision = false;  // step() runs the dynamics; collide() below
+  const collide::CollisionParams params =
+      sim::collisionParams(small, Controls::fromScene(small.scene));
+  collide::CollisionWorld small_world, large_world;
+  small_world.build(small);
+  large_world.build(large);
+  State s = sim::makeState(small, c, LodMode::Strands);
+  sim::Stepper st;
+  collide::CollisionScratch kept;
+  for (int f = 0; f < 5; ++f) {
+    sim::step(small, s, c, 1.0 / 30, st);
+    collide::collide(small, small_world, s, headMotion(s), params, kept);
+  }
+  sim::step(small, s, c, 1.0 / 30, st);
+  State a = s, b = s;
+  collide::CollisionScratch fresh;
+  const collide::CollisionStats ka =
+      collide::collide(large, large_world, a, headMotion(a), params, kept);
+  const collide::CollisionStats kb =
+      collide::collide(large, large_world, b, headMotion(b), params, fresh);
+  EXPECT_GT(kb.head_contacts, 0);
+  EXPECT_EQ(ka.head_queries, kb.head_queries);
+  EXPECT_EQ(a.level(Level::Strand).px, b.level(Level::Strand).px);
+  EXPECT_EQ(a.level(Level::Strand).vy, b.level(Level::Strand).vy);
+}
+
 // The total overlap of hair volumes beyond what they overlapped at rest.
 float excessOverlap(const Model& m, const State& s, collide::StrandVolumes as) {
   collide::HairSegments segs;
