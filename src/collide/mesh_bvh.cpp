@@ -56,16 +56,34 @@ constexpr int kStackSize = 64;
 // Four floats, one per lane of a quad (GCC vector extensions, as in the dynamics kernel).
 using F4 = float __attribute__((vector_size(16)));
 
+// A block's lanes: one per triangle of a block (kBlockLanes floats, AVX).
+constexpr int kLanes = detail::kBlockLanes;
+using FB = float __attribute__((vector_size(4 * kLanes)));
+constexpr unsigned kAllLanes = (1u << kLanes) - 1u;
+static_assert(kLanes == 8, "laneBits is written for eight lanes");
+
 F4 load(const float* p) {
   F4 v;
   std::memcpy(&v, p, sizeof v);
   return v;
 }
-F4 vabs(F4 x) {
+FB loadB(const float* p) {
+  FB v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+template <class V>
+V vabs(V x) {
   return x < 0.0f ? -x : x;
 }
-F4 positive(F4 x) {
-  return x > 0.0f ? x : F4{};
+template <class V>
+V positive(V x) {
+  return x > 0.0f ? x : V{};
+}
+// the lanes of a comparison's mask as bits
+template <class M>
+unsigned laneBits(M mask) {
+  return static_cast<unsigned>(_mm256_movemask_ps(reinterpret_cast<__m256>(mask)));
 }
 
 // Features of a triangle that a closest point can lie on. Edge k runs from corner k to k + 1.
@@ -523,7 +541,7 @@ template <int K>
   // the plane: the distance to it is at least sqrt(h² + g²), h the query's clearance from
   // the plane and g its largest clearance beyond an edge plane
   const detail::BvhTriangleBlock& b = tri_block_[block];
-  const F4 nx = load(b.nx), ny = load(b.ny), nz = load(b.nz);
+  const FB nx = loadB(b.nx), ny = loadB(b.ny), nz = loadB(b.nz);
   if constexpr (K == 1) {
     // a segment a–b: in the plane of n and one edge normal m_j (orthonormal), the triangle
     // lies on the half-line {h = 0, g ≤ 0} and the segment maps to the 2-D segment from
@@ -531,102 +549,102 @@ template <int K>
     // or an endpoint of one against the other) bounds the 3-D one, for each edge
     const float ax = q.m[0] - q.e[0][0], ay = q.m[1] - q.e[0][1], az = q.m[2] - q.e[0][2];
     const float bx = q.m[0] + q.e[0][0], by = q.m[1] + q.e[0][1], bz = q.m[2] + q.e[0][2];
-    const F4 d = load(b.d);
-    const F4 h0 = ax * nx + ay * ny + az * nz - d;
-    const F4 h1 = bx * nx + by * ny + bz * nz - d;
+    const FB d = loadB(b.d);
+    const FB h0 = ax * nx + ay * ny + az * nz - d;
+    const FB h1 = bx * nx + by * ny + bz * nz - d;
     const auto crosses = (h0 <= 0.0f) == (h1 >= 0.0f);
-    const F4 dh = h1 - h0;
-    F4 worst = F4{};
+    const FB dh = h1 - h0;
+    FB worst = FB{};
     for (int j = 0; j < 3; ++j) {
-      const F4 mx = load(b.mx[j]), my = load(b.my[j]), mz = load(b.mz[j]), mo = load(b.mo[j]);
-      const F4 g0 = ax * mx + ay * my + az * mz - mo;
-      const F4 g1 = bx * mx + by * my + bz * mz - mo;
-      const F4 dg = g1 - g0;
+      const FB mx = loadB(b.mx[j]), my = loadB(b.my[j]), mz = loadB(b.mz[j]), mo = loadB(b.mo[j]);
+      const FB g0 = ax * mx + ay * my + az * mz - mo;
+      const FB g1 = bx * mx + by * my + bz * mz - mo;
+      const FB dg = g1 - g0;
       // the endpoints against the ray, the ray's end (the origin) against the segment
-      const F4 pa = positive(g0), pb = positive(g1);
-      F4 d2 = h0 * h0 + pa * pa;
-      const F4 db2 = h1 * h1 + pb * pb;
+      const FB pa = positive(g0), pb = positive(g1);
+      FB d2 = h0 * h0 + pa * pa;
+      const FB db2 = h1 * h1 + pb * pb;
       d2 = db2 < d2 ? db2 : d2;
-      const F4 len2 = dh * dh + dg * dg;
-      F4 t = -(h0 * dh + g0 * dg) / len2;
-      t = t > 0.0f ? t : F4{};
-      t = t < 1.0f ? t : F4{} + 1.0f;
-      const F4 ox = h0 + t * dh, oy = g0 + t * dg;
-      const F4 o2 = ox * ox + oy * oy;
+      const FB len2 = dh * dh + dg * dg;
+      FB t = -(h0 * dh + g0 * dg) / len2;
+      t = t > 0.0f ? t : FB{};
+      t = t < 1.0f ? t : FB{} + 1.0f;
+      const FB ox = h0 + t * dh, oy = g0 + t * dg;
+      const FB o2 = ox * ox + oy * oy;
       d2 = len2 > 0.0f && o2 < d2 ? o2 : d2;
       // the segment through the ray: distance 0 (a NaN y for a degenerate lane is no crossing)
-      const F4 y = g0 - dg * h0 / dh;
-      d2 = crosses & (y <= 0.0f) ? F4{} : d2;
+      const FB y = g0 - dg * h0 / dh;
+      d2 = crosses & (y <= 0.0f) ? FB{} : d2;
       worst = d2 > worst ? d2 : worst;
     }
     const auto far = worst > bound * bound;
-    return ~_mm_movemask_ps(reinterpret_cast<F4>(far)) & 15;
+    return ~laneBits(far) & kAllLanes;
   }
-  F4 spread = F4{};
+  FB spread = FB{};
   for (int k = 0; k < K; ++k) spread += vabs(q.e[k][0] * nx + q.e[k][1] * ny + q.e[k][2] * nz);
-  const F4 h = positive(vabs(q.m[0] * nx + q.m[1] * ny + q.m[2] * nz - load(b.d)) - spread);
-  F4 g = F4{};
+  const FB h = positive(vabs(q.m[0] * nx + q.m[1] * ny + q.m[2] * nz - loadB(b.d)) - spread);
+  FB g = FB{};
   for (int j = 0; j < 3; ++j) {
-    const F4 mx = load(b.mx[j]), my = load(b.my[j]), mz = load(b.mz[j]);
-    F4 beyond = q.m[0] * mx + q.m[1] * my + q.m[2] * mz - load(b.mo[j]);
+    const FB mx = loadB(b.mx[j]), my = loadB(b.my[j]), mz = loadB(b.mz[j]);
+    FB beyond = q.m[0] * mx + q.m[1] * my + q.m[2] * mz - loadB(b.mo[j]);
     for (int k = 0; k < K; ++k) beyond -= vabs(q.e[k][0] * mx + q.e[k][1] * my + q.e[k][2] * mz);
     g = beyond > g ? beyond : g;
   }
   const auto far = h * h + g * g > bound * bound;
-  return ~_mm_movemask_ps(reinterpret_cast<F4>(far)) & 15;
+  return ~laneBits(far) & kAllLanes;
 }
 
 namespace {
 
-// Four 3-vectors, one per lane (a triangle of a block each); a scalar broadcasts.
-struct V4 {
-  F4 x, y, z;
+// 3-vectors in a block's lanes (a triangle each); a scalar broadcasts.
+struct VB {
+  FB x, y, z;
 };
-V4 sub(const V4& a, const V4& b) {
+VB sub(const VB& a, const VB& b) {
   return {a.x - b.x, a.y - b.y, a.z - b.z};
 }
-F4 dot(const V4& a, const V4& b) {
+FB dot(const VB& a, const VB& b) {
   return a.x * b.x + a.y * b.y + a.z * b.z;
 }
-V4 cross(const V4& a, const V4& b) {
+VB cross(const VB& a, const VB& b) {
   return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
 }
-F4 clamp01(F4 t) {
-  t = t > 0.0f ? t : F4{};
-  return t < 1.0f ? t : F4{} + 1.0f;
+FB clamp01(FB t) {
+  t = t > 0.0f ? t : FB{};
+  return t < 1.0f ? t : FB{} + 1.0f;
 }
 
 // Squared distance of point x (one per lane) to the segments s + t·e, t ∈ [0, 1]
 // (ee = e·e; a zero-length segment is its point).
-F4 pointSegment2(const V4& x, const V4& s, const V4& e, F4 ee) {
-  const V4 r = sub(x, s);
-  const F4 t = ee > 0.0f ? clamp01(dot(r, e) / ee) : F4{};
-  const V4 d{r.x - t * e.x, r.y - t * e.y, r.z - t * e.z};
+FB pointSegment2(const VB& x, const VB& s, const VB& e, FB ee) {
+  const VB r = sub(x, s);
+  const FB t = ee > 0.0f ? clamp01(dot(r, e) / ee) : FB{};
+  const VB d{r.x - t * e.x, r.y - t * e.y, r.z - t * e.z};
   return dot(d, d);
 }
 
 // Squared distance of the query segment p + s·dq (the same in every lane; aa = dq·dq,
 // inv_aa its inverse or 0 for a point) to the segments s + t·e (Ericson §5.1.9, float).
-F4 segmentSegment2(const V4& p, const V4& dq, float aa, float inv_aa, const V4& s0, const V4& e) {
-  const V4 r = sub(p, s0);
-  const F4 ee = dot(e, e), b = dot(dq, e), c = dot(dq, r), f = dot(e, r);
+FB segmentSegment2(const VB& p, const VB& dq, float aa, float inv_aa, const VB& s0, const VB& e) {
+  const VB r = sub(p, s0);
+  const FB ee = dot(e, e), b = dot(dq, e), c = dot(dq, r), f = dot(e, r);
   // s = (b·f − c·ee) / (aa·ee − b²) with both sides as cross products (Lagrange's
   // identity): n = dq × e, s = −n·(r × e) / n·n. Near parallel, aa·ee − b² cancels to a few
   // digits in float and s comes out anywhere in [0, 1] (the distance then errs by up to
   // ~sqrt(ε) of the length); the cross products keep s to ~ε / sin of the angle, which
   // moves the distance by ~ε of the length only.
-  const V4 n = cross(dq, e), re = cross(r, e);
-  const F4 nn = dot(n, n);
-  F4 s = nn > 1e-14f * aa * ee ? clamp01(-dot(n, re) / nn) : F4{};
-  F4 t = (b * s + f) / ee;
+  const VB n = cross(dq, e), re = cross(r, e);
+  const FB nn = dot(n, n);
+  FB s = nn > 1e-14f * aa * ee ? clamp01(-dot(n, re) / nn) : FB{};
+  FB t = (b * s + f) / ee;
   const auto lo = t < 0.0f;
   const auto hi = t > 1.0f;
   s = lo ? clamp01(-c * inv_aa) : hi ? clamp01((b - c) * inv_aa) : s;
-  t = lo ? F4{} : hi ? F4{} + 1.0f : t;
+  t = lo ? FB{} : hi ? FB{} + 1.0f : t;
   // a zero-length edge is its first corner
   s = ee > 0.0f ? s : clamp01(-c * inv_aa);
-  t = ee > 0.0f ? t : F4{};
-  const V4 d{r.x + s * dq.x - t * e.x, r.y + s * dq.y - t * e.y, r.z + s * dq.z - t * e.z};
+  t = ee > 0.0f ? t : FB{};
+  const VB d{r.x + s * dq.x - t * e.x, r.y + s * dq.y - t * e.y, r.z + s * dq.z - t * e.z};
   return dot(d, d);
 }
 
@@ -634,68 +652,68 @@ F4 segmentSegment2(const V4& p, const V4& dq, float aa, float inv_aa, const V4& 
 
 template <int K>
 [[gnu::always_inline]] inline unsigned MeshBvh::blockDistances(const Query<K>& q, int block,
-                                                               float out[4]) const {
-  // float distances of the query to the block's four triangles: the least of the
+                                                               float out[kLanes]) const {
+  // float distances of the query to the block's triangles: the least of the
   // distances to the three edges and, where the triangle has a face, to the face where the
   // query's point (an endpoint, the crossing of the plane) projects inside it. Every
   // branch of the closest-point problem is one of these (see segmentTriangle), and each is
   // continuous where its region ends, so misjudging a region in float costs rounding only.
   const detail::BvhTriangleCorners& tc = tri_corner_[block];
   const detail::BvhTriangleBlock& tb = tri_block_[block];
-  V4 v[3], e[3];
-  for (int k = 0; k < 3; ++k) v[k] = {load(tc.x[k]), load(tc.y[k]), load(tc.z[k])};
+  VB v[3], e[3];
+  for (int k = 0; k < 3; ++k) v[k] = {loadB(tc.x[k]), loadB(tc.y[k]), loadB(tc.z[k])};
   for (int k = 0; k < 3; ++k) e[k] = sub(v[(k + 1) % 3], v[k]);
-  const V4 n{load(tb.nx), load(tb.ny), load(tb.nz)};
-  const F4 nd = load(tb.d);
-  const auto has_face = load(tc.face) > 0.5f;
+  const VB n{loadB(tb.nx), loadB(tb.ny), loadB(tb.nz)};
+  const FB nd = loadB(tb.d);
+  const auto has_face = loadB(tc.face) > 0.5f;
   // inside the prism over the face: behind the three edge planes
-  const auto inside = [&](const V4& x) {
+  const auto inside = [&](const VB& x) {
     auto in = has_face;
     for (int j = 0; j < 3; ++j) {
-      const V4 m{load(tb.mx[j]), load(tb.my[j]), load(tb.mz[j])};
-      in = in & (dot(m, x) - load(tb.mo[j]) <= 0.0f);
+      const VB m{loadB(tb.mx[j]), loadB(tb.my[j]), loadB(tb.mz[j])};
+      in = in & (dot(m, x) - loadB(tb.mo[j]) <= 0.0f);
     }
     return in;
   };
-  F4 best;
+  FB best;
   if constexpr (K == 0) {
-    const V4 p{F4{} + q.m[0], F4{} + q.m[1], F4{} + q.m[2]};
+    const VB p{FB{} + q.m[0], FB{} + q.m[1], FB{} + q.m[2]};
     best = pointSegment2(p, v[0], e[0], dot(e[0], e[0]));
     for (int k = 1; k < 3; ++k) {
-      const F4 d2 = pointSegment2(p, v[k], e[k], dot(e[k], e[k]));
+      const FB d2 = pointSegment2(p, v[k], e[k], dot(e[k], e[k]));
       best = d2 < best ? d2 : best;
     }
-    const F4 h = dot(n, p) - nd;
+    const FB h = dot(n, p) - nd;
     best = inside(p) && h * h < best ? h * h : best;
   } else {
     static_assert(K == 1, "rectangles are screened by their planes only");
     const float dx = 2.0f * q.e[0][0], dy = 2.0f * q.e[0][1], dz = 2.0f * q.e[0][2];
-    const V4 a{F4{} + (q.m[0] - q.e[0][0]), F4{} + (q.m[1] - q.e[0][1]),
-               F4{} + (q.m[2] - q.e[0][2])};
-    const V4 b{F4{} + (q.m[0] + q.e[0][0]), F4{} + (q.m[1] + q.e[0][1]),
-               F4{} + (q.m[2] + q.e[0][2])};
-    const V4 d{F4{} + dx, F4{} + dy, F4{} + dz};
+    const VB a{FB{} + (q.m[0] - q.e[0][0]), FB{} + (q.m[1] - q.e[0][1]),
+               FB{} + (q.m[2] - q.e[0][2])};
+    const VB b{FB{} + (q.m[0] + q.e[0][0]), FB{} + (q.m[1] + q.e[0][1]),
+               FB{} + (q.m[2] + q.e[0][2])};
+    const VB d{FB{} + dx, FB{} + dy, FB{} + dz};
     const float aa = dx * dx + dy * dy + dz * dz;
     const float inv_aa = aa > 0.0f ? 1.0f / aa : 0.0f;
     best = segmentSegment2(a, d, aa, inv_aa, v[0], e[0]);
     for (int k = 1; k < 3; ++k) {
-      const F4 d2 = segmentSegment2(a, d, aa, inv_aa, v[k], e[k]);
+      const FB d2 = segmentSegment2(a, d, aa, inv_aa, v[k], e[k]);
       best = d2 < best ? d2 : best;
     }
-    const F4 ha = dot(n, a) - nd, hb = dot(n, b) - nd;
+    const FB ha = dot(n, a) - nd, hb = dot(n, b) - nd;
     best = inside(a) && ha * ha < best ? ha * ha : best;
     best = inside(b) && hb * hb < best ? hb * hb : best;
     // the segment through the plane, at its crossing point
-    const F4 f = ha / (ha - hb);
-    const V4 x{a.x + f * d.x, a.y + f * d.y, a.z + f * d.z};
-    best = ((ha <= 0.0f) == (hb >= 0.0f)) & (ha != hb) & inside(x) ? F4{} : best;
+    const FB f = ha / (ha - hb);
+    const VB x{a.x + f * d.x, a.y + f * d.y, a.z + f * d.z};
+    best = ((ha <= 0.0f) == (hb >= 0.0f)) & (ha != hb) & inside(x) ? FB{} : best;
   }
   // a NaN (never seen; a degenerate case missed) must not skip a triangle: 0 sends it to
   // the exact test (and the lanes returned, so that it bounds nothing from above)
   const auto number = best == best;
-  best = number ? best : F4{};
+  best = number ? best : FB{};
   std::memcpy(out, &best, sizeof best);
-  return ~static_cast<unsigned>(_mm_movemask_ps(reinterpret_cast<F4>(number))) & 15u;
+  return ~laneBits(number) & kAllLanes;
 }
 
 template <int K>
@@ -705,8 +723,8 @@ void MeshBvh::exact(const Query<K>& q, int slot, Candidate& c, double limit2) co
   for (int k = 0; k < 3; ++k) t.p[k] = Vec3d(v[3 * k], v[3 * k + 1], v[3 * k + 2]);
   t.degenerate = tri_degenerate_[slot] != 0;
   if constexpr (K > 0) {
-    const detail::BvhTriangleBlock& b = tri_block_[slot / 4];
-    const int l = slot % 4;
+    const detail::BvhTriangleBlock& b = tri_block_[slot / kLanes];
+    const int l = slot % kLanes;
     t.n = Vec3d(b.nx[l], b.ny[l], b.nz[l]);
     for (int j = 0; j < 3; ++j) t.m[j] = Vec3d(b.mx[j][l], b.my[j][l], b.mz[j][l]);
   }
@@ -800,18 +818,19 @@ bool MeshBvh::search(const Query<K>& q, float max_distance, MeshContact& out, in
     }
   };
   // the hint seeds the bound. Points and segments: the float distances of the hint's block
-  // (four triangles near one another), each short of the exact one by at most the screen's
+  // (eight triangles near one another), each short of the exact one by at most the screen's
   // allowance, bound the nearest from above with no exact test (the hint is often not the
   // nearest: hair moves millimetres a frame relative to the head). Rectangles, which have no
   // float screen: the hint's exact distance
   if (hint >= 0 && hint < triangleCount()) {
     if constexpr (K <= 1) {
-      float d2[4];
-      const int block = tri_slot_[hint] >> 2;
+      float d2[kLanes];
+      const int block = tri_slot_[hint] / kLanes;
       const unsigned unknown = blockDistances(q, block, d2);
       float least = kInf;
-      for (int k = 0; k < 4; ++k)
-        if (tri_index_[4 * block + k] >= 0 && !(unknown >> k & 1u)) least = std::min(least, d2[k]);
+      for (int k = 0; k < kLanes; ++k)
+        if (tri_index_[kLanes * block + k] >= 0 && !(unknown >> k & 1u))
+          least = std::min(least, d2[k]);
       bound = std::min(bound, std::sqrt(least) + q.screen + q.slack);
     } else {
       consider(tri_slot_[hint]);
@@ -848,12 +867,12 @@ bool MeshBvh::search(const Query<K>& q, float max_distance, MeshContact& out, in
       waiting = 0;
     };
     const auto leaf = [&](int begin, int count) {
-      for (int b = begin; b < begin + count; b += 4) {
-        const int lanes = (1 << std::min(count - (b - begin), 4)) - 1;
-        int near = trianglesNear(q, b >> 2, bound) & lanes;
+      for (int b = begin; b < begin + count; b += kLanes) {
+        const int lanes = (1 << std::min(count - (b - begin), kLanes)) - 1;
+        int near = trianglesNear(q, b / kLanes, bound) & lanes;
         if (near == 0) continue;
-        float d2[4];
-        const unsigned unknown = blockDistances(q, b >> 2, d2);
+        float d2[kLanes];
+        const unsigned unknown = blockDistances(q, b / kLanes, d2);
         for (; near != 0; near &= near - 1) {
           const int k = __builtin_ctz(near);
           const float limit = bound + q.screen;
@@ -868,16 +887,16 @@ bool MeshBvh::search(const Query<K>& q, float max_distance, MeshContact& out, in
     settle();
   } else {
     const auto leaf = [&](int begin, int count) {
-      for (int b = begin; b < begin + count; b += 4) {
-        const int lanes = (1 << std::min(count - (b - begin), 4)) - 1;
-        int near = trianglesNear(q, b >> 2, bound) & lanes;
+      for (int b = begin; b < begin + count; b += kLanes) {
+        const int lanes = (1 << std::min(count - (b - begin), kLanes)) - 1;
+        int near = trianglesNear(q, b / kLanes, bound) & lanes;
         while (near != 0) {
           const int k = __builtin_ctz(near);
           const float before = bound;
           consider(b + k);
           near &= near - 1;
           // a nearer triangle: the rest of the block against the new bound
-          if (bound < before && near != 0) near &= trianglesNear(q, b >> 2, bound);
+          if (bound < before && near != 0) near &= trianglesNear(q, b / kLanes, bound);
         }
       }
     };
@@ -911,17 +930,17 @@ bool MeshBvh::searchLower(const Query<K>& q, float max_distance, float& distance
   };
   if (hint >= 0 && hint < triangleCount()) {
     const int slot = tri_slot_[hint];
-    float d2[4];
-    blockDistances(q, slot >> 2, d2);
-    take(slot, d2[slot & 3]);
+    float d2[kLanes];
+    blockDistances(q, slot / kLanes, d2);
+    take(slot, d2[slot % kLanes]);
   }
   const auto leaf = [&](int begin, int count) {
-    for (int b = begin; b < begin + count; b += 4) {
-      const int lanes = (1 << std::min(count - (b - begin), 4)) - 1;
-      int near = trianglesNear(q, b >> 2, bound) & lanes;
+    for (int b = begin; b < begin + count; b += kLanes) {
+      const int lanes = (1 << std::min(count - (b - begin), kLanes)) - 1;
+      int near = trianglesNear(q, b / kLanes, bound) & lanes;
       if (near == 0) continue;
-      float d2[4];
-      blockDistances(q, b >> 2, d2);
+      float d2[kLanes];
+      blockDistances(q, b / kLanes, d2);
       for (; near != 0; near &= near - 1) {
         const int k = __builtin_ctz(near);
         take(b + k, d2[k]);
@@ -1200,16 +1219,16 @@ void MeshBvh::build(const TriangleMesh& mesh, int leaf_triangles) {
   node_count_ = static_cast<int>(nodes.size());
   const detail::BvhVolume& root = nodes[0];
   bounding_sphere_ = {Vec3(root.c[0], root.c[1], root.c[2]), root.s};
-  // triangles in leaf order ("slots"), each leaf from a multiple of 4 on, so that its
+  // triangles in leaf order ("slots"), each leaf from a multiple of kLanes on, so that its
   // triangles' bounds are whole blocks; the pad slots hold no triangle (index −1)
   int nslot = 0;
   for (const detail::BvhVolume& v : nodes)
-    if (v.count > 0) nslot += (v.count + 3) / 4 * 4;
+    if (v.count > 0) nslot += (v.count + kLanes - 1) / kLanes * kLanes;
   tri_index_.assign(nslot, -1);
   tri_vertex_.assign(9 * static_cast<std::size_t>(nslot), 0.0f);
   tri_degenerate_.assign(nslot, 0);
-  tri_block_.assign(nslot / 4, detail::BvhTriangleBlock{});
-  tri_corner_.assign(nslot / 4, detail::BvhTriangleCorners{});
+  tri_block_.assign(nslot / kLanes, detail::BvhTriangleBlock{});
+  tri_corner_.assign(nslot / kLanes, detail::BvhTriangleCorners{});
   tri_slot_.resize(ntri);
   int base = 0;
   for (detail::BvhVolume& v : nodes) {
@@ -1223,17 +1242,17 @@ void MeshBvh::build(const TriangleMesh& mesh, int leaf_triangles) {
       tri_degenerate_[s] = td.degenerate ? 1 : 0;
       for (int k = 0; k < 3; ++k)
         for (int j = 0; j < 3; ++j) tri_vertex_[9 * s + 3 * k + j] = static_cast<float>(td.p[k][j]);
-      fitTriangleBound(td, face_normal_[t], tri_block_[s / 4], s % 4);
-      detail::BvhTriangleCorners& corners = tri_corner_[s / 4];
+      fitTriangleBound(td, face_normal_[t], tri_block_[s / kLanes], s % kLanes);
+      detail::BvhTriangleCorners& corners = tri_corner_[s / kLanes];
       for (int k = 0; k < 3; ++k) {
-        corners.x[k][s % 4] = tri_vertex_[9 * s + 3 * k];
-        corners.y[k][s % 4] = tri_vertex_[9 * s + 3 * k + 1];
-        corners.z[k][s % 4] = tri_vertex_[9 * s + 3 * k + 2];
+        corners.x[k][s % kLanes] = tri_vertex_[9 * s + 3 * k];
+        corners.y[k][s % kLanes] = tri_vertex_[9 * s + 3 * k + 1];
+        corners.z[k][s % kLanes] = tri_vertex_[9 * s + 3 * k + 2];
       }
-      corners.face[s % 4] = td.degenerate ? 0.0f : 1.0f;
+      corners.face[s % kLanes] = td.degenerate ? 0.0f : 1.0f;
     }
     v.begin = base;
-    base += (v.count + 3) / 4 * 4;
+    base += (v.count + kLanes - 1) / kLanes * kLanes;
   }
   // the quads; each level of them leaves at most three entries on the search's stack
   int depth = 0;

@@ -29,12 +29,12 @@
 // slack (4e-6 of the coordinates' size). The triangle distances themselves are exact in
 // double (Ericson §5.1.5 for a point, then a crossing test plus the edge and corner cases for
 // segments and rectangles, see mesh_bvh.cpp). For points and segments a leaf's triangles are
-// first screened by their distances in float, four at a time: those within the float error
+// first screened by their distances in float, eight at a time: those within the float error
 // allowance of the bound (1e-5 of the coordinates' size plus 1e-4 of the segment's length,
 // ~50× the largest error measured) wait, each lowering the bound to its float distance plus
 // the allowance, and after the traversal get the exact distance, nearest float distance
 // first, while one can still win. The hint seeds the bound with the float distances of its
-// block of four triangles (rectangles: with its exact distance). So a query returns exactly
+// block of eight triangles (rectangles: with its exact distance). So a query returns exactly
 // what the brute force over every triangle returns, ties going to the lowest triangle index,
 // whatever the hint.
 //
@@ -42,19 +42,19 @@
 // spread, rounded to whole leaves so that leaves are full; each node gets its sphere and its
 // RSS fitted, PQP's way) and stored for the queries four-wide: a stored node ("quad") holds
 // the volumes of four nodes two levels down, as structure of arrays, so that one SIMD step
-// bounds four and a query descends half as many levels. A leaf's triangles sit in blocks of four
-// slots whose bounding planes (the plane and the three edge planes of each) are tested four at a
-// time; the triangles that pass are screened by float distances (points, segments) and only
-// those that can still win get the exact distance in double. The search is branch and
-// bound, nearest lane first.
+// bounds four and a query descends half as many levels. A leaf's triangles (16 by
+// default) sit in blocks of eight slots (AVX lanes) whose bounding planes (the plane and the
+// three edge planes of each) are tested eight at a time; the triangles that pass are
+// screened by float distances (points, segments) and only those that can still win get the
+// exact distance in double. The search is branch and bound, nearest lane first.
 //
 // Cost, built-in head, queries within 10 mm of its surface, measured by
 // bench/bench_mesh_bvh.cpp on the development machine (2 cores, shared, so ±20 %), with last
-// frame's triangle as hint: a point ~0.44 µs (nearest anywhere), ~0.15 µs within 2 mm; a hair
-// segment (5–20 mm) ~0.88 µs (1.1 µs lying along the surface), ~0.46 µs within 2 mm. Without
-// the hint the unbounded queries cost 1.4–1.6 times as much. (Before the triangles waited
-// for their exact distances, measured the same hour: segments 0.94 µs, 1.23 µs along, 0.50 µs
-// within 2 mm; 1.7 µs without a hint, 2.1 µs along.)
+// frame's triangle as hint: a point ~0.37 µs (nearest anywhere), ~0.15 µs within 2 mm; a hair
+// segment (5–20 mm) ~0.77 µs (1.0 µs lying along the surface), ~0.40 µs within 2 mm. Without
+// the hint the unbounded queries cost 1.4–1.7 times as much. (With leaves of four in blocks of
+// four, SSE lanes, measured alternately the same hour: a point 0.43 µs, segments 0.86 µs,
+// 1.13 µs along, 1.28 µs without a hint; the build 7.0 ms against 5.0.)
 #include <cstdint>
 #include <vector>
 
@@ -87,25 +87,29 @@ struct alignas(64) BvhQuad {
   float vx[4], vy[4], vz[4], hv[4];
   float r[4];
   int child[4];  // >= 0: the quad holding this node's grandchildren; < 0: a leaf
-  int begin[4];  // leaf: first triangle slot (a multiple of 4)
+  int begin[4];  // leaf: first triangle slot (a multiple of kBlockLanes)
   int count[4];  // leaf: triangles (> 0); else 0
   int live;      // bit k: lane k is used
 };
 
-/// The planes bounding four triangles (slots 4b .. 4b + 3), lane k = slot 4b + k, structure
-/// of arrays: each triangle's plane (unit normal n, offset d) and its three edge planes in it
-/// (unit outward normals m_j, offsets o_j); zero (no bound) for a degenerate or pad slot.
+/// Triangles are bounded and screened a block at a time: eight lanes (AVX).
+constexpr int kBlockLanes = 8;
+
+/// The planes bounding a block's triangles (slots 8b .. 8b + 7), lane k = slot 8b + k,
+/// structure of arrays: each triangle's plane (unit normal n, offset d) and its three edge
+/// planes in it (unit outward normals m_j, offsets o_j); zero (no bound) for a degenerate or
+/// pad slot.
 struct alignas(64) BvhTriangleBlock {
-  float nx[4], ny[4], nz[4], d[4];
-  float mx[3][4], my[3][4], mz[3][4], mo[3][4];
+  float nx[kBlockLanes], ny[kBlockLanes], nz[kBlockLanes], d[kBlockLanes];
+  float mx[3][kBlockLanes], my[3][kBlockLanes], mz[3][kBlockLanes], mo[3][kBlockLanes];
 };
 
-/// The corners of four triangles (slots 4b .. 4b + 3), lane k = slot 4b + k, structure of
-/// arrays, for the float distances that screen a block before the exact ones; `face` is 1
-/// for a triangle with a face, 0 for a degenerate one (its edges only) or a pad slot.
+/// The corners of a block's triangles (slots 8b .. 8b + 7), lane k = slot 8b + k, structure
+/// of arrays, for the float distances that screen a block before the exact ones; `face` is
+/// 1 for a triangle with a face, 0 for a degenerate one (its edges only) or a pad slot.
 struct alignas(64) BvhTriangleCorners {
-  float x[3][4], y[3][4], z[3][4];
-  float face[4];
+  float x[3][kBlockLanes], y[3][kBlockLanes], z[3][kBlockLanes];
+  float face[kBlockLanes];
 };
 
 }  // namespace detail
@@ -127,7 +131,10 @@ class MeshBvh {
   /// Builds the hierarchy (top down, median split along the longest spread of the
   /// triangles' centroids) with at most `leaf_triangles` per leaf. An empty mesh gives an
   /// empty hierarchy whose queries find nothing.
-  void build(const TriangleMesh& mesh, int leaf_triangles = 4);
+  void build(const TriangleMesh& mesh, int leaf_triangles = kLeafTriangles);
+  /// The default: two blocks of eight (measured on the shaking benchmark's head queries,
+  /// 2 threads: 16 ~4 % faster than 8, 32 ~4 % slower).
+  static constexpr int kLeafTriangles = 2 * detail::kBlockLanes;
 
   bool empty() const;
   int triangleCount() const;

@@ -925,8 +925,9 @@ TEST(MeshBvhContract, DegenerateTrianglesAreSafe) {
 TEST(MeshBvhContract, HierarchyShape) {
   const TestMesh& tm = meshNamed("head");
   EXPECT_EQ(tm.bvh.triangleCount(), tm.mesh.triangleCount());
-  // a complete binary tree over ⌈ntri / 4⌉ or more leaves
-  EXPECT_GE(tm.bvh.nodeCount(), 2 * ((tm.mesh.triangleCount() + 3) / 4) - 1);
+  // a complete binary tree over ⌈ntri / leaf⌉ or more leaves
+  constexpr int leaf = MeshBvh::kLeafTriangles;
+  EXPECT_GE(tm.bvh.nodeCount(), 2 * ((tm.mesh.triangleCount() + leaf - 1) / leaf) - 1);
   EXPECT_EQ(tm.bvh.nodeCount() % 2, 1);
   // the top sphere holds every vertex
   const PointSSV& s = tm.bvh.boundingSphere();
