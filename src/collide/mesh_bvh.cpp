@@ -11,6 +11,8 @@
 #include <stdexcept>
 #include <unordered_map>
 
+#include "collide/lanes.h"
+
 namespace hairlod::collide {
 namespace {
 
@@ -56,11 +58,11 @@ constexpr int kStackSize = 64;
 // Four floats, one per lane of a quad (GCC vector extensions, as in the dynamics kernel).
 using F4 = float __attribute__((vector_size(16)));
 
-// A block's lanes: one per triangle of a block (kBlockLanes floats, AVX).
+// A block's lanes: one per triangle of a block (lanes::F8, AVX).
 constexpr int kLanes = detail::kBlockLanes;
-using FB = float __attribute__((vector_size(4 * kLanes)));
+static_assert(kLanes == 8, "a block is eight lanes, lanes::F8");
+using FB = lanes::F8;
 constexpr unsigned kAllLanes = (1u << kLanes) - 1u;
-static_assert(kLanes == 8, "laneBits is written for eight lanes");
 
 F4 load(const float* p) {
   F4 v;
@@ -79,11 +81,6 @@ V vabs(V x) {
 template <class V>
 V positive(V x) {
   return x > 0.0f ? x : V{};
-}
-// the lanes of a comparison's mask as bits
-template <class M>
-unsigned laneBits(M mask) {
-  return static_cast<unsigned>(_mm256_movemask_ps(reinterpret_cast<__m256>(mask)));
 }
 
 // Features of a triangle that a closest point can lie on. Edge k runs from corner k to k + 1.
@@ -578,7 +575,7 @@ template <int K>
       worst = d2 > worst ? d2 : worst;
     }
     const auto far = worst > bound * bound;
-    return ~laneBits(far) & kAllLanes;
+    return ~lanes::maskBits(far) & kAllLanes;
   }
   FB spread = FB{};
   for (int k = 0; k < K; ++k) spread += vabs(q.e[k][0] * nx + q.e[k][1] * ny + q.e[k][2] * nz);
@@ -591,7 +588,7 @@ template <int K>
     g = beyond > g ? beyond : g;
   }
   const auto far = h * h + g * g > bound * bound;
-  return ~laneBits(far) & kAllLanes;
+  return ~lanes::maskBits(far) & kAllLanes;
 }
 
 namespace {
@@ -713,7 +710,7 @@ template <int K>
   const auto number = best == best;
   best = number ? best : FB{};
   std::memcpy(out, &best, sizeof best);
-  return ~laneBits(number) & kAllLanes;
+  return ~lanes::maskBits(number) & kAllLanes;
 }
 
 template <int K>
