@@ -51,12 +51,10 @@ constexpr float kSlackRelative = 4e-6f;
 constexpr float kScreenRelative = 1e-5f;
 constexpr float kScreenLength = 1e-4f;
 
-// The traversal stack. A median split halves the triangles at every level, so the depth is
-// at most ⌈log2(ntri)⌉ + 1 and each level leaves at most one entry on the stack.
+// The traversal stack: each level of wide nodes leaves at most seven entries on it (a median
+// split halves the triangles at every binary level, so a wide level is a third of them and
+// 64 entries hold any mesh of fewer than 2^27 leaves; build() checks).
 constexpr int kStackSize = 64;
-
-// Four floats, one per lane of a quad (GCC vector extensions, as in the dynamics kernel).
-using F4 = float __attribute__((vector_size(16)));
 
 // A block's lanes: one per triangle of a block (lanes::F8, AVX).
 constexpr int kLanes = detail::kBlockLanes;
@@ -64,11 +62,6 @@ static_assert(kLanes == 8, "a block is eight lanes, lanes::F8");
 using FB = lanes::F8;
 constexpr unsigned kAllLanes = (1u << kLanes) - 1u;
 
-F4 load(const float* p) {
-  F4 v;
-  std::memcpy(&v, p, sizeof v);
-  return v;
-}
 FB loadB(const float* p) {
   FB v;
   std::memcpy(&v, p, sizeof v);
@@ -500,35 +493,42 @@ void setSlack(Q& q, float scale) {
 }  // namespace
 
 template <int K>
-[[gnu::always_inline]] inline int MeshBvh::quadLowerBounds(const Query<K>& q,
-                                                           const detail::BvhQuad& n, float bound,
-                                                           float lower[4]) const {
+[[gnu::always_inline]] inline int MeshBvh::wideLowerBounds(const Query<K>& q,
+                                                           const detail::BvhWideNode& n,
+                                                           float bound,
+                                                           float lower[detail::kNodeLanes]) const {
   // the nodes' spheres against the query's sphere
-  const F4 wx = q.m[0] - load(n.cx), wy = q.m[1] - load(n.cy), wz = q.m[2] - load(n.cz);
-  const F4 reach = bound + load(n.s) + q.radius;
+  const FB wx = q.m[0] - loadB(n.cx), wy = q.m[1] - loadB(n.cy), wz = q.m[2] - loadB(n.cz);
+  const FB reach = bound + loadB(n.s) + q.radius;
   const auto far_sphere = wx * wx + wy * wy + wz * wz > reach * reach;
   // the rectangle swept spheres: the query's bounding box in each rectangle's frame against
   // the rectangle (exact for a point); n = u × v, computed rather than loaded
-  const F4 ux = load(n.ux), uy = load(n.uy), uz = load(n.uz);
-  const F4 vx = load(n.vx), vy = load(n.vy), vz = load(n.vz);
-  const F4 nx = uy * vz - uz * vy, ny = uz * vx - ux * vz, nz = ux * vy - uy * vx;
-  F4 ex = F4{}, ey = F4{}, ez = F4{};
+  const FB ux = loadB(n.ux), uy = loadB(n.uy), uz = loadB(n.uz);
+  const FB vx = loadB(n.vx), vy = loadB(n.vy), vz = loadB(n.vz);
+  const FB nx = uy * vz - uz * vy, ny = uz * vx - ux * vz, nz = ux * vy - uy * vx;
+  FB ex = FB{}, ey = FB{}, ez = FB{};
   for (int k = 0; k < K; ++k) {
     ex += vabs(q.e[k][0] * ux + q.e[k][1] * uy + q.e[k][2] * uz);
     ey += vabs(q.e[k][0] * vx + q.e[k][1] * vy + q.e[k][2] * vz);
     ez += vabs(q.e[k][0] * nx + q.e[k][1] * ny + q.e[k][2] * nz);
   }
-  const F4 gx = positive(vabs(wx * ux + wy * uy + wz * uz) - ex - load(n.hu));
-  const F4 gy = positive(vabs(wx * vx + wy * vy + wz * vz) - ey - load(n.hv));
-  const F4 gz = positive(vabs(wx * nx + wy * ny + wz * nz) - ez);
-  const F4 g2 = gx * gx + gy * gy + gz * gz;
-  const F4 r = load(n.r);
-  const F4 reach_rss = bound + r;
+  const FB gx = positive(vabs(wx * ux + wy * uy + wz * uz) - ex - loadB(n.hu));
+  const FB gy = positive(vabs(wx * vx + wy * vy + wz * vz) - ey - loadB(n.hv));
+  const FB gz = positive(vabs(wx * nx + wy * ny + wz * nz) - ez);
+  const FB g2 = gx * gx + gy * gy + gz * gz;
+  const FB r = loadB(n.r);
+  const FB reach_rss = bound + r;
   const auto far = far_sphere | (g2 > reach_rss * reach_rss);
-  const F4 lb = _mm_sqrt_ps(g2) - r;
+#if defined(__AVX__)
+  FB lb = reinterpret_cast<FB>(_mm256_sqrt_ps(reinterpret_cast<__m256>(g2))) - r;
+#else
+  FB lb = g2;
+  for (int k = 0; k < detail::kNodeLanes; ++k) lb[k] = std::sqrt(g2[k]);
+  lb -= r;
+#endif
   std::memcpy(lower, &lb, sizeof lb);
   // the lanes within reach, as bits (unused lanes are masked by n.live)
-  return ~_mm_movemask_ps(reinterpret_cast<F4>(far)) & n.live;
+  return ~lanes::maskBits(far) & n.live;
 }
 
 template <int K>
@@ -745,7 +745,7 @@ void MeshBvh::exact(const Query<K>& q, int slot, Candidate& c, double limit2) co
 }
 
 // The branch and bound shared by the searches: the top's sphere only (PQP's point swept
-// sphere), then the quads, four lanes' lower bounds at once; the nearest lane within the
+// sphere), then the wide nodes, eight lanes' lower bounds at once; the nearest lane within the
 // bound is taken next, the others wait on the stack, farthest deepest, and are skipped once
 // the bound (which `leaf(begin, count)` lowers as it finds nearer triangles) is below them.
 template <int K, class Leaf>
@@ -760,16 +760,16 @@ void MeshBvh::traverse(const Query<K>& q, const float& bound, const Leaf& leaf) 
   };
   Entry stack[kStackSize];
   int top = 0;
-  int quad = 0;
+  int wide = 0;
   for (;;) {
-    while (quad >= 0) {
-      const detail::BvhQuad& n = quads_[quad];
-      float lower[4];
-      int live = quadLowerBounds(q, n, bound, lower);
-      quad = -1;
+    while (wide >= 0) {
+      const detail::BvhWideNode& n = wide_nodes_[wide];
+      float lower[detail::kNodeLanes];
+      int live = wideLowerBounds(q, n, bound, lower);
+      wide = -1;
       if (live == 0) break;
       // the live lanes, nearest first (at most four)
-      int order[4], m = 0;
+      int order[detail::kNodeLanes], m = 0;
       for (; live != 0; live &= live - 1) {
         const int k = __builtin_ctz(live);
         int i = m++;
@@ -782,18 +782,18 @@ void MeshBvh::traverse(const Query<K>& q, const float& bound, const Leaf& leaf) 
       if (n.count[k] > 0)
         leaf(n.begin[k], n.count[k]);
       else
-        quad = n.child[k];
+        wide = n.child[k];
     }
     // the next waiting lane still within the bound
-    while (top > 0 && quad < 0) {
+    while (top > 0 && wide < 0) {
       const Entry& e = stack[--top];
       if (e.lower > bound) continue;
       if (e.count > 0)
         leaf(e.begin, e.count);
       else
-        quad = e.child;
+        wide = e.child;
     }
-    if (quad < 0) break;
+    if (wide < 0) break;
   }
 }
 
@@ -1251,10 +1251,11 @@ void MeshBvh::build(const TriangleMesh& mesh, int leaf_triangles) {
     v.begin = base;
     base += (v.count + kLanes - 1) / kLanes * kLanes;
   }
-  // the quads; each level of them leaves at most three entries on the search's stack
+  // the wide nodes; each level of them leaves at most seven entries on the search's stack
   int depth = 0;
   collapse(nodes, 0, 1, depth);
-  if (3 * depth + 1 > kStackSize) throw std::length_error("MeshBvh::build: hierarchy too deep");
+  if ((detail::kNodeLanes - 1) * depth + 1 > kStackSize)
+    throw std::length_error("MeshBvh::build: hierarchy too deep");
   for (const auto& t : mesh.triangles)
     for (int k = 0; k < 3; ++k)
       scale_ = std::max(scale_, mesh.positions[t[k]].cwiseAbs().maxCoeff());
@@ -1309,31 +1310,36 @@ int MeshBvh::buildNode(std::vector<detail::BvhVolume>& nodes, int node, int begi
   return 1 + std::max(d0, d1);
 }
 
-// The quad of binary node `node`: its grandchildren, or its children where those are leaves
-// (the top node itself when it is a leaf), each lane pointing at its own quad in turn.
-// Returns the quad's index; max_depth gets the deepest level of quads.
+// The wide node of binary node `node`: its descendants as many levels down as fit eight
+// lanes (a leaf stays a lane; the top node itself when it is a leaf), each lane pointing at
+// its own wide node in turn. Returns the wide node's index; max_depth gets the deepest level
+// of wide nodes.
 int MeshBvh::collapse(const std::vector<detail::BvhVolume>& nodes, int node, int depth,
                       int& max_depth) {
   max_depth = std::max(max_depth, depth);
-  int lanes[4], nlanes = 0;
-  const detail::BvhVolume& b = nodes[node];
-  if (b.count > 0) {
-    lanes[nlanes++] = node;
-  } else {
-    for (int c = b.begin; c < b.begin + 2; ++c) {
-      if (nodes[c].count > 0) {
-        lanes[nlanes++] = c;
+  // the node's descendants as far down as fit the lanes, level by level (a leaf stays)
+  constexpr int W = detail::kNodeLanes;
+  std::vector<int> lanes{node}, next;
+  if (nodes[node].count == 0) lanes = {nodes[node].begin, nodes[node].begin + 1};
+  for (;;) {
+    next.clear();
+    for (const int k : lanes) {
+      if (nodes[k].count > 0) {
+        next.push_back(k);
       } else {
-        lanes[nlanes++] = nodes[c].begin;
-        lanes[nlanes++] = nodes[c].begin + 1;
+        next.push_back(nodes[k].begin);
+        next.push_back(nodes[k].begin + 1);
       }
     }
+    if (next.size() == lanes.size() || next.size() > static_cast<std::size_t>(W)) break;
+    lanes.swap(next);
   }
-  const int quad = static_cast<int>(quads_.size());
-  quads_.emplace_back();
-  detail::BvhQuad q{};
+  const int nlanes = static_cast<int>(lanes.size());
+  const int wide = static_cast<int>(wide_nodes_.size());
+  wide_nodes_.emplace_back();
+  detail::BvhWideNode q{};
   q.live = (1 << nlanes) - 1;
-  for (int k = 0; k < 4; ++k) {
+  for (int k = 0; k < W; ++k) {
     q.child[k] = -1;
     q.begin[k] = 0;
     q.count[k] = 0;
@@ -1360,8 +1366,8 @@ int MeshBvh::collapse(const std::vector<detail::BvhVolume>& nodes, int node, int
       q.child[k] = collapse(nodes, lanes[k], depth + 1, max_depth);
     }
   }
-  quads_[quad] = q;
-  return quad;
+  wide_nodes_[wide] = q;
+  return wide;
 }
 
 }  // namespace hairlod::collide

@@ -40,21 +40,25 @@
 //
 // Layout. The hierarchy is built binary (median split of the centroids along their longest
 // spread, rounded to whole leaves so that leaves are full; each node gets its sphere and its
-// RSS fitted, PQP's way) and stored for the queries four-wide: a stored node ("quad") holds
-// the volumes of four nodes two levels down, as structure of arrays, so that one SIMD step
-// bounds four and a query descends half as many levels. A leaf's triangles (16 by
-// default) sit in blocks of eight slots (AVX lanes) whose bounding planes (the plane and the
-// three edge planes of each) are tested eight at a time; the triangles that pass are
-// screened by float distances (points, segments) and only those that can still win get the
-// exact distance in double. The search is branch and bound, nearest lane first.
+// RSS fitted, PQP's way) and stored for the queries eight-wide: a stored node ("wide node")
+// holds the volumes of eight nodes three levels down (fewer where leaves come first), as
+// structure of arrays, so that one SIMD step (AVX) bounds eight and a query descends a third
+// as many levels. A leaf's triangles (16 by default) sit in blocks of eight slots (AVX
+// lanes) whose bounding planes (the plane and the three edge planes of each) are tested
+// eight at a time; the triangles that pass are screened by float distances (points,
+// segments) and only those that can still win get the exact distance in double. The search
+// is branch and bound, nearest lane first.
 //
 // Cost, built-in head, queries within 10 mm of its surface, measured by
 // bench/bench_mesh_bvh.cpp on the development machine (2 cores, shared, so ±20 %), with last
-// frame's triangle as hint: a point ~0.37 µs (nearest anywhere), ~0.15 µs within 2 mm; a hair
-// segment (5–20 mm) ~0.77 µs (1.0 µs lying along the surface), ~0.40 µs within 2 mm. Without
-// the hint the unbounded queries cost 1.4–1.7 times as much. (With leaves of four in blocks of
-// four, SSE lanes, measured alternately the same hour: a point 0.43 µs, segments 0.86 µs,
-// 1.13 µs along, 1.28 µs without a hint; the build 7.0 ms against 5.0.)
+// frame's triangle as hint: a point ~0.32 µs (nearest anywhere), ~0.14 µs within 2 mm; a hair
+// segment (5–20 mm) ~0.68 µs (0.9 µs lying along the surface), ~0.36 µs within 2 mm. Without
+// the hint the unbounded queries cost 1.5–2 times as much. Measured alternately, the same
+// hour: with four-wide nodes (leaves of 16 in blocks of eight) a segment took 0.72 µs with a
+// hint and 1.06 µs without (eight-wide: 0.68 and 1.13), and the shaking benchmark's head 6 %
+// more; with leaves of four in blocks of four (SSE lanes) and four-wide nodes, a point 0.43
+// µs, segments 0.86 µs, 1.13 µs along, 1.28 µs without a hint, and the build 1.4–1.9 times
+// as long (7.0 and 9.0 ms against 5.0 and 4.8).
 #include <cstdint>
 #include <vector>
 
@@ -78,17 +82,20 @@ struct BvhVolume {
   int count;  // leaf: triangles (> 0); inner: 0
 };
 
-/// A node of the hierarchy as queried: four nodes of the binary one (the grandchildren of
-/// a node, or its children where they are leaves) side by side, structure of arrays (lane k
-/// = node k), so that one SIMD step bounds all four. Unused lanes have child −1, count 0.
-struct alignas(64) BvhQuad {
-  float cx[4], cy[4], cz[4], s[4];
-  float ux[4], uy[4], uz[4], hu[4];
-  float vx[4], vy[4], vz[4], hv[4];
-  float r[4];
-  int child[4];  // >= 0: the quad holding this node's grandchildren; < 0: a leaf
-  int begin[4];  // leaf: first triangle slot (a multiple of kBlockLanes)
-  int count[4];  // leaf: triangles (> 0); else 0
+/// A node of the hierarchy as queried: up to eight nodes of the binary one (a node's
+/// descendants three levels down, or fewer levels where leaves come first) side by side,
+/// structure of arrays (lane k = node k), so that one SIMD step bounds all eight. Unused
+/// lanes have child −1, count 0.
+constexpr int kNodeLanes = 8;
+struct alignas(64) BvhWideNode {
+  static constexpr int W = kNodeLanes;
+  float cx[W], cy[W], cz[W], s[W];
+  float ux[W], uy[W], uz[W], hu[W];
+  float vx[W], vy[W], vz[W], hv[W];
+  float r[W];
+  int child[W];  // >= 0: the wide node holding this node's descendants; < 0: a leaf
+  int begin[W];  // leaf: first triangle slot (a multiple of kBlockLanes)
+  int count[W];  // leaf: triangles (> 0); else 0
   int live;      // bit k: lane k is used
 };
 
@@ -192,8 +199,8 @@ class MeshBvh {
   template <int K>
   void exact(const Query<K>& q, int slot, Candidate& c, double limit2) const;
   template <int K>
-  int quadLowerBounds(const Query<K>& q, const detail::BvhQuad& quad, float bound,
-                      float lower[4]) const;
+  int wideLowerBounds(const Query<K>& q, const detail::BvhWideNode& node, float bound,
+                      float lower[detail::kNodeLanes]) const;
   template <int K>
   int trianglesNear(const Query<K>& q, int block, float bound) const;
   template <int K>
@@ -204,9 +211,9 @@ class MeshBvh {
                 const TriangleMesh& mesh);
   int collapse(const std::vector<detail::BvhVolume>& nodes, int node, int depth, int& max_depth);
 
-  // the hierarchy: the top node's sphere, then quads (the top's grandchildren at 0)
-  std::vector<detail::BvhQuad> quads_;  // (nquad)
-  int node_count_ = 0;                  // nodes of the binary hierarchy
+  // the hierarchy: the top node's sphere, then wide nodes (the top's descendants at 0)
+  std::vector<detail::BvhWideNode> wide_nodes_;  // (nwide)
+  int node_count_ = 0;                           // nodes of the binary hierarchy
   // triangles in leaf order ("slots"), what the queries read
   std::vector<float> tri_vertex_;                       // (nslot x 9) the three corners
   std::vector<std::uint8_t> tri_degenerate_;            // (nslot) 1: its three edges only
