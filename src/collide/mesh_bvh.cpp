@@ -52,13 +52,13 @@ constexpr float kScreenRelative = 1e-5f;
 constexpr float kScreenLength = 1e-4f;
 
 // The traversal stack: each level of wide nodes leaves at most seven entries on it (a median
-// split halves the triangles at every binary level, so a wide level is a third of them and
-// 64 entries hold any mesh of fewer than 2^27 leaves; build() checks).
+// split halves the triangles at every binary level, and a wide node spans three of those, so
+// 64 entries hold the nine wide levels of any mesh of up to 2^27 leaves; build() checks).
 constexpr int kStackSize = 64;
 
-// A block's lanes: one per triangle of a block (lanes::F8, AVX).
+// A block's lanes (one per triangle of a block) and a wide node's (one per node): lanes::F8.
 constexpr int kLanes = detail::kBlockLanes;
-static_assert(kLanes == 8, "a block is eight lanes, lanes::F8");
+static_assert(kLanes == 8 && detail::kNodeLanes == 8, "blocks and wide nodes: lanes::F8");
 using FB = lanes::F8;
 constexpr unsigned kAllLanes = (1u << kLanes) - 1u;
 
@@ -768,7 +768,7 @@ void MeshBvh::traverse(const Query<K>& q, const float& bound, const Leaf& leaf) 
       int live = wideLowerBounds(q, n, bound, lower);
       wide = -1;
       if (live == 0) break;
-      // the live lanes, nearest first (at most four)
+      // the live lanes, nearest first (at most eight)
       int order[detail::kNodeLanes], m = 0;
       for (; live != 0; live &= live - 1) {
         const int k = __builtin_ctz(live);

@@ -139,8 +139,8 @@ class MeshBvh {
   /// triangles' centroids) with at most `leaf_triangles` per leaf. An empty mesh gives an
   /// empty hierarchy whose queries find nothing.
   void build(const TriangleMesh& mesh, int leaf_triangles = kLeafTriangles);
-  /// The default: two blocks of eight (measured on the shaking benchmark's head queries,
-  /// 2 threads: 16 ~4 % faster than 8, 32 ~4 % slower).
+  /// The default: two blocks of eight (BM_CollideStrandsHeadOnly/2 with leaves of 8, 16 and
+  /// 32: 32.2, 30.9 and 33.1 ms, means of three alternated runs, four-wide nodes then).
   static constexpr int kLeafTriangles = 2 * detail::kBlockLanes;
 
   bool empty() const;
