@@ -94,9 +94,9 @@ struct Head {
 std::uint64_t newModelId();
 
 struct Model {
-  // this model's, new for each Model made (a copy has the original's: the same contents):
-  // what the caches kept for a model between frames (sim::Stepper) are keyed on, since a
-  // model assigned over another has its address
+  // this model's, new for each Model made (a copy has the original's: the same contents; a
+  // copy then changed should take newModelId()): what the caches kept for a model between
+  // frames (sim::Stepper) are keyed on, since a model assigned over another has its address
   std::uint64_t id = newModelId();
   SceneDesc scene;  // the parameters it was built from
   Head head;
