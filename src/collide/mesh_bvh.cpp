@@ -747,9 +747,18 @@ void MeshBvh::exact(const Query<K>& q, int slot, Candidate& c, double limit2) co
 // The branch and bound shared by the searches: the top's sphere only (PQP's point swept
 // sphere), then the wide nodes, eight lanes' lower bounds at once; the nearest lane within the
 // bound is taken next, the others wait on the stack, farthest deepest, and are skipped once
-// the bound (which `leaf(begin, count)` lowers as it finds nearer triangles) is below them.
-template <int K, class Leaf>
-void MeshBvh::traverse(const Query<K>& q, const float& bound, const Leaf& leaf) const {
+// the bound (which `block(b, near)` lowers as it finds nearer triangles) is below them. A
+// leaf reached goes to `block` a block at a time: b its first slot, `near` the bits of its
+// triangles whose planes' bound is within the bound (blocks with none are skipped).
+template <int K, class Block>
+void MeshBvh::traverse(const Query<K>& q, const float& bound, const Block& block) const {
+  const auto leaf = [&](int begin, int count) {
+    for (int b = begin; b < begin + count; b += kLanes) {
+      const int lanes = (1 << std::min(count - (b - begin), kLanes)) - 1;
+      const int near = trianglesNear(q, b / kLanes, bound) & lanes;
+      if (near != 0) block(b, near);
+    }
+  };
   const float sx = q.m[0] - bounding_sphere_.p.x(), sy = q.m[1] - bounding_sphere_.p.y(),
               sz = q.m[2] - bounding_sphere_.p.z();
   const float reach = bound + bounding_sphere_.r + q.radius;
@@ -863,41 +872,30 @@ bool MeshBvh::search(const Query<K>& q, float max_distance, MeshContact& out, in
       }
       waiting = 0;
     };
-    const auto leaf = [&](int begin, int count) {
-      for (int b = begin; b < begin + count; b += kLanes) {
-        const int lanes = (1 << std::min(count - (b - begin), kLanes)) - 1;
-        int near = trianglesNear(q, b / kLanes, bound) & lanes;
-        if (near == 0) continue;
-        float d2[kLanes];
-        const unsigned unknown = blockDistances(q, b / kLanes, d2);
-        for (; near != 0; near &= near - 1) {
-          const int k = __builtin_ctz(near);
-          const float limit = bound + q.screen;
-          if (!(d2[k] <= limit * limit)) continue;
-          if (waiting == kWaiting) settle();
-          wait_d2[waiting] = d2[k], wait_slot[waiting] = b + k, ++waiting;
-          if (!(unknown >> k & 1u)) bound = std::min(bound, std::sqrt(d2[k]) + q.screen + q.slack);
-        }
+    traverse(q, bound, [&](int b, int near) {
+      float d2[kLanes];
+      const unsigned unknown = blockDistances(q, b / kLanes, d2);
+      for (; near != 0; near &= near - 1) {
+        const int k = __builtin_ctz(near);
+        const float limit = bound + q.screen;
+        if (!(d2[k] <= limit * limit)) continue;
+        if (waiting == kWaiting) settle();
+        wait_d2[waiting] = d2[k], wait_slot[waiting] = b + k, ++waiting;
+        if (!(unknown >> k & 1u)) bound = std::min(bound, std::sqrt(d2[k]) + q.screen + q.slack);
       }
-    };
-    traverse(q, bound, leaf);
+    });
     settle();
   } else {
-    const auto leaf = [&](int begin, int count) {
-      for (int b = begin; b < begin + count; b += kLanes) {
-        const int lanes = (1 << std::min(count - (b - begin), kLanes)) - 1;
-        int near = trianglesNear(q, b / kLanes, bound) & lanes;
-        while (near != 0) {
-          const int k = __builtin_ctz(near);
-          const float before = bound;
-          consider(b + k);
-          near &= near - 1;
-          // a nearer triangle: the rest of the block against the new bound
-          if (bound < before && near != 0) near &= trianglesNear(q, b / kLanes, bound);
-        }
+    traverse(q, bound, [&](int b, int near) {
+      while (near != 0) {
+        const int k = __builtin_ctz(near);
+        const float before = bound;
+        consider(b + k);
+        near &= near - 1;
+        // a nearer triangle: the rest of the block against the new bound
+        if (bound < before && near != 0) near &= trianglesNear(q, b / kLanes, bound);
       }
-    };
-    traverse(q, bound, leaf);
+    });
   }
   if (best.triangle < 0) return false;
   finish(best, out);
@@ -931,20 +929,14 @@ bool MeshBvh::searchLower(const Query<K>& q, float max_distance, float& distance
     blockDistances(q, slot / kLanes, d2);
     take(slot, d2[slot % kLanes]);
   }
-  const auto leaf = [&](int begin, int count) {
-    for (int b = begin; b < begin + count; b += kLanes) {
-      const int lanes = (1 << std::min(count - (b - begin), kLanes)) - 1;
-      int near = trianglesNear(q, b / kLanes, bound) & lanes;
-      if (near == 0) continue;
-      float d2[kLanes];
-      blockDistances(q, b / kLanes, d2);
-      for (; near != 0; near &= near - 1) {
-        const int k = __builtin_ctz(near);
-        take(b + k, d2[k]);
-      }
+  traverse(q, bound, [&](int b, int near) {
+    float d2[kLanes];
+    blockDistances(q, b / kLanes, d2);
+    for (; near != 0; near &= near - 1) {
+      const int k = __builtin_ctz(near);
+      take(b + k, d2[k]);
     }
-  };
-  traverse(q, bound, leaf);
+  });
   if (best_slot < 0) return false;
   distance = std::max(std::sqrt(best2) - q.screen, 0.0f);
   triangle = tri_index_[best_slot];

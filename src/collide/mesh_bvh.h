@@ -189,8 +189,8 @@ class MeshBvh {
   struct Query;
   template <int K>
   bool search(const Query<K>& q, float max_distance, MeshContact& out, int hint) const;
-  template <int K, class Leaf>
-  void traverse(const Query<K>& q, const float& bound, const Leaf& leaf) const;
+  template <int K, class Block>
+  void traverse(const Query<K>& q, const float& bound, const Block& block) const;
   template <int K>
   bool searchLower(const Query<K>& q, float max_distance, float& distance, int& triangle,
                    int hint) const;
