@@ -1,9 +1,15 @@
 // Strands-only dynamics of the default head (8045 strands): the cost of one 1/30 s
-// frame at the default sub-steps (4 RK4 steps, length restore, head ellipsoid).
+// frame at the default sub-steps (4 RK4 steps, length restore). Each frame is a whole
+// sim::step, so the motion is the real simulation's (the collision pass after the dynamics
+// keeps the hair on the head), but the time reported is the step's own dynamics timer
+// (StepStats::dyn_ms: the inputs and the integration). The collision pass is
+// bench_collide's; its mean and the whole step's are counters here.
 //   bench_dynamics [--benchmark_filter=...]      (Arg = worker threads)
 
 #include <benchmark/benchmark.h>
 #include <tbb/global_control.h>
+
+#include <chrono>
 
 #include "core/controls.h"
 #include "sim/dynamics_kernel.h"
@@ -29,11 +35,16 @@ void runFrames(benchmark::State& bs, Controls controls) {
   const double dt = 1.0 / model.scene.physics.fps;
   // settle a little so contacts and motion are typical
   for (int i = 0; i < 10; ++i) sim::step(model, state, controls, dt, stepper);
-  double substeps = 0, refined = 0;
+  double substeps = 0, refined = 0, collide_ms = 0, step_ms = 0;
   for (auto _ : bs) {
+    const auto start = std::chrono::steady_clock::now();
     sim::step(model, state, controls, dt, stepper);
+    step_ms +=
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    bs.SetIterationTime(state.stats.dyn_ms * 1e-3);
     substeps += state.stats.substeps;
     refined += state.stats.refined_substeps;
+    collide_ms += state.stats.collide_ms;
     benchmark::DoNotOptimize(state.level(Level::Strand).px.data());
   }
   bs.counters["strands"] = model.strandCount();
@@ -42,6 +53,9 @@ void runFrames(benchmark::State& bs, Controls controls) {
   bs.counters["substeps"] = substeps / static_cast<double>(bs.iterations());
   // block sub-steps redone as two halves, per frame
   bs.counters["refined"] = refined / static_cast<double>(bs.iterations());
+  // the rest of the step, ms per frame: its collision pass, and the whole step
+  bs.counters["collide_ms"] = collide_ms / static_cast<double>(bs.iterations());
+  bs.counters["step_ms"] = step_ms / static_cast<double>(bs.iterations());
 }
 
 // the default scene: wind with gusts, still head
@@ -52,8 +66,8 @@ BENCHMARK(BM_DynamicsDefaultHead)
     ->Arg(1)
     ->Arg(2)
     ->Unit(benchmark::kMillisecond)
-    ->UseRealTime()
-    ->MinTime(2.0);
+    ->UseManualTime()
+    ->MinTime(0.4);
 
 // the same with the head shaking
 void BM_DynamicsShakingHead(benchmark::State& bs) {
@@ -64,8 +78,8 @@ void BM_DynamicsShakingHead(benchmark::State& bs) {
 BENCHMARK(BM_DynamicsShakingHead)
     ->Arg(2)
     ->Unit(benchmark::kMillisecond)
-    ->UseRealTime()
-    ->MinTime(2.0);
+    ->UseManualTime()
+    ->MinTime(0.4);
 
 }  // namespace
 
