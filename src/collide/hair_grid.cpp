@@ -175,6 +175,261 @@ bool lineContact(int a, int b, const Vec3& a0, const Vec3& a1, const Vec3& b0, c
   return hit;
 }
 
+// Pairs of strip volumes (rectangle cores) tested eight at a time in float lanes: the least
+// of the eight edge-through-rectangle crossings (distance 0), the eight corner–rectangle and
+// the sixteen edge–edge distances, the terms of the exact rectangleRectangle. Each term is
+// computed from points on the cores, so the float distance is the true one to float's
+// rounding and, for nearly parallel edges, to |edge| · 1e-5 (the lines' parameter is taken
+// from |d1 × d2|², not from a·e − b², so float stays accurate down to sin(angle) = 1e-5;
+// below it s = 0, which moves the distance by at most |edge| · sin). That decides a pair
+// clearly apart or clearly overlapping (not within kFloatSlack of its reach or of touching,
+// where the normal would be rounding noise); the rest take the exact distance in double.
+// Every strip pair, the grid's and a lone one's (overlapPair), goes through these lanes, so the
+// grid and the brute force agree bit for bit.
+struct RectLanes {
+  F8 c[3], u[3], v[3], n[3], hu, hv;
+};
+
+struct RectTerms {
+  F8 d2, pa[3], pb[3];
+  I8 crossing;  // a clear crossing: distance 0 at pa = pb
+};
+
+// x·y of three lanes each
+[[gnu::always_inline]] inline F8 dot3(const F8* x, const F8* y) {
+  return x[0] * y[0] + x[1] * y[1] + x[2] * y[2];
+}
+
+[[gnu::always_inline]] inline F8 clamp01(F8 v) {
+  v = v < 0.0f ? F8{} : v;
+  return v > 1.0f ? F8{} + 1.0f : v;
+}
+
+[[gnu::always_inline]] inline F8 clampTo(F8 v, F8 h) {
+  v = v < -h ? -h : v;
+  return v > h ? h : v;
+}
+
+// Keeps (d2, pa, pb) where it is nearer than the best so far.
+[[gnu::always_inline]] inline void keepNearer(RectTerms& best, F8 d2, const F8* pa, const F8* pb) {
+  const I8 nearer = d2 < best.d2;
+  best.d2 = nearer ? d2 : best.d2;
+  for (int x = 0; x < 3; ++x) {
+    best.pa[x] = nearer ? pa[x] : best.pa[x];
+    best.pb[x] = nearer ? pb[x] : best.pb[x];
+  }
+}
+
+// Corner k of rectangle r (counter-clockwise in (u, v), as detail::corners).
+[[gnu::always_inline]] inline void corner(const RectLanes& r, int k, F8 out[3]) {
+  const F8 su = k == 1 || k == 2 ? r.hu : -r.hu;
+  const F8 sv = k >= 2 ? r.hv : -r.hv;
+  for (int x = 0; x < 3; ++x) out[x] = r.c[x] + su * r.u[x] + sv * r.v[x];
+}
+
+// Whether segment p–q clearly passes through rectangle r (its ends strictly on both sides of
+// the plane, the crossing at least kInside inside the edges), and where.
+[[gnu::always_inline]] inline I8 crosses(const F8* p, const F8* q, const RectLanes& r, F8 x[3]) {
+  constexpr float kInside = 1e-6f;  // m
+  F8 wp[3], wq[3];
+  for (int k = 0; k < 3; ++k) wp[k] = p[k] - r.c[k], wq[k] = q[k] - r.c[k];
+  const F8 hp = dot3(wp, r.n), hq = dot3(wq, r.n);
+  const I8 straddle = ((hp > 0.0f) & (hq < 0.0f)) | ((hp < 0.0f) & (hq > 0.0f));
+  const F8 den = hp - hq;
+  const F8 f = hp / (straddle ? den : F8{} + 1.0f);
+  F8 w[3];
+  for (int k = 0; k < 3; ++k) {
+    x[k] = p[k] + f * (q[k] - p[k]);
+    w[k] = x[k] - r.c[k];
+  }
+  const F8 xu = dot3(w, r.u), xv = dot3(w, r.v);
+  const F8 au = xu < 0.0f ? -xu : xu, av = xv < 0.0f ? -xv : xv;
+  return straddle & (au < r.hu - kInside) & (av < r.hv - kInside);
+}
+
+// The point of rectangle r nearest to p.
+[[gnu::always_inline]] inline void nearestOn(const F8* p, const RectLanes& r, F8 out[3]) {
+  F8 w[3];
+  for (int k = 0; k < 3; ++k) w[k] = p[k] - r.c[k];
+  const F8 x = clampTo(dot3(w, r.u), r.hu), y = clampTo(dot3(w, r.v), r.hv);
+  for (int k = 0; k < 3; ++k) out[k] = r.c[k] + x * r.u[k] + y * r.v[k];
+}
+
+// The closest points of segments p1 + s·d1 and p2 + t·d2 (Ericson §5.1.9, the lines'
+// parameter from the cross product), into best.
+[[gnu::always_inline]] inline void edgeEdge(const F8* p1, const F8* d1, const F8* p2, const F8* d2,
+                                            RectTerms& best) {
+  F8 r[3], g[3], m[3];
+  for (int k = 0; k < 3; ++k) r[k] = p1[k] - p2[k], g[k] = p2[k] - p1[k];
+  const F8 a = dot3(d1, d1), e = dot3(d2, d2), b = dot3(d1, d2);
+  const F8 c = dot3(d1, r), f = dot3(d2, r);
+  // (d1 × d2) and ((p2 − p1) × d2)
+  const F8 nx = d1[1] * d2[2] - d1[2] * d2[1], ny = d1[2] * d2[0] - d1[0] * d2[2],
+           nz = d1[0] * d2[1] - d1[1] * d2[0];
+  m[0] = g[1] * d2[2] - g[2] * d2[1], m[1] = g[2] * d2[0] - g[0] * d2[2];
+  m[2] = g[0] * d2[1] - g[1] * d2[0];
+  const F8 nn = nx * nx + ny * ny + nz * nz;
+  constexpr float kTiny = 1e-20f;  // squared lengths at or below this are points
+  const I8 line_a = a > kTiny, line_e = e > kTiny;
+  const F8 one{F8{} + 1.0f};
+  const F8 safe_a = line_a ? a : one, safe_e = line_e ? e : one;
+  const I8 skew = nn > 1e-10f * a * e;
+  F8 s = clamp01((m[0] * nx + m[1] * ny + m[2] * nz) / (skew ? nn : one));
+  s = skew & line_a & line_e ? s : F8{};
+  F8 t = (b * s + f) / safe_e;
+  const I8 below = t<0.0f, above = t> 1.0f;
+  s = below ? clamp01(-c / safe_a) : above ? clamp01((b - c) / safe_a) : s;
+  t = below ? F8{} : above ? one : t;
+  // a point edge: the other's nearest point to it
+  s = line_a ? s : F8{};
+  t = line_a ? t : clamp01(f / safe_e);
+  s = line_e ? s : (line_a ? clamp01(-c / safe_a) : F8{});
+  t = line_e ? t : F8{};
+  F8 pa[3], pb[3], dd[3];
+  for (int k = 0; k < 3; ++k) {
+    pa[k] = p1[k] + s * d1[k];
+    pb[k] = p2[k] + t * d2[k];
+    dd[k] = pb[k] - pa[k];
+  }
+  keepNearer(best, dot3(dd, dd), pa, pb);
+}
+
+// The least term of rectangles A and B, lane by lane (one copy of the code, so that a pair
+// gives the same lanes wherever it is tested).
+[[gnu::noinline]] RectTerms rectangleTerms(const RectLanes& A, const RectLanes& B) {
+  F8 ka[4][3], kb[4][3];
+  for (int k = 0; k < 4; ++k) corner(A, k, ka[k]), corner(B, k, kb[k]);
+  RectTerms best;
+  best.d2 = F8{} + std::numeric_limits<float>::infinity();
+  best.crossing = I8{};
+  // an edge of one clearly through the other: the first found, in rectangleRectangle's order
+  for (int i = 0; i < 4; ++i) {
+    F8 x[3];
+    for (int side = 0; side < 2; ++side) {
+      const I8 hit =
+          side == 0 ? crosses(ka[i], ka[(i + 1) % 4], B, x) : crosses(kb[i], kb[(i + 1) % 4], A, x);
+      const I8 first = hit & ~best.crossing;
+      for (int k = 0; k < 3; ++k) {
+        best.pa[k] = first ? x[k] : best.pa[k];
+        best.pb[k] = first ? x[k] : best.pb[k];
+      }
+      best.crossing |= hit;
+    }
+  }
+  // (lanes that cross keep their crossing: 0 is below every other term)
+  RectTerms rest;
+  rest.d2 = F8{} + std::numeric_limits<float>::infinity();
+  for (int k = 0; k < 4; ++k) {
+    F8 q[3], dd[3];
+    nearestOn(ka[k], B, q);
+    for (int x = 0; x < 3; ++x) dd[x] = q[x] - ka[k][x];
+    keepNearer(rest, dot3(dd, dd), ka[k], q);
+  }
+  for (int k = 0; k < 4; ++k) {
+    F8 q[3], dd[3];
+    nearestOn(kb[k], A, q);
+    for (int x = 0; x < 3; ++x) dd[x] = kb[k][x] - q[x];
+    keepNearer(rest, dot3(dd, dd), q, kb[k]);
+  }
+  for (int i = 0; i < 4; ++i) {
+    F8 da[3];
+    for (int x = 0; x < 3; ++x) da[x] = ka[(i + 1) % 4][x] - ka[i][x];
+    for (int j = 0; j < 4; ++j) {
+      F8 db[3];
+      for (int x = 0; x < 3; ++x) db[x] = kb[(j + 1) % 4][x] - kb[j][x];
+      edgeEdge(ka[i], da, kb[j], db, rest);
+    }
+  }
+  best.d2 = best.crossing ? F8{} : rest.d2;
+  for (int x = 0; x < 3; ++x) {
+    best.pa[x] = best.crossing ? best.pa[x] : rest.pa[x];
+    best.pb[x] = best.crossing ? best.pb[x] : rest.pb[x];
+  }
+  return best;
+}
+
+struct RectBatch {
+  static constexpr int kLanes = 8;
+  const HairSegments* segs = nullptr;
+  RectLanes A, B;
+  F8 reach;
+  int a[kLanes], b[kLanes];
+  int n = 0;
+
+  static void load(RectLanes& r, int k, const detail::RectD& d) {
+    for (int x = 0; x < 3; ++x) {
+      r.c[x][k] = static_cast<float>(d.c[x]);
+      r.u[x][k] = static_cast<float>(d.u[x]);
+      r.v[x][k] = static_cast<float>(d.v[x]);
+      r.n[x][k] = static_cast<float>(d.n[x]);
+    }
+    r.hu[k] = static_cast<float>(d.hu);
+    r.hv[k] = static_cast<float>(d.hv);
+  }
+  static void copyLane(RectLanes& r, int to, int from) {
+    for (int x = 0; x < 3; ++x) {
+      r.c[x][to] = r.c[x][from], r.u[x][to] = r.u[x][from];
+      r.v[x][to] = r.v[x][from], r.n[x][to] = r.n[x][from];
+    }
+    r.hu[to] = r.hu[from], r.hv[to] = r.hv[from];
+  }
+
+  // queues the strip pair a < b; true when the batch is full
+  bool add(int ia, int ib) {
+    load(A, n, segs->rectD(ia));
+    load(B, n, segs->rectD(ib));
+    reach[n] = segs->r[ia] + segs->r[ib];
+    a[n] = ia;
+    b[n] = ib;
+    return ++n == kLanes;
+  }
+
+  // tests the queued pairs; emit(contacts, n) with the overlapping ones, in the order queued
+  template <class Emit>
+  void flush(const Emit& emit) {
+    if (n == 0) return;
+    for (int k = n; k < kLanes; ++k) {  // spare lanes repeat the first pair
+      copyLane(A, k, 0);
+      copyLane(B, k, 0);
+      reach[k] = reach[0];
+    }
+    const RectTerms t = rectangleTerms(A, B);
+    F8 d;
+    for (int k = 0; k < kLanes; ++k) d[k] = std::sqrt(t.d2[k]);
+    const I8 apart = ~t.crossing & (d > reach + kFloatSlack);
+    const I8 overlap =
+        (t.crossing & (reach > kFloatSlack)) | ((d < reach - kFloatSlack) & (d > kFloatSlack));
+    const HairSegments& s = *segs;
+    HairContact found[kLanes];
+    int nfound = 0;
+    for (int k = 0; k < n; ++k) {
+      if (apart[k]) continue;
+      const int ia = a[k], ib = b[k];
+      const Vec3 a0(s.ax[ia], s.ay[ia], s.az[ia]), a1(s.bx[ia], s.by[ia], s.bz[ia]);
+      const Vec3 b0(s.ax[ib], s.ay[ib], s.az[ib]), b1(s.bx[ib], s.by[ib], s.bz[ib]);
+      CoreDistance cd;
+      if (overlap[k]) {
+        cd.distance = t.crossing[k] ? 0.0f : d[k];
+        cd.on_a = Vec3(t.pa[0][k], t.pa[1][k], t.pa[2][k]);
+        cd.on_b = Vec3(t.pb[0][k], t.pb[1][k], t.pb[2][k]);
+        if (t.crossing[k]) {
+          // touching: a's normal turned towards b (detail::finish's fallback)
+          const Vec3 na(A.n[0][k], A.n[1][k], A.n[2][k]);
+          const Vec3 ab(B.c[0][k] - A.c[0][k], B.c[1][k] - A.c[1][k], B.c[2][k] - A.c[2][k]);
+          cd.normal = na.dot(ab) < 0.0f ? Vec3(-na) : na;
+        } else {
+          cd.normal = (cd.on_b - cd.on_a) / d[k];
+        }
+      } else {
+        cd = rectangleRectangleCores(s.rectD(ia), s.rectD(ib));
+      }
+      if (contactFrom(cd, ia, ib, a0, a1, b0, b1, reach[k], found[nfound])) ++nfound;
+    }
+    n = 0;
+    if (nfound > 0) emit(found, nfound);
+  }
+};
+
 }  // namespace
 
 float separationLowerBound(const HairSegments& s, int a, int b) {
@@ -211,14 +466,22 @@ bool overlapPair(const HairSegments& s, int a, int b, HairContact& c) {
   const Vec3 b0(s.ax[b], s.ay[b], s.az[b]), b1(s.bx[b], s.by[b], s.bz[b]);
   const bool ra = s.isStrip(a), rb = s.isStrip(b);
   if (!ra && !rb) return lineContact(a, b, a0, a1, b0, b1, reach, c);
-  // separating axes decide most apart pairs before the exact rectangle distances. (The
-  // centre lines' distance less both half widths, a bound too, rejected 6 % of the default
-  // head's strip pairs, nearly all of which the axes reject as well: not worth its cost)
+  if (ra && rb) {
+    RectBatch one;
+    one.segs = &s;
+    one.add(a, b);
+    bool hit = false;
+    one.flush([&](const HairContact* found, int) {
+      c = found[0];
+      hit = true;
+    });
+    return hit;
+  }
+  // a segment and a rectangle (a strip fading to or from clusters): separating axes decide
+  // most apart pairs before the exact distance
   if (separationLowerBound(s, a, b) > reach + kFloatSlack) return false;
   CoreDistance d;
-  if (ra && rb) {
-    d = rectangleRectangleCores(s.rectD(a), s.rectD(b));
-  } else if (rb) {
+  if (rb) {
     d = segmentRectangleCore(a0, a1, s.rectD(b));
   } else {
     // the rectangle is b's argument: swap and turn the result back
@@ -365,6 +628,8 @@ void HairGrid::findContacts(const HairSegments& segs, float cell_size, ContactSi
     static thread_local std::vector<Entry> cell;
     static thread_local CellBounds bounds;
     LineBatch lines;
+    RectBatch rects;
+    rects.segs = &segs;
     HairContact c;
     for (int k = r.begin(); k != r.end(); ++k) {
       Chunk& out_k = chunks_[k];
@@ -408,17 +673,24 @@ void HairGrid::findContacts(const HairSegments& segs, float cell_size, ContactSi
               const bool i_first = ei.seg < ej.seg;
               const Entry& ea = i_first ? ei : ej;
               const Entry& eb = i_first ? ej : ei;
-              if (ea.strip | eb.strip) {
-                // in the order found: the lines waiting before it first
+              // in the order found: a batch's waiting pairs go before a pair of another kind
+              if (ea.strip & eb.strip) {
                 lines.flush(emit);
+                if (rects.add(ea.seg, eb.seg)) rects.flush(emit);
+              } else if (ea.strip | eb.strip) {
+                lines.flush(emit);
+                rects.flush(emit);
                 if (overlapPair(segs, ea.seg, eb.seg, c)) emit(&c, 1);
-              } else if (lines.add(ea.seg, eb.seg, ea.a, ea.b, eb.a, eb.b, ea.r + eb.r)) {
-                lines.flush(emit);
+              } else {
+                rects.flush(emit);
+                if (lines.add(ea.seg, eb.seg, ea.a, ea.b, eb.a, eb.b, ea.r + eb.r))
+                  lines.flush(emit);
               }
             }
           }
         }
         lines.flush(emit);
+        rects.flush(emit);
       }
     }
   });

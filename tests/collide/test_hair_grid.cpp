@@ -10,6 +10,8 @@
 #include <tbb/global_control.h>
 
 #include <algorithm>
+#include <cmath>
+#include <cstdio>
 #include <random>
 #include <tuple>
 #include <vector>
@@ -198,6 +200,103 @@ TEST(HairGrid, ResultDoesNotDependOnThreads) {
   expectSame(one, two);
   EXPECT_EQ(s1.tested, s2.tested);
   ASSERT_FALSE(one.empty());
+}
+
+// Two strip volumes (rectangle cores) tested in float lanes (overlapPair, as the grid tests
+// them) agree with the exact rectangleRectangle in double: on random pairs, nearly parallel
+// stacked pairs (angles down to 1e-8), coplanar ones, zero widths and edges passing just
+// inside or outside the other's boundary. With a large reach every pair overlaps and its
+// distance is compared; with the reach a little above or below the exact distance, the
+// decision is.
+TEST(HairGrid, StripPairsInLanesAgreeWithTheExactDistance) {
+  std::mt19937 rng(41);
+  auto uni = [&](float lo, float hi) { return std::uniform_real_distribution<float>(lo, hi)(rng); };
+  auto dir = [&] {
+    for (;;) {
+      const Vec3 v(uni(-1, 1), uni(-1, 1), uni(-1, 1));
+      if (v.norm() > 0.1f && v.norm() <= 1.0f) return Vec3(v.normalized());
+    }
+  };
+  const Vec3 origin(0.2f, 1.5f, 0.1f);  // head-sized coordinates, as in a scene
+  struct Strip {
+    Vec3 a, b, w;
+  };
+  auto randomStrip = [&](const Vec3& near) {
+    const Vec3 d = dir();
+    const Vec3 a = near + Vec3(uni(-0.02f, 0.02f), uni(-0.02f, 0.02f), uni(-0.02f, 0.02f));
+    return Strip{a, a + uni(0.005f, 0.03f) * d, d.cross(dir()).normalized() * uni(0.0f, 0.02f)};
+  };
+  int cases = 0, overlapping = 0, decided = 0, worst_kind = -1;
+  float worst = 0.0f;
+  HairContact c;
+  for (int k = 0; k < 12000; ++k) {
+    const int kind = k % 4;
+    Strip A = randomStrip(origin), B;
+    if (kind == 0) {
+      B = randomStrip(origin);
+    } else {
+      // B: A turned by a small angle about a random axis through its centre, then moved along
+      // A's normal (kind 2: not at all, coplanar) and across it
+      const float angle = std::pow(10.0f, uni(-8.0f, -1.0f));
+      const Eigen::AngleAxisf turn(angle, dir());
+      const Vec3 centre = 0.5f * (A.a + A.b);
+      const Vec3 u = (A.b - A.a).normalized();
+      const Vec3 n = A.w.norm() > 0.0f ? Vec3(u.cross(A.w).normalized()) : u.unitOrthogonal();
+      const Vec3 shift = (kind == 2 ? 0.0f : uni(-0.01f, 0.01f)) * n + uni(-0.03f, 0.03f) * u +
+                         uni(-0.03f, 0.03f) * A.w;
+      B.a = centre + shift + turn * (A.a - centre);
+      B.b = centre + shift + turn * (A.b - centre);
+      B.w = turn * A.w;
+      if (kind == 3) {
+        // an edge of B just inside or outside A's boundary: B across A, its centre line
+        // through the plane 1e-7 .. 1e-4 m from A's side edge
+        const float off = std::pow(10.0f, uni(-7.0f, -4.0f)) * (uni(0, 1) < 0.5f ? -1.0f : 1.0f);
+        const Vec3 edge = centre + A.w * (1.0f + off / std::max(A.w.norm(), 1e-6f));
+        B.a = edge - 0.01f * n;
+        B.b = edge + 0.01f * n;
+        B.w = u * uni(0.0f, 0.01f);
+      }
+    }
+    if (k % 7 == 0) A.w = Vec3::Zero();  // zero widths
+    // w must be ⊥ b − a
+    const Vec3 ub = (B.b - B.a).normalized();
+    B.w -= ub * B.w.dot(ub);
+    HairSegments s;
+    s.resize(2);
+    const float exact =
+        rectangleRectangle(stripVolume(A.a, A.b, A.w, 0.0f), stripVolume(B.a, B.b, B.w, 0.0f))
+            .distance;
+    const auto test = [&](float reach) {
+      const Strip* st[2] = {&A, &B};
+      for (int g = 0; g < 2; ++g) {
+        s.setVolume(g, st[g]->a, st[g]->b, st[g]->w, 0.5f * reach);
+        s.level[g] = static_cast<std::uint8_t>(levelIndex(Level::Strip));
+        s.skeleton[g] = s.section[g] = g;
+      }
+      return overlapPair(s, 0, 1, c);
+    };
+    ++cases;
+    // every pair overlaps a reach of 1 m: its distance, closest points and normal
+    ASSERT_TRUE(test(1.0f)) << "case " << k;
+    ++overlapping;
+    const float err = std::abs((c.distance + 1.0f) - exact);
+    if (err > worst) worst = err, worst_kind = kind;
+    EXPECT_LE(err, 1e-6f) << "case " << k << " kind " << kind << " exact " << exact;
+    EXPECT_NEAR((c.on_b - c.on_a).norm(), c.distance + 1.0f, 1e-6f) << "case " << k;
+    EXPECT_NEAR(c.normal.norm(), 1.0f, 1e-5f) << "case " << k;
+    // the decision a little either side of the exact distance
+    for (const float margin : {3e-5f, 1e-3f}) {
+      EXPECT_TRUE(test(exact + margin)) << "case " << k << " kind " << kind << " exact " << exact;
+      if (exact > margin) {
+        EXPECT_FALSE(test(exact - margin)) << "case " << k << " kind " << kind;
+        ++decided;
+      }
+    }
+  }
+  EXPECT_EQ(overlapping, cases);
+  EXPECT_GT(decided, cases);
+  std::printf("[ strip pairs in lanes ] %d cases, largest distance error %.3g m (kind %d)\n", cases,
+              worst, worst_kind);
 }
 
 TEST(HairGrid, EmptyAndSingleScenes) {
