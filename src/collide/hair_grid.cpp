@@ -175,7 +175,8 @@ bool lineContact(int a, int b, const Vec3& a0, const Vec3& a1, const Vec3& b0, c
   return hit;
 }
 
-// Pairs of strip volumes (rectangle cores) tested eight at a time in float lanes: the least
+// Pairs with a strip volume (a rectangle core; the other a rectangle too, or a line as a
+// rectangle of zero width) tested eight at a time in float lanes: the least
 // of the eight edge-through-rectangle crossings (distance 0), the eight corner–rectangle and
 // the sixteen edge–edge distances, the terms of the exact rectangleRectangle. Each term is
 // computed from points on the cores, so the float distance is the true one to float's
@@ -184,8 +185,8 @@ bool lineContact(int a, int b, const Vec3& a0, const Vec3& a1, const Vec3& b0, c
 // below it s = 0, which moves the distance by at most |edge| · sin). That decides a pair
 // clearly apart or clearly overlapping (not within kFloatSlack of its reach or of touching,
 // where the normal would be rounding noise); the rest take the exact distance in double.
-// Every strip pair, the grid's and a lone one's (overlapPair), goes through these lanes, so the
-// grid and the brute force agree bit for bit.
+// Every pair with a strip, the grid's and a lone one's (overlapPair), goes through these
+// lanes, so the grid and the brute force agree bit for bit.
 struct RectLanes {
   F8 c[3], u[3], v[3], n[3], hu, hv;
 };
@@ -348,6 +349,21 @@ struct RectTerms {
   return best;
 }
 
+// The exact closest points in double of volumes a and b, one of them a strip (the other a
+// strip or a line), from a to b.
+CoreDistance exactStripCores(const HairSegments& s, int a, int b) {
+  if (s.isStrip(a) && s.isStrip(b)) return rectangleRectangleCores(s.rectD(a), s.rectD(b));
+  if (s.isStrip(b))
+    return segmentRectangleCore({s.ax[a], s.ay[a], s.az[a]}, {s.bx[a], s.by[a], s.bz[a]},
+                                s.rectD(b));
+  // the rectangle is b's argument: swap and turn the result back
+  CoreDistance d =
+      segmentRectangleCore({s.ax[b], s.ay[b], s.az[b]}, {s.bx[b], s.by[b], s.bz[b]}, s.rectD(a));
+  std::swap(d.on_a, d.on_b);
+  d.normal = -d.normal;
+  return d;
+}
+
 struct RectBatch {
   static constexpr int kLanes = 8;
   const HairSegments* segs = nullptr;
@@ -413,15 +429,17 @@ struct RectBatch {
         cd.on_a = Vec3(t.pa[0][k], t.pa[1][k], t.pa[2][k]);
         cd.on_b = Vec3(t.pb[0][k], t.pb[1][k], t.pb[2][k]);
         if (t.crossing[k]) {
-          // touching: a's normal turned towards b (detail::finish's fallback)
-          const Vec3 na(A.n[0][k], A.n[1][k], A.n[2][k]);
+          // touching: the normal of a's rectangle (of b's if a is a line) turned towards b,
+          // detail::finish's fallback
+          const RectLanes& r = s.isStrip(ia) ? A : B;
+          const Vec3 nr(r.n[0][k], r.n[1][k], r.n[2][k]);
           const Vec3 ab(B.c[0][k] - A.c[0][k], B.c[1][k] - A.c[1][k], B.c[2][k] - A.c[2][k]);
-          cd.normal = na.dot(ab) < 0.0f ? Vec3(-na) : na;
+          cd.normal = nr.dot(ab) < 0.0f ? Vec3(-nr) : nr;
         } else {
           cd.normal = (cd.on_b - cd.on_a) / d[k];
         }
       } else {
-        cd = rectangleRectangleCores(s.rectD(ia), s.rectD(ib));
+        cd = exactStripCores(s, ia, ib);
       }
       if (contactFrom(cd, ia, ib, a0, a1, b0, b1, reach[k], found[nfound])) ++nfound;
     }
@@ -432,64 +450,21 @@ struct RectBatch {
 
 }  // namespace
 
-float separationLowerBound(const HairSegments& s, int a, int b) {
-  // each core: centre c, half extent e1 along the hair, e2 across it (zero for a line)
-  const Vec3 ca(0.5f * (s.ax[a] + s.bx[a]), 0.5f * (s.ay[a] + s.by[a]), 0.5f * (s.az[a] + s.bz[a]));
-  const Vec3 cb(0.5f * (s.ax[b] + s.bx[b]), 0.5f * (s.ay[b] + s.by[b]), 0.5f * (s.az[b] + s.bz[b]));
-  const Vec3 e[4] = {
-      {0.5f * (s.bx[a] - s.ax[a]), 0.5f * (s.by[a] - s.ay[a]), 0.5f * (s.bz[a] - s.az[a])},
-      {s.wx[a], s.wy[a], s.wz[a]},
-      {0.5f * (s.bx[b] - s.ax[b]), 0.5f * (s.by[b] - s.ay[b]), 0.5f * (s.bz[b] - s.az[b])},
-      {s.wx[b], s.wy[b], s.wz[b]}};
-  const Vec3 d = cb - ca;
-  // along a unit axis k the cores' projections lie within Σ|e·k| of their centres', so their
-  // distance is at least |d·k| − Σ|e·k| (k need not be unit: the gap is divided by |k|)
-  float best = -std::numeric_limits<float>::infinity();
-  const auto along = [&](const Vec3& k) {
-    const float kk = k.squaredNorm();
-    if (!(kk > 1e-30f)) return;
-    float gap = std::abs(d.dot(k));
-    for (const Vec3& x : e) gap -= std::abs(x.dot(k));
-    best = std::max(best, gap / std::sqrt(kk));
-  };
-  along(d);
-  along(e[0].cross(e[1]));  // the rectangles' normals (zero for a line: skipped)
-  along(e[2].cross(e[3]));
-  for (int i = 0; i < 2; ++i)
-    for (int j = 2; j < 4; ++j) along(e[i].cross(e[j]));
-  return best;
-}
-
 bool overlapPair(const HairSegments& s, int a, int b, HairContact& c) {
-  const float reach = s.r[a] + s.r[b];
-  const Vec3 a0(s.ax[a], s.ay[a], s.az[a]), a1(s.bx[a], s.by[a], s.bz[a]);
-  const Vec3 b0(s.ax[b], s.ay[b], s.az[b]), b1(s.bx[b], s.by[b], s.bz[b]);
-  const bool ra = s.isStrip(a), rb = s.isStrip(b);
-  if (!ra && !rb) return lineContact(a, b, a0, a1, b0, b1, reach, c);
-  if (ra && rb) {
-    RectBatch one;
-    one.segs = &s;
-    one.add(a, b);
-    bool hit = false;
-    one.flush([&](const HairContact* found, int) {
-      c = found[0];
-      hit = true;
-    });
-    return hit;
+  if (!s.isStrip(a) && !s.isStrip(b)) {
+    return lineContact(a, b, {s.ax[a], s.ay[a], s.az[a]}, {s.bx[a], s.by[a], s.bz[a]},
+                       {s.ax[b], s.ay[b], s.az[b]}, {s.bx[b], s.by[b], s.bz[b]}, s.r[a] + s.r[b],
+                       c);
   }
-  // a segment and a rectangle (a strip fading to or from clusters): separating axes decide
-  // most apart pairs before the exact distance
-  if (separationLowerBound(s, a, b) > reach + kFloatSlack) return false;
-  CoreDistance d;
-  if (rb) {
-    d = segmentRectangleCore(a0, a1, s.rectD(b));
-  } else {
-    // the rectangle is b's argument: swap and turn the result back
-    d = segmentRectangleCore(b0, b1, s.rectD(a));
-    std::swap(d.on_a, d.on_b);
-    d.normal = -d.normal;
-  }
-  return contactFrom(d, a, b, a0, a1, b0, b1, reach, c);
+  RectBatch one;
+  one.segs = &s;
+  one.add(a, b);
+  bool hit = false;
+  one.flush([&](const HairContact* found, int) {
+    c = found[0];
+    hit = true;
+  });
+  return hit;
 }
 
 void bruteForceContacts(const HairSegments& segs, std::vector<HairContact>& out) {
@@ -630,7 +605,6 @@ void HairGrid::findContacts(const HairSegments& segs, float cell_size, ContactSi
     LineBatch lines;
     RectBatch rects;
     rects.segs = &segs;
-    HairContact c;
     for (int k = r.begin(); k != r.end(); ++k) {
       Chunk& out_k = chunks_[k];
       const auto emit = [&](const HairContact* found, int nfound) {
@@ -674,13 +648,9 @@ void HairGrid::findContacts(const HairSegments& segs, float cell_size, ContactSi
               const Entry& ea = i_first ? ei : ej;
               const Entry& eb = i_first ? ej : ei;
               // in the order found: a batch's waiting pairs go before a pair of another kind
-              if (ea.strip & eb.strip) {
+              if (ea.strip | eb.strip) {
                 lines.flush(emit);
                 if (rects.add(ea.seg, eb.seg)) rects.flush(emit);
-              } else if (ea.strip | eb.strip) {
-                lines.flush(emit);
-                rects.flush(emit);
-                if (overlapPair(segs, ea.seg, eb.seg, c)) emit(&c, 1);
               } else {
                 rects.flush(emit);
                 if (lines.add(ea.seg, eb.seg, ea.a, ea.b, eb.a, eb.b, ea.r + eb.r))

@@ -108,14 +108,9 @@ inline bool pairEligible(const HairSegments& s, int a, int b) {
   return s.section[a] != s.section[b];
 }
 
-/// The exact test of one pair: true (and `c` filled) when their volumes overlap.
+/// The test of one pair, as the grid tests it (in float lanes where float decides it, exact
+/// in double near the decision): true (and `c` filled) when their volumes overlap.
 bool overlapPair(const HairSegments& s, int a, int b, HairContact& c);
-
-/// A lower bound of the distance between the cores of volumes a and b (segments or strip
-/// rectangles), in float, by separating axes: the line through their centres, the
-/// rectangles' normals and the cross products of the cores' directions. −∞ when none
-/// separates them.
-float separationLowerBound(const HairSegments& s, int a, int b);
 
 /// Every overlapping eligible pair by testing all pairs, sorted by (a, b) (the reference).
 void bruteForceContacts(const HairSegments& segs, std::vector<HairContact>& out);

@@ -161,29 +161,6 @@ TEST(HairGrid, ContactsMatchTheExactVolumeDistance) {
   }
 }
 
-// The separating-axis bound that screens strip pairs before their exact distance is a
-// lower bound of the cores' distance (within float rounding) for every pair of a random
-// scene, and it decides most well-separated pairs.
-TEST(HairGrid, SeparationBoundNeverExceedsTheCoreDistance) {
-  const HairSegments s = randomScene(9, test::underSanitizer(1200, 300), 0.1f, 0.03f);
-  int pairs = 0, separated = 0, far = 0;
-  for (int a = 0; a < s.count; ++a)
-    for (int b = a + 1; b < s.count; ++b) {
-      if (!s.isStrip(a) && !s.isStrip(b)) continue;
-      // a line's rectangle is its segment (zero width)
-      const CoreDistance exact = rectangleRectangle(s.rect(a), s.rect(b));
-      const float bound = separationLowerBound(s, a, b);
-      ++pairs;
-      EXPECT_LE(bound, exact.distance + 1e-6f) << "pair " << a << ", " << b;
-      if (exact.distance > 0.01f) {
-        ++far;
-        if (bound > 0.5f * exact.distance) ++separated;
-      }
-    }
-  EXPECT_GT(pairs, 1000);
-  EXPECT_GT(separated, far * 9 / 10) << separated << " of " << far << " pairs over 1 cm apart";
-}
-
 TEST(HairGrid, ResultDoesNotDependOnThreads) {
   const HairSegments s = randomScene(7, 4000, 0.12f, 0.03f);
   HairGrid grid;
@@ -202,8 +179,9 @@ TEST(HairGrid, ResultDoesNotDependOnThreads) {
   ASSERT_FALSE(one.empty());
 }
 
-// Two strip volumes (rectangle cores) tested in float lanes (overlapPair, as the grid tests
-// them) agree with the exact rectangleRectangle in double: on random pairs, nearly parallel
+// Two strip volumes (rectangle cores), or a strip and a line, tested in float lanes
+// (overlapPair, as the grid tests them) agree with the exact distance in double (a line is a
+// rectangle of zero width to rectangleRectangle): on random pairs, nearly parallel
 // stacked pairs (angles down to 1e-8), coplanar ones, zero widths and edges passing just
 // inside or outside the other's boundary. With a large reach every pair overlaps and its
 // distance is compared; with the reach a little above or below the exact distance, the
@@ -258,6 +236,9 @@ TEST(HairGrid, StripPairsInLanesAgreeWithTheExactDistance) {
       }
     }
     if (k % 7 == 0) A.w = Vec3::Zero();  // zero widths
+    // every fifth pair a strip and a line (a section fading between strips and clusters)
+    const bool b_line = k % 5 == 0;
+    if (b_line) B.w = Vec3::Zero();
     // w must be ⊥ b − a
     const Vec3 ub = (B.b - B.a).normalized();
     B.w -= ub * B.w.dot(ub);
@@ -270,7 +251,8 @@ TEST(HairGrid, StripPairsInLanesAgreeWithTheExactDistance) {
       const Strip* st[2] = {&A, &B};
       for (int g = 0; g < 2; ++g) {
         s.setVolume(g, st[g]->a, st[g]->b, st[g]->w, 0.5f * reach);
-        s.level[g] = static_cast<std::uint8_t>(levelIndex(Level::Strip));
+        const Level level = g == 1 && b_line ? Level::Cluster : Level::Strip;
+        s.level[g] = static_cast<std::uint8_t>(levelIndex(level));
         s.skeleton[g] = s.section[g] = g;
       }
       return overlapPair(s, 0, 1, c);
