@@ -95,7 +95,7 @@ bool exactLineContact(int a, int b, const Vec3& a0, const Vec3& a1, const Vec3& 
 // Pairs of line volumes tested eight at a time: the closest parameters in float (Ericson
 // §5.1.9) lane by lane, which decide a pair clearly apart or clearly overlapping (not near
 // parallel, not within kFloatSlack of touching); the rest take the exact distance in double.
-// Every line pair, the grid's and a lone one's (lineContact), goes through these lanes, so
+// Every line pair, the grid's and a lone one's (overlapPair), goes through these lanes, so
 // the grid and the brute force agree bit for bit.
 struct LineBatch {
   static constexpr int kLanes = 8;
@@ -161,19 +161,6 @@ struct LineBatch {
     if (nfound > 0) emit(found, nfound);
   }
 };
-
-// Fills `c` for two line volumes a < b whose cores are a0–a1 and b0–b1, when they overlap.
-bool lineContact(int a, int b, const Vec3& a0, const Vec3& a1, const Vec3& b0, const Vec3& b1,
-                 float reach, HairContact& c) {
-  LineBatch one;
-  one.add(a, b, a0, a1, b0, b1, reach);
-  bool hit = false;
-  one.flush([&](const HairContact* found, int) {
-    c = found[0];
-    hit = true;
-  });
-  return hit;
-}
 
 // Pairs with a strip volume (a rectangle core; the other a rectangle too, or a line as a
 // rectangle of zero width) tested eight at a time in float lanes: the least
@@ -349,6 +336,41 @@ struct RectTerms {
   return best;
 }
 
+// The same for a segment p–q and rectangle B: the terms of the exact segmentRectangle (its
+// crossing, its ends against the rectangle, it against the four edges).
+struct LineLanes {
+  F8 p[3], q[3];
+};
+
+[[gnu::noinline]] RectTerms lineRectangleTerms(const LineLanes& L, const RectLanes& B) {
+  F8 kb[4][3];
+  for (int k = 0; k < 4; ++k) corner(B, k, kb[k]);
+  RectTerms best;
+  F8 x[3];
+  best.crossing = crosses(L.p, L.q, B, x);
+  RectTerms rest;
+  rest.d2 = F8{} + std::numeric_limits<float>::infinity();
+  for (const F8* end : {L.p, L.q}) {
+    F8 on[3], dd[3];
+    nearestOn(end, B, on);
+    for (int k = 0; k < 3; ++k) dd[k] = on[k] - end[k];
+    keepNearer(rest, dot3(dd, dd), end, on);
+  }
+  F8 dl[3];
+  for (int k = 0; k < 3; ++k) dl[k] = L.q[k] - L.p[k];
+  for (int j = 0; j < 4; ++j) {
+    F8 db[3];
+    for (int k = 0; k < 3; ++k) db[k] = kb[(j + 1) % 4][k] - kb[j][k];
+    edgeEdge(L.p, dl, kb[j], db, rest);
+  }
+  best.d2 = best.crossing ? F8{} : rest.d2;
+  for (int k = 0; k < 3; ++k) {
+    best.pa[k] = best.crossing ? x[k] : rest.pa[k];
+    best.pb[k] = best.crossing ? x[k] : rest.pb[k];
+  }
+  return best;
+}
+
 // The exact closest points in double of volumes a and b, one of them a strip (the other a
 // strip or a line), from a to b.
 CoreDistance exactStripCores(const HairSegments& s, int a, int b) {
@@ -364,12 +386,18 @@ CoreDistance exactStripCores(const HairSegments& s, int a, int b) {
   return d;
 }
 
-struct RectBatch {
+// The pairs of one kind, eight at a time: two strips (kLine false: A is volume a's
+// rectangle, B volume b's) or a strip and a line (kLine true: A is the line, B the strip,
+// whichever of a and b each is).
+template <bool kLine>
+struct StripBatch {
   static constexpr int kLanes = 8;
   const HairSegments* segs = nullptr;
-  RectLanes A, B;
+  std::conditional_t<kLine, LineLanes, RectLanes> A;
+  RectLanes B;
   F8 reach;
   int a[kLanes], b[kLanes];
+  bool line_b[kLanes];  // kLine: the line is volume b (its results turned back to a → b)
   int n = 0;
 
   static void load(RectLanes& r, int k, const detail::RectD& d) {
@@ -389,12 +417,24 @@ struct RectBatch {
     }
     r.hu[to] = r.hu[from], r.hv[to] = r.hv[from];
   }
+  static void copyLane(LineLanes& l, int to, int from) {
+    for (int x = 0; x < 3; ++x) l.p[x][to] = l.p[x][from], l.q[x][to] = l.q[x][from];
+  }
 
-  // queues the strip pair a < b; true when the batch is full
+  // queues the pair a < b; true when the batch is full
   bool add(int ia, int ib) {
-    load(A, n, segs->rectD(ia));
-    load(B, n, segs->rectD(ib));
-    reach[n] = segs->r[ia] + segs->r[ib];
+    const HairSegments& s = *segs;
+    if constexpr (kLine) {
+      line_b[n] = s.isStrip(ia);
+      const int line = line_b[n] ? ib : ia;
+      A.p[0][n] = s.ax[line], A.p[1][n] = s.ay[line], A.p[2][n] = s.az[line];
+      A.q[0][n] = s.bx[line], A.q[1][n] = s.by[line], A.q[2][n] = s.bz[line];
+      load(B, n, s.rectD(line_b[n] ? ia : ib));
+    } else {
+      load(A, n, s.rectD(ia));
+      load(B, n, s.rectD(ib));
+    }
+    reach[n] = s.r[ia] + s.r[ib];
     a[n] = ia;
     b[n] = ib;
     return ++n == kLanes;
@@ -409,7 +449,11 @@ struct RectBatch {
       copyLane(B, k, 0);
       reach[k] = reach[0];
     }
-    const RectTerms t = rectangleTerms(A, B);
+    RectTerms t;
+    if constexpr (kLine)
+      t = lineRectangleTerms(A, B);
+    else
+      t = rectangleTerms(A, B);
     F8 d;
     for (int k = 0; k < kLanes; ++k) d[k] = std::sqrt(t.d2[k]);
     const I8 apart = ~t.crossing & (d > reach + kFloatSlack);
@@ -425,18 +469,29 @@ struct RectBatch {
       const Vec3 b0(s.ax[ib], s.ay[ib], s.az[ib]), b1(s.bx[ib], s.by[ib], s.bz[ib]);
       CoreDistance cd;
       if (overlap[k]) {
+        // from A to B
         cd.distance = t.crossing[k] ? 0.0f : d[k];
         cd.on_a = Vec3(t.pa[0][k], t.pa[1][k], t.pa[2][k]);
         cd.on_b = Vec3(t.pb[0][k], t.pb[1][k], t.pb[2][k]);
         if (t.crossing[k]) {
-          // touching: the normal of a's rectangle (of b's if a is a line) turned towards b,
-          // detail::finish's fallback
-          const RectLanes& r = s.isStrip(ia) ? A : B;
-          const Vec3 nr(r.n[0][k], r.n[1][k], r.n[2][k]);
-          const Vec3 ab(B.c[0][k] - A.c[0][k], B.c[1][k] - A.c[1][k], B.c[2][k] - A.c[2][k]);
+          // touching: the normal of A's rectangle (of B's when A is a line) turned towards
+          // B, detail::finish's fallback
+          Vec3 nr, ab(B.c[0][k], B.c[1][k], B.c[2][k]);
+          if constexpr (kLine) {
+            nr = Vec3(B.n[0][k], B.n[1][k], B.n[2][k]);
+            ab -= 0.5f * Vec3(A.p[0][k] + A.q[0][k], A.p[1][k] + A.q[1][k], A.p[2][k] + A.q[2][k]);
+          } else {
+            nr = Vec3(A.n[0][k], A.n[1][k], A.n[2][k]);
+            ab -= Vec3(A.c[0][k], A.c[1][k], A.c[2][k]);
+          }
           cd.normal = nr.dot(ab) < 0.0f ? Vec3(-nr) : nr;
         } else {
           cd.normal = (cd.on_b - cd.on_a) / d[k];
+        }
+        if (kLine && line_b[k]) {
+          // A was volume b: from a to b
+          std::swap(cd.on_a, cd.on_b);
+          cd.normal = -cd.normal;
         }
       } else {
         cd = exactStripCores(s, ia, ib);
@@ -448,22 +503,48 @@ struct RectBatch {
   }
 };
 
+// The three batches of a cell's pairs (two lines, two strips, a strip and a line), each
+// flushed when full and at the cell's end: the contacts come in an order fixed by the
+// cell's entries, whatever the threads.
+struct PairBatches {
+  LineBatch lines;
+  StripBatch<false> strips;
+  StripBatch<true> mixed;
+
+  explicit PairBatches(const HairSegments& s) { strips.segs = mixed.segs = &s; }
+  // the pair ia < ib, whether each is a strip, the lines' ends and the pair's reach
+  template <class Emit>
+  void add(int ia, int ib, bool strip_a, bool strip_b, const Vec3& a0, const Vec3& a1,
+           const Vec3& b0, const Vec3& b1, float reach, const Emit& emit) {
+    if (strip_a && strip_b) {
+      if (strips.add(ia, ib)) strips.flush(emit);
+    } else if (strip_a || strip_b) {
+      if (mixed.add(ia, ib)) mixed.flush(emit);
+    } else if (lines.add(ia, ib, a0, a1, b0, b1, reach)) {
+      lines.flush(emit);
+    }
+  }
+  template <class Emit>
+  void flush(const Emit& emit) {
+    lines.flush(emit);
+    strips.flush(emit);
+    mixed.flush(emit);
+  }
+};
+
 }  // namespace
 
 bool overlapPair(const HairSegments& s, int a, int b, HairContact& c) {
-  if (!s.isStrip(a) && !s.isStrip(b)) {
-    return lineContact(a, b, {s.ax[a], s.ay[a], s.az[a]}, {s.bx[a], s.by[a], s.bz[a]},
-                       {s.ax[b], s.ay[b], s.az[b]}, {s.bx[b], s.by[b], s.bz[b]}, s.r[a] + s.r[b],
-                       c);
-  }
-  RectBatch one;
-  one.segs = &s;
-  one.add(a, b);
+  PairBatches one(s);
   bool hit = false;
-  one.flush([&](const HairContact* found, int) {
+  const auto take = [&](const HairContact* found, int) {
     c = found[0];
     hit = true;
-  });
+  };
+  one.add(a, b, s.isStrip(a), s.isStrip(b), {s.ax[a], s.ay[a], s.az[a]},
+          {s.bx[a], s.by[a], s.bz[a]}, {s.ax[b], s.ay[b], s.az[b]}, {s.bx[b], s.by[b], s.bz[b]},
+          s.r[a] + s.r[b], take);
+  one.flush(take);
   return hit;
 }
 
@@ -602,9 +683,7 @@ void HairGrid::findContacts(const HairSegments& segs, float cell_size, ContactSi
     // the test of two lines read (kept per thread)
     static thread_local std::vector<Entry> cell;
     static thread_local CellBounds bounds;
-    LineBatch lines;
-    RectBatch rects;
-    rects.segs = &segs;
+    PairBatches batches(segs);
     for (int k = r.begin(); k != r.end(); ++k) {
       Chunk& out_k = chunks_[k];
       const auto emit = [&](const HairContact* found, int nfound) {
@@ -647,20 +726,12 @@ void HairGrid::findContacts(const HairSegments& segs, float cell_size, ContactSi
               const bool i_first = ei.seg < ej.seg;
               const Entry& ea = i_first ? ei : ej;
               const Entry& eb = i_first ? ej : ei;
-              // in the order found: a batch's waiting pairs go before a pair of another kind
-              if (ea.strip | eb.strip) {
-                lines.flush(emit);
-                if (rects.add(ea.seg, eb.seg)) rects.flush(emit);
-              } else {
-                rects.flush(emit);
-                if (lines.add(ea.seg, eb.seg, ea.a, ea.b, eb.a, eb.b, ea.r + eb.r))
-                  lines.flush(emit);
-              }
+              batches.add(ea.seg, eb.seg, ea.strip, eb.strip, ea.a, ea.b, eb.a, eb.b, ea.r + eb.r,
+                          emit);
             }
           }
         }
-        lines.flush(emit);
-        rects.flush(emit);
+        batches.flush(emit);
       }
     }
   });
