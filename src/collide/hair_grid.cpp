@@ -265,7 +265,7 @@ struct RectTerms {
   F8 s = clamp01((m[0] * nx + m[1] * ny + m[2] * nz) / (skew ? nn : one));
   s = skew & line_a & line_e ? s : F8{};
   F8 t = (b * s + f) / safe_e;
-  const I8 below = t<0.0f, above = t> 1.0f;
+  const I8 below = (t < 0.0f), above = (t > 1.0f);
   s = below ? clamp01(-c / safe_a) : above ? clamp01((b - c) / safe_a) : s;
   t = below ? F8{} : above ? one : t;
   // a point edge: the other's nearest point to it
@@ -287,9 +287,7 @@ struct RectTerms {
 [[gnu::noinline]] RectTerms rectangleTerms(const RectLanes& A, const RectLanes& B) {
   F8 ka[4][3], kb[4][3];
   for (int k = 0; k < 4; ++k) corner(A, k, ka[k]), corner(B, k, kb[k]);
-  RectTerms best;
-  best.d2 = F8{} + std::numeric_limits<float>::infinity();
-  best.crossing = I8{};
+  RectTerms best{};
   // an edge of one clearly through the other: the first found, in rectangleRectangle's order
   for (int i = 0; i < 4; ++i) {
     F8 x[3];
