@@ -7,8 +7,8 @@
 // pair that shares several cells is tested in one of them only: the cell holding the lower
 // corner of the intersection of their bounds (both bounds cover that cell, so exactly one
 // cell owns each pair). A pair is then tested by its bounds, then by the distance of its
-// swept-sphere volumes: in float lanes, eight pairs at a time, for two lines and for two
-// strips, where float decides it; exact in double near the decision.
+// swept-sphere volumes: in float lanes, eight pairs of a kind at a time (two lines, two
+// strips, a strip and a line), where float decides it; exact in double near the decision.
 //
 // Pairs that are never tested: two segments of one skeleton (a chain's neighbours always
 // touch; a hair does not collide with itself here), and two levels of one section (a
