@@ -204,7 +204,7 @@ TEST(HairGrid, StripPairsInLanesAgreeWithTheExactDistance) {
     const Vec3 a = near + Vec3(uni(-0.02f, 0.02f), uni(-0.02f, 0.02f), uni(-0.02f, 0.02f));
     return Strip{a, a + uni(0.005f, 0.03f) * d, d.cross(dir()).normalized() * uni(0.0f, 0.02f)};
   };
-  int cases = 0, overlapping = 0, decided = 0, worst_kind = -1;
+  int cases = 0, decided = 0, worst_kind = -1;
   float worst = 0.0f;
   HairContact c;
   for (int k = 0; k < 12000; ++k) {
@@ -260,7 +260,6 @@ TEST(HairGrid, StripPairsInLanesAgreeWithTheExactDistance) {
     ++cases;
     // every pair overlaps a reach of 1 m: its distance, closest points and normal
     ASSERT_TRUE(test(1.0f)) << "case " << k;
-    ++overlapping;
     const float err = std::abs((c.distance + 1.0f) - exact);
     if (err > worst) worst = err, worst_kind = kind;
     EXPECT_LE(err, 1e-6f) << "case " << k << " kind " << kind << " exact " << exact;
@@ -275,7 +274,6 @@ TEST(HairGrid, StripPairsInLanesAgreeWithTheExactDistance) {
       }
     }
   }
-  EXPECT_EQ(overlapping, cases);
   EXPECT_GT(decided, cases);
   std::printf("[ strip pairs in lanes ] %d cases, largest distance error %.3g m (kind %d)\n", cases,
               worst, worst_kind);
