@@ -23,6 +23,8 @@ namespace {
 // nearer than its reach less this certainly overlaps
 constexpr float kFloatSlack = 1e-5f;
 
+using lanes::clamp01;
+using lanes::dot3;
 using lanes::F8;
 using lanes::I8;
 using lanes::maskBits;
@@ -183,16 +185,6 @@ struct RectTerms {
   I8 crossing;  // a clear crossing: distance 0 at pa = pb
 };
 
-// x·y of three lanes each
-[[gnu::always_inline]] inline F8 dot3(const F8* x, const F8* y) {
-  return x[0] * y[0] + x[1] * y[1] + x[2] * y[2];
-}
-
-[[gnu::always_inline]] inline F8 clamp01(F8 v) {
-  v = v < 0.0f ? F8{} : v;
-  return v > 1.0f ? F8{} + 1.0f : v;
-}
-
 [[gnu::always_inline]] inline F8 clampTo(F8 v, F8 h) {
   v = v < -h ? -h : v;
   return v > h ? h : v;
@@ -241,6 +233,32 @@ struct RectTerms {
   for (int k = 0; k < 3; ++k) w[k] = p[k] - r.c[k];
   const F8 x = clampTo(dot3(w, r.u), r.hu), y = clampTo(dot3(w, r.v), r.hv);
   for (int k = 0; k < 3; ++k) out[k] = r.c[k] + x * r.u[k] + y * r.v[k];
+}
+
+// Point p (on the first core if p_first, else on the second) against rectangle r (the
+// other core), into best.
+[[gnu::always_inline]] inline void pointTerm(const F8* p, const RectLanes& r, bool p_first,
+                                             RectTerms& best) {
+  F8 on[3], dd[3];
+  nearestOn(p, r, on);
+  for (int k = 0; k < 3; ++k) dd[k] = on[k] - p[k];
+  if (p_first)
+    keepNearer(best, dot3(dd, dd), p, on);
+  else
+    keepNearer(best, dot3(dd, dd), on, p);
+}
+
+// The terms' least: distance 0 at the crossing's point where a lane crosses, else the
+// least of the other terms.
+[[gnu::always_inline]] inline RectTerms least(const RectTerms& crossing, const RectTerms& rest) {
+  RectTerms out;
+  out.crossing = crossing.crossing;
+  out.d2 = crossing.crossing ? F8{} : rest.d2;
+  for (int k = 0; k < 3; ++k) {
+    out.pa[k] = crossing.crossing ? crossing.pa[k] : rest.pa[k];
+    out.pb[k] = crossing.crossing ? crossing.pb[k] : rest.pb[k];
+  }
+  return out;
 }
 
 // The closest points of segments p1 + s·d1 and p2 + t·d2 (Ericson §5.1.9, the lines'
@@ -303,20 +321,10 @@ struct RectTerms {
     }
   }
   // (lanes that cross keep their crossing: 0 is below every other term)
-  RectTerms rest;
+  RectTerms rest{};
   rest.d2 = F8{} + std::numeric_limits<float>::infinity();
-  for (int k = 0; k < 4; ++k) {
-    F8 q[3], dd[3];
-    nearestOn(ka[k], B, q);
-    for (int x = 0; x < 3; ++x) dd[x] = q[x] - ka[k][x];
-    keepNearer(rest, dot3(dd, dd), ka[k], q);
-  }
-  for (int k = 0; k < 4; ++k) {
-    F8 q[3], dd[3];
-    nearestOn(kb[k], A, q);
-    for (int x = 0; x < 3; ++x) dd[x] = kb[k][x] - q[x];
-    keepNearer(rest, dot3(dd, dd), q, kb[k]);
-  }
+  for (int k = 0; k < 4; ++k) pointTerm(ka[k], B, true, rest);
+  for (int k = 0; k < 4; ++k) pointTerm(kb[k], A, false, rest);
   for (int i = 0; i < 4; ++i) {
     F8 da[3];
     for (int x = 0; x < 3; ++x) da[x] = ka[(i + 1) % 4][x] - ka[i][x];
@@ -326,12 +334,7 @@ struct RectTerms {
       edgeEdge(ka[i], da, kb[j], db, rest);
     }
   }
-  best.d2 = best.crossing ? F8{} : rest.d2;
-  for (int x = 0; x < 3; ++x) {
-    best.pa[x] = best.crossing ? best.pa[x] : rest.pa[x];
-    best.pb[x] = best.crossing ? best.pb[x] : rest.pb[x];
-  }
-  return best;
+  return least(best, rest);
 }
 
 // The same for a segment p–q and rectangle B: the terms of the exact segmentRectangle (its
@@ -343,17 +346,13 @@ struct LineLanes {
 [[gnu::noinline]] RectTerms lineRectangleTerms(const LineLanes& L, const RectLanes& B) {
   F8 kb[4][3];
   for (int k = 0; k < 4; ++k) corner(B, k, kb[k]);
-  RectTerms best;
-  F8 x[3];
-  best.crossing = crosses(L.p, L.q, B, x);
-  RectTerms rest;
+  RectTerms best{};
+  best.crossing = crosses(L.p, L.q, B, best.pa);
+  for (int k = 0; k < 3; ++k) best.pb[k] = best.pa[k];
+  RectTerms rest{};
   rest.d2 = F8{} + std::numeric_limits<float>::infinity();
-  for (const F8* end : {L.p, L.q}) {
-    F8 on[3], dd[3];
-    nearestOn(end, B, on);
-    for (int k = 0; k < 3; ++k) dd[k] = on[k] - end[k];
-    keepNearer(rest, dot3(dd, dd), end, on);
-  }
+  pointTerm(L.p, B, true, rest);
+  pointTerm(L.q, B, true, rest);
   F8 dl[3];
   for (int k = 0; k < 3; ++k) dl[k] = L.q[k] - L.p[k];
   for (int j = 0; j < 4; ++j) {
@@ -361,12 +360,7 @@ struct LineLanes {
     for (int k = 0; k < 3; ++k) db[k] = kb[(j + 1) % 4][k] - kb[j][k];
     edgeEdge(L.p, dl, kb[j], db, rest);
   }
-  best.d2 = best.crossing ? F8{} : rest.d2;
-  for (int k = 0; k < 3; ++k) {
-    best.pa[k] = best.crossing ? x[k] : rest.pa[k];
-    best.pb[k] = best.crossing ? x[k] : rest.pb[k];
-  }
-  return best;
+  return least(best, rest);
 }
 
 // The exact closest points in double of volumes a and b, one of them a strip (the other a

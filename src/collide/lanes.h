@@ -23,6 +23,17 @@ inline unsigned maskBits(I8 mask) {
 #endif
 }
 
+/// x·y for three lanes each (x, y, z).
+inline F8 dot3(const F8* x, const F8* y) {
+  return x[0] * y[0] + x[1] * y[1] + x[2] * y[2];
+}
+
+/// v clamped to [0, 1] lane by lane (a NaN to 0).
+inline F8 clamp01(F8 v) {
+  v = v > 0.0f ? v : F8{};
+  return v < 1.0f ? v : F8{} + 1.0f;
+}
+
 /// The closest points of segments p1 + s·d1 and p2 + t·d2 (s, t in [0, 1]; each argument
 /// three lanes of x, y, z), by Ericson §5.1.9 in float, lane by lane.
 struct ClosestLines {
@@ -37,15 +48,10 @@ struct ClosestLines {
 };
 
 inline ClosestLines closestLines(const F8 p1[3], const F8 d1[3], const F8 p2[3], const F8 d2[3]) {
-  const auto dot = [](const F8* u, const F8* v) { return u[0] * v[0] + u[1] * v[1] + u[2] * v[2]; };
-  const auto clamp01 = [](F8 v) {
-    v = v < 0.0f ? F8{} : v;
-    return v > 1.0f ? F8{} + 1.0f : v;
-  };
   F8 r[3];
   for (int x = 0; x < 3; ++x) r[x] = p1[x] - p2[x];
-  const F8 aa = dot(d1, d1), ee = dot(d2, d2), bb = dot(d1, d2);
-  const F8 cc = dot(d1, r), ff = dot(d2, r);
+  const F8 aa = dot3(d1, d1), ee = dot3(d2, d2), bb = dot3(d1, d2);
+  const F8 cc = dot3(d1, r), ff = dot3(d2, r);
   const F8 denom = aa * ee - bb * bb;
   ClosestLines out;
   out.valid = (aa > 1e-14f) & (ee > 1e-14f) & (denom >= 1e-4f * aa * ee);
@@ -60,7 +66,7 @@ inline ClosestLines closestLines(const F8 p1[3], const F8 d1[3], const F8 p2[3],
     out.pb[x] = p2[x] + t * d2[x];
     out.diff[x] = out.pb[x] - out.pa[x];
   }
-  const F8 dd = dot(out.diff, out.diff);
+  const F8 dd = dot3(out.diff, out.diff);
   for (int k = 0; k < 8; ++k) out.distance[k] = std::sqrt(dd[k]);
   out.s = s;
   out.t = t;

@@ -606,10 +606,7 @@ FB dot(const VB& a, const VB& b) {
 VB cross(const VB& a, const VB& b) {
   return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
 }
-FB clamp01(FB t) {
-  t = t > 0.0f ? t : FB{};
-  return t < 1.0f ? t : FB{} + 1.0f;
-}
+using lanes::clamp01;
 
 // Squared distance of point x (one per lane) to the segments s + t·e, t ∈ [0, 1]
 // (ee = e·e; a zero-length segment is its point).
