@@ -8,6 +8,7 @@ nlohmann::json frameStats(int frame, const StepStats& s) {
       {"dyn_ms", s.dyn_ms},
       {"collide_ms", s.collide_ms},
       {"lod_ms", s.lod_ms},
+      {"measure_ms", s.measure_ms},
       {"sections_at",
        {{"strip", s.sections_at[0]}, {"cluster", s.sections_at[1]}, {"strand", s.sections_at[2]}}},
       {"hidden_sections", s.hidden_sections},
@@ -18,10 +19,14 @@ nlohmann::json frameStats(int frame, const StepStats& s) {
       {"resets", s.resets},
       {"refined_substeps", s.refined_substeps},
       {"max_penetration_mm", s.max_penetration_mm},
+      {"max_penetration_before_response_mm", s.max_penetration_before_response_mm},
       {"hair_contacts", s.hair_contacts},
+      {"hair_pushes_capped", s.hair_pushes_capped},
+      {"hair_overlap_mm", s.hair_overlap_mm},
       {"head_contacts", s.head_contacts},
       {"hair_pairs_tested", s.hair_pairs_tested},
-      {"max_length_error", s.max_length_error}};
+      {"max_length_error", s.max_length_error},
+      {"max_length_correction_mm", s.max_length_correction_mm}};
 }
 
 nlohmann::json runStats(const Model& model, const std::string& lod_name) {

@@ -209,6 +209,7 @@ void respond(const CollisionParams& P, const HairContact* c, int n,
     pr.normal[0] = nx[q], pr.normal[1] = ny[q], pr.normal[2] = nz[q];
     pr.push = push[q];
     pr.damp = damp[q];
+    pr.allowed = allowed[q];
   }
 }
 
@@ -288,6 +289,7 @@ void hairHair(const Model& model, const CollisionWorld& world, State& state,
   out.hair_contacts = nc;
   // summed per node: each part's responses in order into its own sums, then the parts in
   // order per node (so independent of the thread count)
+  std::array<int, kParts> capped{};
   tbb::parallel_for(0, kParts, [&](int h) {
     const int begin = static_cast<int>(static_cast<std::int64_t>(nc) * h / kParts);
     const int end = static_cast<int>(static_cast<std::int64_t>(nc) * (h + 1) / kParts);
@@ -300,11 +302,13 @@ void hairHair(const Model& model, const CollisionWorld& world, State& state,
       const int last = std::min(end, w.chunk_first[k + 1]);
       for (; j < last; ++j) {
         const PairResponse& pr = rs[j - w.chunk_first[k]];
+        capped[h] += pr.push >= P.max_push ? 1 : 0;
         addCorrection(pr, 0, w.targets, w.parts[h]);
         addCorrection(pr, 1, w.targets, w.parts[h]);
       }
     }
   });
+  for (const int c : capped) out.hair_pushes_capped += c;
   const int gs = CollisionScratch::kSlots - 1;
   CollisionScratch::NodeSums& sum0 = w.parts[0];
   for (int h = 1; h < kParts; ++h) {
@@ -439,6 +443,29 @@ struct SurfaceContact {
   Vec3 normal = Vec3::UnitY(), velocity = Vec3::Zero();
 };
 
+// How far a strand's drawn curve leaves the chord of the segment ending at `node` (the
+// index-th of its skeleton, of n nodes): the four-point scheme's inserted point less the
+// chord's midpoint, |p_{i−1} + p_i − p_{i−2} − p_{i+1}| / 16 (ends reflected as the scheme's,
+// lod/drawn_points.h), from the nodes as they are now. Where the hair bends into a crease (the
+// neck entering the shoulders) the curve bulges toward the surface by this much, so a strand
+// segment keeps it beyond its reach. Strips and clusters are drawn as surfaces around their
+// nodes, which their reach already holds.
+inline float curveBulge(const SkeletonPool& pool, const NodeState& ns, int node, int index) {
+  const Vec3 b = ns.position(node - 1), c = ns.position(node);
+  const Vec3 a = index > 1 ? ns.position(node - 2) : Vec3(2.0f * b - c);
+  // (a skeleton's last node has no segment of its own: length 0)
+  const Vec3 d = pool.segment_length[node] > 0.0f ? ns.position(node + 1) : Vec3(2.0f * c - b);
+  return (b + c - a - d).norm() * (1.0f / 16.0f);
+}
+
+// The reach of the segment ending at `node`: its larger node radius and the offset, and for a
+// strand (a pool without children) the bulge of its drawn curve.
+inline float segmentReach(const SkeletonPool& pool, const NodeState& ns, int node, int index,
+                          const CollisionParams& P) {
+  const float reach = std::max(pool.radius[node - 1], pool.radius[node]) + P.offset;
+  return pool.child_begin.empty() ? reach + curveBulge(pool, ns, node, index) : reach;
+}
+
 // The segment ending at `node` (the index-th of its skeleton, its parent final):
 // resolve(segment, q, contact, result) moves its tip q out of the surfaces, then the node
 // takes q and its velocity response.
@@ -446,7 +473,7 @@ template <class Resolve>
 void walkNode(const SkeletonPool& pool, NodeState& ns, int node, int index,
               const CollisionParams& P, const Resolve& resolve, SkeletonResult& res) {
   const SkeletonSegment seg{node, index, ns.position(node - 1), pool.segment_length[node - 1],
-                            std::max(pool.radius[node - 1], pool.radius[node]) + P.offset};
+                            segmentReach(pool, ns, node, index, P)};
   Vec3 q = ns.position(node);
   SurfaceContact sc;
   resolve(seg, q, sc, res);
@@ -639,6 +666,150 @@ SkeletonResult meshesForSkeleton(const SkeletonPool& pool, NodeState& ns, int s,
   return res;
 }
 
+// Head and body by their hierarchies for one strip, root outward. A strip segment is the box
+// of its three clusters (paper §5.3): its centre line and its two edge lines, parent node ∓ the
+// parent's core half width to tip ∓ the tip's (stripCoreHalfWidth, carried by the node frames,
+// so the box's base is its parent's tip edge), each swept by the strip's radius: as wide and
+// as thick as the strip is drawn. (The rectangle query of the whole box was tried first: a
+// rectangle keeps the tip's width down to its base, where only the parent can move it, and
+// its pushes there, amplified by turning the segment about its parent, kicked the strip.)
+// Each line nearer than its reach turns the segment about its (final) parent node so that its
+// closest point leaves by the shortfall, as a strand's segment does; a line whose tip end is
+// inside has that end put back at its reach. The width turns with the segment (its frame is
+// carried along it). The root segment starts on the scalp: only its tip's three points are
+// queried. A segment skips its queries while its clearance, last found (the least of its three
+// lines) less how far its ends and widths moved since, or its parent's less its reach from the
+// parent node, shows it clear.
+SkeletonResult meshesForStrip(const SkeletonPool& pool, NodeState& ns, int s, const Mat3& head_R,
+                              const Collider* cols, int ncol, const CollisionParams& P,
+                              std::array<CollisionScratch::Clearance, 2>& cache) {
+  Frame frame = rootFrame(pool, s, head_R);  // the parent node's frame (final)
+  const int o = pool.node_offset[s];
+  Vec3 base_w = frame.toWorld(stripCoreHalfWidth(pool, o));  // the parent's core half width
+  float parent_clear[2] = {-kInf, -kInf};
+  const auto widthAt = [&](const Vec3& p, const Vec3& q, int node) {
+    const Vec3 e = q - p;
+    const float l = e.norm();
+    const Frame f = l > 1e-12f ? transportFrame(frame, e / l) : frame;
+    const Vec3 w = f.toWorld(stripCoreHalfWidth(pool, node));
+    return Vec3(w - w.dot(f.z) * f.z);
+  };
+  const auto resolve = [&](const SkeletonSegment& seg, Vec3& q, SurfaceContact& sc,
+                           SkeletonResult& res) {
+    const int node = seg.node, i = seg.index;
+    const Vec3& p = seg.p;
+    const float len = seg.length, reach = seg.reach;
+    bool moved = false;
+    float seen[2] = {-kInf, -kInf};
+    for (int round = 0; round < kRounds; ++round) {
+      const Vec3 e = q - p;
+      const float el = e.norm();
+      if (el > 1e-12f) q = p + (len / el) * e;
+      const Vec3 w = widthAt(p, q, node);
+      moved = false;
+      for (int c = 0; c < ncol; ++c) {
+        const Collider& col = cols[c];
+        CollisionScratch::Clearance& cl = cache[c];
+        const Vec3 la = col.toLocal(p), lb = col.toLocal(q);
+        const Vec3 lw = col.R.transpose() * w, lw0 = col.R.transpose() * base_w;
+        const float shift = std::max((la - cl.a[node]).norm(), (lb - cl.b[node]).norm()) +
+                            std::max((lw - cl.w[node]).norm(), (lw0 - cl.w0[node]).norm());
+        const float own = cl.distance[node] >= 0.0f ? cl.distance[node] - shift : -kInf;
+        // every point of the three lines lies within len + the larger width of the parent node
+        const float clear = std::max(own, parent_clear[c] - len - std::max(lw.norm(), lw0.norm()));
+        if (clear >= reach) {
+          if (clear > own)
+            cl.distance[node] = clear, cl.a[node] = la, cl.b[node] = lb, cl.w[node] = lw,
+            cl.w0[node] = lw0;
+          seen[c] = clear;
+          continue;
+        }
+        cl.a[node] = la, cl.b[node] = lb, cl.w[node] = lw, cl.w0[node] = lw0;
+        const float look = own > -kInf     ? reach + kMargin + shift
+                           : clear > -kInf ? reach + kMargin + std::max(0.0f, -clear)
+                                           : kFar;
+        // the three lines (their nearest contact, and whether any end inside)
+        float least = look;
+        bool contact = false;
+        MeshContact near;
+        int hint = cl.hint[node] >= 0 ? cl.hint[node] : i > 1 ? cl.hint[node - 1] : -1;
+        for (int k = -1; k <= 1; ++k) {
+          const float f = static_cast<float>(k);
+          const Vec3 a = la + f * lw0, b = lb + f * lw;
+          ++res.queries;
+          MeshContact hit;
+          const bool found = i == 1 ? col.bvh->closestToPoint(b, look, hit, hint)
+                                    : col.bvh->closestToSegment(a, b, look, hit, hint);
+          if (!found) continue;
+          hint = hit.triangle;
+          const bool outside = hit.distance > kTouching && !hit.inside;
+          const float d = outside ? hit.distance : -1.0f;
+          if (d < least) {
+            least = d;
+            near = hit;
+            if (i == 1) near.t = 1.0f;
+            near.on_query = b;  // the line's tip end (for a crossing)
+            contact = d < reach;
+          }
+        }
+        cl.hint[node] = hint;
+        if (!contact) {
+          cl.distance[node] = seen[c] = least;
+          continue;
+        }
+        cl.distance[node] = -1.0f;  // in contact: unknown until it is queried again
+        seen[c] = -kInf;
+        Vec3 dq;
+        if (least > 0.0f) {
+          // the line turned about p so that its closest point leaves by the shortfall
+          dq = ((reach + kPushSlack - near.distance) / std::max(near.t, 0.2f)) * near.normal;
+        } else {
+          // the line crosses the surface or lies inside: its tip end is inside (its base, the
+          // parent's tip, is outside); put it back on the surface at its reach
+          MeshContact tip;
+          if (col.bvh->closestToPoint(near.on_query, len + look, tip, near.triangle) && tip.inside)
+            near = MeshContact{tip.distance, true, near.on_query, tip.on_mesh,
+                               tip.normal,   1.0f, tip.triangle};
+          dq = near.on_mesh + (reach + kPushSlack) * near.normal - near.on_query;
+        }
+        q += col.R * dq;
+        sc.normal = col.R * near.normal;
+        sc.velocity = col.velocity(near.on_mesh);
+        moved = sc.touched = true;
+      }
+      if (!moved) break;
+    }
+    if (moved) {
+      q = p + len * (q - p).normalized();
+      // what is left inside at the tip (for the response's own count; the drawn measure is
+      // the step's)
+      const Vec3 w = widthAt(p, q, node);
+      for (int c = 0; c < ncol; ++c) {
+        cache[c].distance[node] = -1.0f;
+        for (int k = -1; k <= 1; ++k) {
+          MeshContact chk;
+          if (cols[c].bvh->closestToPoint(cols[c].toLocal(q + static_cast<float>(k) * w), kFar,
+                                          chk) &&
+              chk.inside)
+            res.penetration = std::max(res.penetration, chk.distance);
+        }
+      }
+    }
+    for (int c = 0; c < ncol; ++c) parent_clear[c] = moved ? -kInf : seen[c];
+  };
+  SkeletonResult res;
+  const int n = pool.nodeCount(s);
+  for (int i = 1; i < n; ++i) {
+    walkNode(pool, ns, o + i, i, P, resolve, res);
+    const Vec3 e = ns.position(o + i) - ns.position(o + i - 1);
+    const float l = e.norm();
+    if (l > 1e-12f) frame = transportFrame(frame, e / l);
+    base_w = frame.toWorld(stripCoreHalfWidth(pool, o + i));
+    base_w -= base_w.dot(frame.z) * frame.z;
+  }
+  return res;
+}
+
 // Head and body by their distance fields for one skeleton, root outward: a node nearer than
 // its reach is moved out along the field's gradient (turned about its final parent, its length
 // kept), then measured against the true meshes (see collision.h).
@@ -795,7 +966,7 @@ SkeletonResult fieldsForSkeletons(const SkeletonPool& pool, NodeState& ns, const
       px[q] = ns.px[k - 1], py[q] = ns.py[k - 1], pz[q] = ns.pz[k - 1];
       qx[q] = ns.px[k], qy[q] = ns.py[k], qz[q] = ns.pz[k];
       len[q] = pool.segment_length[k - 1];
-      reach[q] = std::max(pool.radius[k - 1], pool.radius[k]) + P.offset;
+      reach[q] = segmentReach(pool, ns, k, i, P);
     }
     // the length from the final parent
     const F8 ex = qx - px, ey = qy - py, ez = qz - pz;
@@ -864,6 +1035,68 @@ SkeletonResult fieldsForSkeletons(const SkeletonPool& pool, NodeState& ns, const
   return res;
 }
 
+// Head and body by their distance fields for one strip, root outward: the segment's three
+// lines (meshesForStrip) sampled at their tip ends and midpoints, each nearer than its reach
+// turning the segment about its parent node by its shortfall over where along it lies; then
+// the tip node measured as fieldSegment does.
+SkeletonResult fieldsForStrip(const SkeletonPool& pool, NodeState& ns, int s, const Mat3& head_R,
+                              const Collider* cols, int ncol, const CollisionParams& P,
+                              std::array<CollisionScratch::Clearance, 2>& cache) {
+  Frame frame = rootFrame(pool, s, head_R);
+  const int o = pool.node_offset[s];
+  Vec3 base_w = frame.toWorld(stripCoreHalfWidth(pool, o));
+  const auto resolve = [&](const SkeletonSegment& seg, Vec3& q, SurfaceContact& sc,
+                           SkeletonResult& res) {
+    const Vec3& p = seg.p;
+    const float len = seg.length, reach = seg.reach;
+    for (int round = 0; round < kFieldRounds; ++round) {
+      const Vec3 e = q - p;
+      const float el = e.norm();
+      if (el > 1e-12f) q = p + (len / el) * e;
+      const Frame f = transportFrame(frame, (q - p).normalized());
+      Vec3 w = f.toWorld(stripCoreHalfWidth(pool, seg.node));
+      w -= w.dot(f.z) * f.z;
+      bool moved = false;
+      for (int c = 0; c < ncol; ++c) {
+        const Collider& col = cols[c];
+        if (col.field->empty()) continue;
+        for (int j = 0; j < (seg.index == 1 ? 3 : 6); ++j) {
+          const float k = static_cast<float>(j % 3 - 1);
+          const float along = j < 3 ? 1.0f : 0.5f;
+          const Vec3 x = j < 3 ? Vec3(q + k * w) : Vec3(0.5f * (p + q) + 0.5f * k * (base_w + w));
+          const Vec3 local = col.toLocal(x);
+          Vec3 g;
+          const float dist = col.field->sample(local, g);
+          if (dist >= reach) continue;
+          const float gl = g.norm();
+          const Vec3 nl =
+              gl > 1e-6f ? Vec3(g / gl) : Vec3(local - col.bvh->boundingSphere().p).normalized();
+          const Vec3 normal = col.R * nl;
+          q += ((reach + kPushSlack - dist) / along) * normal;
+          sc.normal = normal;
+          sc.velocity = col.velocity(local - dist * nl);
+          moved = sc.touched = true;
+          break;  // the next round measures the moved segment
+        }
+      }
+      if (!moved) break;
+    }
+    q = p + len * (q - p).normalized();
+    measureFieldNode(seg.node, q, cols, ncol, 0, cache, res);
+  };
+  SkeletonResult res;
+  const int n = pool.nodeCount(s);
+  for (int i = 1; i < n; ++i) {
+    walkNode(pool, ns, o + i, i, P, resolve, res);
+    const Vec3 e = ns.position(o + i) - ns.position(o + i - 1);
+    const float l = e.norm();
+    if (l > 1e-12f) frame = transportFrame(frame, e / l);
+    base_w = frame.toWorld(stripCoreHalfWidth(pool, o + i));
+    base_w -= base_w.dot(frame.z) * frame.z;
+  }
+  return res;
+}
+
 }  // namespace
 
 void CollisionWorld::build(const Model& model) {
@@ -883,7 +1116,7 @@ void CollisionWorld::build(const Model& model) {
     restFrames(strips, s, frames);
     const int o = strips.node_offset[s];
     for (int i = 1; i < strips.nodeCount(s); ++i) {
-      Vec3 w = frames[i].toWorld(strips.half_width[o + i]);
+      Vec3 w = frames[i].toWorld(stripCoreHalfWidth(strips, o + i));
       w -= w.dot(frames[i].z) * frames[i].z;
       rest_strip_width_[o + i] = w;
     }
@@ -904,6 +1137,69 @@ void CollisionWorld::buildClearanceFields() {
     buildFields(kClearanceFieldSpacing);
 }
 
+namespace {
+
+// The clearances kept between frames, sized for the model and forgotten when the world was
+// built for another (they hold for the meshes they were found against).
+void prepareClearances(const Model& model, const CollisionWorld& world, CollisionScratch& w) {
+  if (w.world_model != world.modelId()) {
+    for (auto& level : w.clearance)
+      for (CollisionScratch::Clearance& cl : level) cl = CollisionScratch::Clearance{};
+    w.world_model = world.modelId();
+  }
+  for (int li = 0; li < kLevelCount; ++li) {
+    const std::size_t nn = static_cast<std::size_t>(model.pools[li].node_total);
+    for (CollisionScratch::Clearance& cl : w.clearance[li]) {
+      grow(cl.distance, nn, -1.0f);
+      grow(cl.a, nn, Vec3(Vec3::Zero()));
+      grow(cl.b, nn, Vec3(Vec3::Zero()));
+      if (li == levelIndex(Level::Strip)) {
+        grow(cl.w, nn, Vec3(Vec3::Zero()));
+        grow(cl.w0, nn, Vec3(Vec3::Zero()));
+      }
+      grow(cl.hint, nn, -1);
+    }
+  }
+}
+
+}  // namespace
+
+CollisionStats resolveSkeletons(const Model& model, const CollisionWorld& world, State& state,
+                                const RigidMotion& head, const CollisionParams& P, Level level,
+                                const std::vector<int>& skeletons, CollisionScratch& w) {
+  CollisionStats out;
+  Collider cols[2];
+  const int ncol = P.head ? colliders(world, head, cols) : 0;
+  if (ncol == 0 || skeletons.empty()) return out;
+  prepareClearances(model, world, w);
+  const int li = levelIndex(level);
+  const SkeletonPool& pool = model.pools[li];
+  NodeState& ns = state.nodes[li];
+  const bool strip = level == Level::Strip && !pool.half_width.empty();
+  tbb::combinable<SkeletonResult> acc;
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, skeletons.size(), 16), [&](const auto& r) {
+    SkeletonResult& a = acc.local();
+    int seed[2] = {-1, -1};
+    for (std::size_t k = r.begin(); k != r.end(); ++k) {
+      const int s = skeletons[k];
+      const SkeletonResult res =
+          strip && P.field ? fieldsForStrip(pool, ns, s, head.R, cols, ncol, P, w.clearance[li])
+          : strip          ? meshesForStrip(pool, ns, s, head.R, cols, ncol, P, w.clearance[li])
+          : P.field        ? fieldsForSkeletons(pool, ns, &s, 1, cols, ncol, P, w.clearance[li])
+                           : meshesForSkeleton(pool, ns, s, cols, ncol, P, w.clearance[li], seed);
+      a.contacts += res.contacts;
+      a.queries += res.queries;
+      a.penetration = std::max(a.penetration, res.penetration);
+    }
+  });
+  acc.combine_each([&](const SkeletonResult& a) {
+    out.head_contacts += a.contacts;
+    out.head_queries += a.queries;
+    out.max_penetration = std::max(out.max_penetration, a.penetration);
+  });
+  return out;
+}
+
 CollisionStats collide(const Model& model, const CollisionWorld& world, State& state,
                        const RigidMotion& head, const CollisionParams& P, CollisionScratch& w) {
   CollisionStats out;
@@ -915,22 +1211,10 @@ CollisionStats collide(const Model& model, const CollisionWorld& world, State& s
   Collider cols[2];
   const int ncol = P.head ? colliders(world, head, cols) : 0;
   if (ncol == 0) return out;
-  // the clearances found last frame hold for the meshes they were found against
-  if (w.world_model != world.modelId()) {
-    for (auto& level : w.clearance)
-      for (CollisionScratch::Clearance& cl : level) cl = CollisionScratch::Clearance{};
-    w.world_model = world.modelId();
-  }
+  prepareClearances(model, world, w);
   for (int li = 0; li < kLevelCount; ++li) {
     const Level lv = static_cast<Level>(li);
     const SkeletonPool& pool = model.pools[li];
-    const std::size_t nn = static_cast<std::size_t>(pool.node_total);
-    for (CollisionScratch::Clearance& cl : w.clearance[li]) {
-      grow(cl.distance, nn, -1.0f);
-      grow(cl.a, nn, Vec3(Vec3::Zero()));
-      grow(cl.b, nn, Vec3(Vec3::Zero()));
-      grow(cl.hint, nn, -1);
-    }
     NodeState& ns = state.nodes[li];
     struct Acc {
       int contacts = 0, queries = 0;
@@ -947,6 +1231,16 @@ CollisionStats collide(const Model& model, const CollisionWorld& world, State& s
           for (int s = 8 * g; s < std::min(8 * g + 8, pool.skeleton_count); ++s)
             if (sectionSimulated(state, lv, pool.section[s])) skel[count++] = s;
           if (count == 0) continue;
+          if (lv == Level::Strip && !pool.half_width.empty()) {
+            for (int k = 0; k < count; ++k) {
+              const SkeletonResult one =
+                  fieldsForStrip(pool, ns, skel[k], head.R, cols, ncol, P, w.clearance[li]);
+              a.contacts += one.contacts;
+              a.queries += one.queries;
+              a.penetration = std::max(a.penetration, one.penetration);
+            }
+            continue;
+          }
           const SkeletonResult k =
               fieldsForSkeletons(pool, ns, skel, count, cols, ncol, P, w.clearance[li]);
           a.contacts += k.contacts;
@@ -961,7 +1255,9 @@ CollisionStats collide(const Model& model, const CollisionWorld& world, State& s
         for (int s = r.begin(); s != r.end(); ++s) {
           if (!sectionSimulated(state, lv, pool.section[s])) continue;
           const SkeletonResult k =
-              meshesForSkeleton(pool, ns, s, cols, ncol, P, w.clearance[li], seed);
+              lv == Level::Strip && !pool.half_width.empty()
+                  ? meshesForStrip(pool, ns, s, head.R, cols, ncol, P, w.clearance[li])
+                  : meshesForSkeleton(pool, ns, s, cols, ncol, P, w.clearance[li], seed);
           a.contacts += k.contacts;
           a.queries += k.queries;
           a.penetration = std::max(a.penetration, k.penetration);
@@ -975,6 +1271,82 @@ CollisionStats collide(const Model& model, const CollisionWorld& world, State& s
     });
   }
   return out;
+}
+
+int keepMorphsOutside(const Model& model, const CollisionWorld& world, State& state,
+                      const RigidMotion& head, const CollisionParams& P) {
+  Collider cols[2];
+  const int ncol = P.head ? colliders(world, head, cols) : 0;
+  if (ncol == 0) return 0;
+  const int ns = static_cast<int>(model.sections.size());
+  tbb::combinable<int> moved(0);
+  tbb::parallel_for(0, ns, [&](int sec) {
+    const SectionLod& L = state.section_lod[sec];
+    if (L.morph <= 0.0f || L.hidden) return;
+    const Level level = state.section_level[sec];
+    const int li = levelIndex(level);
+    std::vector<Vec3>& off = state.morph_offset[li];
+    if (off.empty()) return;
+    const SkeletonPool& pool = model.pools[li];
+    const bool strip = level == Level::Strip && !pool.half_width.empty();
+    const Section& S = model.sections[sec];
+    const int first = strip ? S.strip : S.cluster_begin, end = strip ? S.strip + 1 : S.cluster_end;
+    const float m = L.morph;
+    std::array<Vec3, kMaxNodes> x;
+    std::array<Frame, kMaxNodes> f;
+    int& count = moved.local();
+    for (int k = first; k < end; ++k) {
+      const int o = pool.node_offset[k], n = pool.nodeCount(k);
+      for (int i = 0; i < n; ++i) x[i] = state.level(level).position(o + i) + m * off[o + i];
+      if (strip) nodeFrames([&](int i) { return x[i]; }, n, rootFrame(pool, k, head.R), f.data());
+      for (int i = 1; i < n; ++i) {
+        const float reach = std::max(pool.radius[o + i - 1], pool.radius[o + i]) + P.offset;
+        Vec3 w = Vec3::Zero();
+        if (strip) {
+          w = f[i].toWorld(stripCoreHalfWidth(pool, o + i));
+          w -= w.dot(f[i].z) * f[i].z;
+        }
+        Vec3 push = Vec3::Zero();
+        for (int c = 0; c < ncol; ++c)
+          for (int e = strip ? -1 : 0; e <= (strip ? 1 : 0); ++e) {
+            MeshContact hit;
+            const Vec3 local = cols[c].toLocal(x[i] + push + static_cast<float>(e) * w);
+            if (!cols[c].bvh->closestToPoint(local, kFar, hit)) continue;
+            const float d = hit.inside ? -hit.distance : hit.distance;
+            if (d >= reach) continue;
+            push += (reach - d) * (cols[c].R * hit.normal);
+          }
+        if (push.squaredNorm() == 0.0f) continue;
+        off[o + i] += push / m;
+        ++count;
+      }
+    }
+  });
+  return moved.combine([](int a, int b) { return a + b; });
+}
+
+float hairOverlap(const Model& model, const State& state, const CollisionParams& P,
+                  CollisionScratch& w) {
+  if (!P.hair || w.response_chunks == 0) return 0.0f;
+  HairSegments& segs = w.after;
+  segs.gather(model, state, P.strands_as);
+  if (segs.count != w.segments.count) return 0.0f;  // (the same active volumes, in order)
+  tbb::combinable<float> worst(0.0f);
+  tbb::parallel_for(0, w.response_chunks, [&](int k) {
+    float& d = worst.local();
+    for (const PairResponse& pr : w.responses[k]) {
+      const int a = pr.volume[0], b = pr.volume[1];
+      float gap;
+      if (segs.isStrip(a) || segs.isStrip(b))
+        gap = segs.isStrip(a) && segs.isStrip(b) ? distance(segs.rect(a), segs.rect(b))
+              : segs.isStrip(a)                  ? distance(segs.rect(a), segs.line(b))
+                                                 : distance(segs.line(a), segs.rect(b));
+      else
+        gap = distance(segs.line(a), segs.line(b));
+      d = std::max(d, -gap - pr.allowed);
+    }
+  });
+  return worst.combine([](float x, float y) { return std::max(x, y); });
 }
 
 float maxPenetration(const Model& model, const CollisionWorld& world, const State& state,

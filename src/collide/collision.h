@@ -95,7 +95,8 @@ class CollisionWorld {
   const DistanceField& bodyField() const { return body_field_; }
   static constexpr float kFieldBand = 0.02f;               // m
   static constexpr float kClearanceFieldSpacing = 0.006f;  // m
-  /// (nnode of the strip pool) each strip node's rest half width ⊥ its segment, head frame.
+  /// (nnode of the strip pool) each strip node's rest core half width (stripCoreHalfWidth) ⊥
+  /// its segment, head frame.
   const std::vector<Vec3>& restStripWidth() const { return rest_strip_width_; }
 
  private:
@@ -110,6 +111,7 @@ class CollisionWorld {
 struct CollisionStats {
   std::int64_t hair_pairs_tested = 0;  // exact hair–hair volume tests
   int hair_contacts = 0;               // overlapping hair pairs (beyond their rest overlap)
+  int hair_pushes_capped = 0;          // of those, the pushes cut to max_push
   int head_contacts = 0;               // segments that touched the head or body
   int head_queries = 0;                // segment queries against the meshes (the rest skipped;
                                        //   with fields: the nodes' penetration measurements)
@@ -132,6 +134,7 @@ struct CollisionScratch {
     float normal[3];  // from volume[0]'s core to volume[1]'s
     float push;       // m, the overlap pushed out (beyond the rest overlap, at most max_push)
     float damp;       // m/s, the approaching speed taken off
+    float allowed;    // m, the overlap the pair had at rest (not pushed out)
   };
   std::vector<std::vector<PairResponse>> responses;  // by grid chunk, in the grid's order
   int response_chunks = 0;
@@ -149,7 +152,8 @@ struct CollisionScratch {
   struct Clearance {
     std::vector<float> distance;  // < 0: unknown
     std::vector<Vec3> a, b;
-    std::vector<int> hint;  // the triangle found last
+    std::vector<Vec3> w, w0;  // strips: the core half widths at the tip and the base then
+    std::vector<int> hint;    // the triangle found last
   };
   std::array<std::array<Clearance, 2>, kLevelCount> clearance;
   std::uint64_t world_model = 0;  // the world's modelId() the clearances were found in
@@ -181,6 +185,7 @@ struct CollisionScratch {
     float rest_half() const { return f[kHalf]; }
   };
   std::vector<ResponseVolume> volumes;  // (segments)
+  HairSegments after;                   // the volumes after the response (hairOverlap)
 };
 
 /// Detects and resolves the frame's collisions for every active skeleton of `state`, the
@@ -188,6 +193,28 @@ struct CollisionScratch {
 CollisionStats collide(const Model& model, const CollisionWorld& world, State& state,
                        const RigidMotion& head, const CollisionParams& params,
                        CollisionScratch& scratch);
+
+/// The head and body pass alone (step 2 above) for the given skeletons of `level`: for hair
+/// just placed (a refinement's children), taken out of the head and body before it is
+/// simulated or drawn, its velocity given the same response.
+CollisionStats resolveSkeletons(const Model& model, const CollisionWorld& world, State& state,
+                                const RigidMotion& head, const CollisionParams& params, Level level,
+                                const std::vector<int>& skeletons, CollisionScratch& scratch);
+
+/// The drawn nodes of coarsened sections whose geomorph is still easing (State::drawnPosition:
+/// simulated + morph × morph_offset) kept their reach outside the head and body: a coarsening
+/// draws the parent from its children's mean, which lies nearer the surface than the
+/// parent's thickness allows, so where a drawn node (a strip's: its node and the ends of its
+/// core width) comes nearer than its reach, its offset is lengthened along the surface's
+/// normal until it does not. By the hierarchy's exact point queries. Returns the nodes moved.
+int keepMorphsOutside(const Model& model, const CollisionWorld& world, State& state,
+                      const RigidMotion& head, const CollisionParams& params);
+
+/// After collide(): the deepest overlap beyond their rest overlap (m, 0 if none) of the pairs
+/// that pushed this frame, measured again on the volumes as the whole response left them
+/// (hair–hair, then head and body). Pairs that did not push are not measured again.
+float hairOverlap(const Model& model, const State& state, const CollisionParams& params,
+                  CollisionScratch& scratch);
 
 /// The deepest any node of any active skeleton lies inside the head or body (m, 0 if
 /// none), by the hierarchy: a check independent of the response's bookkeeping.

@@ -134,7 +134,7 @@ void HairSegments::gather(const Model& model, const State& state, StrandVolumes 
         if (strip) {
           // the half width at the segment's tip, in the frame of the segment (z along it)
           const Frame& f = frames[i + 1];
-          w = f.toWorld(pool.half_width[o + i + 1]);
+          w = f.toWorld(stripCoreHalfWidth(pool, o + i + 1));
           w -= w.dot(f.z) * f.z;
         }
         const float rad = std::max(pool.radius[o + i], pool.radius[o + i + 1]);

@@ -6,9 +6,9 @@
 //    i + 1, the radius is the skeleton's thickness there (the larger of the two nodes'
 //    radii: a cluster's radius is interpolated from its top to its bottom radius along it).
 //  - Strip segments are rectangle-swept spheres: along the segment, across the strip by its
-//    half width at the segment's tip (the strip's rest half width, carried by its node
-//    frame), swept by the thickness of the strip's clusters — "a box as thick as its
-//    clusters".
+//    core half width at the segment's tip (stripCoreHalfWidth: to its outer clusters' centre
+//    lines, carried by its node frame), swept by the thickness of the strip's clusters — "a
+//    box as thick as its clusters", as wide as the strip is drawn.
 //
 // A segment is active when its section is simulated at its level this frame (the section's
 // level, and the level it is fading from while it fades).
@@ -84,6 +84,16 @@ struct HairSegments {
 /// others' their own level's.
 inline const SkeletonPool& volumePool(const Model& model, bool group, int level) {
   return group ? model.pool(Level::Cluster) : model.pools[level];
+}
+
+/// The core half width of a strip at its node `node` (strip pool, the strip's rest node
+/// frame): the drawn half width (SkeletonPool::half_width, out to its last cluster's edge)
+/// less the radius there, so that the rectangle swept by that radius reaches the drawn edge
+/// and no further: a box as wide as the clusters it stands for and as thick as one (§5.3).
+inline Vec3 stripCoreHalfWidth(const SkeletonPool& strips, int node) {
+  const Vec3 h = strips.half_width[node];
+  const float l = h.norm(), r = strips.radius[node];
+  return l > r ? Vec3(h * ((l - r) / l)) : Vec3(Vec3::Zero());
 }
 
 /// The rectangle-swept sphere of a strip segment a → b, ±w across it (w ⊥ b − a).

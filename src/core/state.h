@@ -35,18 +35,31 @@ struct StepStats {
   double dyn_ms = 0.0;       // dynamics, wall clock
   double collide_ms = 0.0;   // collision detection and response, wall clock
   double lod_ms = 0.0;       // level-of-detail selection and transitions, wall clock
+  double measure_ms = 0.0;   // the drawn measures (penetration, transition jump), wall clock
   int active_skeletons = 0;  // skeletons simulated this step
   int resets = 0;            // skeletons restarted from rest after a numerical breakdown
   int refined_substeps = 0;  // block sub-steps redone as two halves (taut hair)
   int substeps = 0;          // RK4 sub-steps taken (more than asked where needed)
   int hidden_sections = 0;
   int transitions = 0;
+  // mm, for the sections that switched this frame or are blending: the largest displacement
+  // of their drawn points from the frame before, less where the old level (still simulated
+  // while it fades) would have moved them (lod::TransitionMeasure)
   float max_transition_jump_mm = 0.0f;
-  float max_penetration_mm = 0.0f;     // deepest node inside the head or body after response
+  // mm, the deepest point of any drawn curve or surface (strand curve points, cluster tube
+  // rings, strip edges and corners) inside the head or body mesh after the step, and the
+  // same measure after the dynamics, before the collision response (sim::DrawnPenetration)
+  float max_penetration_mm = 0.0f;
+  float max_penetration_before_response_mm = 0.0f;
   int hair_contacts = 0;               // overlapping hair–hair pairs pushed apart this step
+  int hair_pushes_capped = 0;          // of those, the pushes cut to physics.hair_max_push
+  float hair_overlap_mm = 0.0f;        // deepest hair–hair overlap beyond rest after response
   int head_contacts = 0;               // hair segments touching the head or body this step
   std::int64_t hair_pairs_tested = 0;  // exact hair–hair volume tests this step
-  float max_length_error = 0.0f;       // largest |segment length / rest - 1| after the step
+  // largest |segment length / rest - 1| the integrator left before its length restore (over
+  // every sub-step), and the largest node move (mm) the length restores made
+  float max_length_error = 0.0f;
+  float max_length_correction_mm = 0.0f;
   std::array<int, kLevelCount> sections_at{0, 0, 0};
 };
 

@@ -126,6 +126,35 @@ float refineSkeleton(const Model& model, State& state, Level parent_level, int p
   return jump;
 }
 
+void parentFromChildren(const Model& model, const State& state, Level parent_level, int p,
+                        const Mat3& rotation, Vec3* target) {
+  const SkeletonPool& pp = model.pool(parent_level);
+  const SkeletonPool& cp = model.pool(finer(parent_level));
+  const NodeState& cn = state.level(finer(parent_level));
+  const int po = pp.node_offset[p];
+  const int n = pp.nodeCount(p);
+  const int first = pp.child_begin[p], end = pp.child_begin[p + 1];
+  // the children's mean position at each node (weighted by the strands each stands for, so
+  // that a strip is the mean of its strands)
+  float total = 0.0f;
+  for (int c = first; c < end; ++c) total += static_cast<float>(cp.weight(c));
+  std::array<Vec3, kMaxNodes> mean;
+  for (int i = 0; i < n; ++i) {
+    Vec3 x = Vec3::Zero();
+    for (int c = first; c < end; ++c)
+      x += static_cast<float>(cp.weight(c)) * cn.position(cp.node_offset[c] + i);
+    mean[i] = target[i] = x / total;
+  }
+  // less the children's mean offset, carried by the parent's frames: those of the mean
+  // first, then (a fixed point, exact at rest) of the parent this gives
+  std::array<Frame, kMaxNodes> frames;
+  for (int pass = 0; pass < 3; ++pass) {
+    nodeFrames([&](int i) { return target[i]; }, n, rootFrame(pp, p, rotation), frames.data());
+    for (int i = 0; i < n; ++i)
+      target[i] = mean[i] - frames[i].toWorld(pp.child_mean_offset[po + i]);
+  }
+}
+
 float coarsenSkeleton(const Model& model, State& state, Level parent_level, int p,
                       const HeadFrame& head) {
   const SkeletonPool& pp = model.pool(parent_level);
@@ -138,29 +167,15 @@ float coarsenSkeleton(const Model& model, State& state, Level parent_level, int 
   const int first = pp.child_begin[p], end = pp.child_begin[p + 1];
   if (end <= first) return 0.0f;
   std::array<Vec3, kMaxNodes> target;
-  // the children's mean position and velocity at each node (weighted by the strands
-  // each stands for, so that a strip is the mean of its strands)
+  parentFromChildren(model, state, parent_level, p, head.rotation, target.data());
+  // the children's mean velocity (weighted as their positions)
   float total = 0.0f;
   for (int c = first; c < end; ++c) total += static_cast<float>(cp.weight(c));
   for (int i = 0; i < n; ++i) {
-    Vec3 x = Vec3::Zero(), v = Vec3::Zero();
-    for (int c = first; c < end; ++c) {
-      const float w = static_cast<float>(cp.weight(c));
-      x += w * cn.position(cp.node_offset[c] + i);
-      v += w * cn.velocity(cp.node_offset[c] + i);
-    }
-    pn.setPosition(po + i, x / total);
+    Vec3 v = Vec3::Zero();
+    for (int c = first; c < end; ++c)
+      v += static_cast<float>(cp.weight(c)) * cn.velocity(cp.node_offset[c] + i);
     pn.setVelocity(po + i, v / total);
-  }
-  // less the children's mean offset, carried by the parent's frames: those of the mean
-  // first, then (a fixed point, exact at rest) of the parent this gives
-  std::array<Frame, kMaxNodes> frames;
-  std::array<Vec3, kMaxNodes> mean;
-  for (int i = 0; i < n; ++i) mean[i] = target[i] = pn.position(po + i);
-  for (int pass = 0; pass < 3; ++pass) {
-    nodeFrames([&](int i) { return target[i]; }, n, rootFrame(pp, p, head.rotation), frames.data());
-    for (int i = 0; i < n; ++i)
-      target[i] = mean[i] - frames[i].toWorld(pp.child_mean_offset[po + i]);
   }
   for (int i = 0; i < n; ++i) pn.setPosition(po + i, target[i]);
   restoreLengths(pn, po, n, &pp.segment_length[po]);

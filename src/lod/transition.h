@@ -36,6 +36,13 @@ struct HeadFrame {
 void placeChild(const SkeletonPool& child, int c, const Vec3* x, const Frame* rest,
                 const Frame* cur, int n, Vec3* out);
 
+/// Where parent skeleton p of `parent_level` lies given its children (one level finer, as
+/// `state` has them): their mean (weighted by the strands each stands for) less their mean
+/// offset carried by the parent's frames (the head turned by `rotation`); n nodes into
+/// target. The coarsening's placement, before the parent's lengths are restored.
+void parentFromChildren(const Model& model, const State& state, Level parent_level, int p,
+                        const Mat3& rotation, Vec3* target);
+
 /// Puts the children (one level finer than `parent_level`) of parent skeleton p from the
 /// parent's state. Returns the jump (m).
 float refineSkeleton(const Model& model, State& state, Level parent_level, int p,

@@ -1,0 +1,84 @@
+#include "lod/transition_measure.h"
+
+#include <tbb/combinable.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <array>
+
+#include "core/frames.h"
+#include "lod/drawn_points.h"
+#include "lod/transition.h"
+
+namespace hairlod::lod {
+
+void TransitionMeasure::prepare(const Model& model) {
+  model_id_ = model.id;
+  for (int li = 0; li < kLevelCount; ++li) {
+    const SkeletonPool& pool = model.pools[li];
+    first_[li].assign(static_cast<std::size_t>(pool.skeleton_count) + 1, 0);
+    for (int s = 0; s < pool.skeleton_count; ++s)
+      first_[li][s + 1] =
+          first_[li][s] + drawnPointCount(static_cast<Level>(li), pool.nodeCount(s));
+    offset_[li].assign(static_cast<std::size_t>(first_[li].back()), Vec3::Zero());
+  }
+  kept_level_.assign(model.sections.size(), -1);
+}
+
+float TransitionMeasure::measure(const Model& model, const State& state) {
+  if (model.id != model_id_) prepare(model);
+  const bool layout = !model.pool(Level::Cluster).parent_offset.empty() &&
+                      !model.pool(Level::Strand).parent_offset.empty();
+  tbb::combinable<float> worst(0.0f);
+  const int ns = static_cast<int>(model.sections.size());
+  tbb::parallel_for(0, ns, [&](int sec) {
+    const SectionLod& L = state.section_lod[sec];
+    const Level level = state.section_level[sec];
+    if (!layout || !L.fading || L.hidden || L.fade_from == level) {
+      kept_level_[sec] = -1;
+      return;
+    }
+    const bool refined = levelIndex(L.fade_from) < levelIndex(level);
+    const int li = levelIndex(level);
+    const bool kept = kept_level_[sec] == li;
+    const SkeletonPool& pool = model.pool(level);
+    const Mat3& R = state.head_rotation;
+    int first = 0, end = 0;
+    sectionSkeletons(model.sections[sec], level, first, end);
+    std::array<Vec3, kMaxNodes> x, shadow, px;
+    std::array<Frame, kMaxNodes> rest, cur;
+    std::array<Vec3, 4 * kMaxNodes> drawn, shown;
+    float jump = 0.0f;
+    for (int k = first; k < end; ++k) {
+      const int o = pool.node_offset[k], n = pool.nodeCount(k);
+      for (int i = 0; i < n; ++i) x[i] = state.drawnPosition(level, o + i, sec);
+      if (refined) {
+        // the child where its parent (the old level, simulated on) shows it
+        const Level pl = L.fade_from;
+        const SkeletonPool& pp = model.pool(pl);
+        const int p = pool.parent[k], po = pp.node_offset[p];
+        for (int i = 0; i < n; ++i) px[i] = state.level(pl).position(po + i);
+        restFrames(pp, p, rest.data());
+        nodeFrames([&](int i) { return px[i]; }, n, rootFrame(pp, p, R), cur.data());
+        placeChild(pool, k, px.data(), rest.data(), cur.data(), n, shadow.data());
+      } else {
+        parentFromChildren(model, state, level, k, R, shadow.data());
+      }
+      drawnPoints(pool, level, k, x.data(), R, drawn.data());
+      drawnPoints(pool, level, k, shadow.data(), R, shown.data());
+      const int f0 = first_[li][k], count = first_[li][k + 1] - f0;
+      for (int j = 0; j < count; ++j) {
+        const Vec3 d = drawn[j] - shown[j];
+        Vec3& before = offset_[li][f0 + j];
+        jump = std::max(jump, (d - (kept ? before : Vec3(Vec3::Zero()))).norm());
+        before = d;
+      }
+    }
+    kept_level_[sec] = li;
+    float& w = worst.local();
+    w = std::max(w, jump);
+  });
+  return worst.combine([](float a, float b) { return std::max(a, b); });
+}
+
+}  // namespace hairlod::lod
