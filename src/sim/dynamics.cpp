@@ -72,6 +72,7 @@ DynamicsStats integrateLevel(const Model& model, State& state, Level level, cons
   static const KernelFn kernel = chooseKernel();
   auto join = [](DynamicsStats a, const DynamicsStats& b) {
     a.max_length_error = std::max(a.max_length_error, b.max_length_error);
+    a.max_length_correction = std::max(a.max_length_correction, b.max_length_correction);
     a.active_skeletons += b.active_skeletons;
     a.resets += b.resets;
     a.refined += b.refined;

@@ -7,7 +7,9 @@
 // segment lengths are held by tensions solved every force evaluation (a tridiagonal
 // system per skeleton, O(n)), so RK4 integrates the constrained motion to fourth order;
 // after each step the lengths are restored from the root outward and the velocities'
-// stretching parts removed, which only corrects the integrator's O(dt⁵) drift.
+// stretching parts removed. On smooth motion that corrects RK4's O(dt⁵) local error; the
+// restores measure what they correct (DynamicsStats), which is far more after a collision
+// response and in stiff hair (docs/ARCHITECTURE.md).
 
 #include <vector>
 
@@ -35,7 +37,8 @@ struct FrameInputs {
 };
 
 struct DynamicsStats {
-  float max_length_error = 0.0f;  // relative, after the frame
+  float max_length_error = 0.0f;       // relative, before the restore (every kept sub-step)
+  float max_length_correction = 0.0f;  // m, the largest node move of the length restores
   int active_skeletons = 0;
   int resets = 0;   // skeletons restarted from rest after a breakdown
   int refined = 0;  // sub-steps of a block redone as two half steps

@@ -255,37 +255,61 @@ void accelerations(const Params& P, const BlockConsts& c, const Nodes& x, const 
 
 // per-lane statistics of one block over a frame
 struct BlockResult {
-  int refined = 0;  // sub-steps redone as two halves
-  IntV finite;      // lanes whose positions and velocities are all finite
-  V max_length_error;
+  int refined = 0;          // sub-steps redone as two halves
+  IntV finite;              // lanes whose positions and velocities are all finite
+  V max_length_error;       // relative, what the integrator left before its restores
+  V max_length_correction;  // m, the largest node move of the restores
+};
+
+// What one length restore found and did, per lane.
+struct RestoreMeasure {
+  V length_error;  // max |L_j / len_j − 1| of the positions the integrator left
+  V move_sq;       // max squared distance a node moved (m²)
 };
 
 constexpr int kMaxRefine = 6;  // a sub-step is halved at most this many times
 
-// Restores segment lengths from the root outward and removes stretching velocity. (Head,
-// body and hair–hair collisions are the collide layer's, once per frame after this.)
-void restoreLengths(const BlockConsts& c, Nodes& x, Nodes& v) {
+// Restores segment lengths from the root outward and removes stretching velocity; returns
+// the length error it found and how far it moved the nodes (node i is re-placed from its
+// moved parent, so its move is measured from where the integrator left it). (Head, body
+// and hair–hair collisions are the collide layer's, once per frame after this.)
+RestoreMeasure restoreLengths(const BlockConsts& c, Nodes& x, Nodes& v) {
+  RestoreMeasure m{splat(0), splat(0)};
+  V3 left = x.a[0];  // the integrator's position of node i-1 (the root is not moved)
   for (int i = 1; i < c.n; ++i) {
-    const V3 e = x.a[i] - x.a[i - 1];
+    const V3 xi = x.a[i];
+    const V len = c.len(i - 1);
+    // the integrator's segment, before any restore
+    const V3 e0 = xi - left;
+    const V e02 = dot(e0, e0);
+    m.length_error =
+        vmax(m.length_error, vabs(e02 * vrsqrt(vmax(e02, splat(1e-30f))) / len - 1.0f));
+    // the restore, from the moved parent
+    const V3 e = xi - x.a[i - 1];
     const V3 d = e * vrsqrt(vmax(dot(e, e), splat(1e-30f)));
-    x.a[i] = x.a[i - 1] + d * c.len(i - 1);
+    x.a[i] = x.a[i - 1] + d * len;
     const V3 dv = v.a[i] - v.a[i - 1];
     v.a[i] = v.a[i] - d * dot(dv, d);
+    const V3 moved = x.a[i] - xi;
+    m.move_sq = vmax(m.move_sq, dot(moved, moved));
+    left = xi;
   }
+  return m;
 }
 
-// Scratch of one block's integration.
+// Scratch of one block's integration, and what the restores of its kept sub-steps measured.
 struct StepScratch {
   Nodes x0, v0, xs, vs, sx, sv;
+  RestoreMeasure restored{splat(0), splat(0)};
 };
 
 // One classic RK4 step of length h from the state (x, v), the root following k0 (start),
-// km (middle) and k1 (end); then lengths restored. s.tension_rate holds the largest T/L
-// it met.
+// km (middle) and k1 (end); then lengths restored (returned: what the restore measured).
+// s.tension_rate holds the largest T/L it met.
 template <bool kAniso, bool kDamp>
-void rk4Step(const Params& P, const BlockConsts& c, const HeadKinematics& k0,
-             const HeadKinematics& km, const HeadKinematics& k1, float h, Nodes& x, Nodes& v,
-             Scratch& s, StepScratch& w) {
+RestoreMeasure rk4Step(const Params& P, const BlockConsts& c, const HeadKinematics& k0,
+                       const HeadKinematics& km, const HeadKinematics& k1, float h, Nodes& x,
+                       Nodes& v, Scratch& s, StepScratch& w) {
   const int n = c.n;
   const Root r0 = rootAt(c, k0), rm = rootAt(c, km), r1 = rootAt(c, k1);
   x.a[0] = r0.p;
@@ -333,23 +357,29 @@ void rk4Step(const Params& P, const BlockConsts& c, const HeadKinematics& k0,
   }
   x.a[0] = r1.p;
   v.a[0] = r1.v;
-  restoreLengths(c, x, v);
+  return restoreLengths(c, x, v);
 }
 
 // Advances (x, v) over [t, t + h]. A step whose tensions made it unstable for explicit RK4
 // (ω·h > 2.8 with ω = 2·sqrt(max T/L / m), a taut segment being a spring of T/L) is
 // undone and taken as two half steps, down to h / 2^kMaxRefine; the head kinematics of
-// the finer steps are computed on the fly.
+// the finer steps are computed on the fly. The restores of the steps kept are measured
+// into w.restored (an undone step's are not: its state is thrown away).
 template <bool kAniso, bool kDamp>
 void advance(const Params& P, const BlockConsts& c, const FrameInputs& in, double t, double h,
              const HeadKinematics& k0, const HeadKinematics& km, const HeadKinematics& k1,
              int depth, Nodes& x, Nodes& v, Scratch& s, StepScratch& w, int& refined) {
   const int n = c.n;
   s.tension_rate = splat(0);
-  rk4Step<kAniso, kDamp>(P, c, k0, km, k1, static_cast<float>(h), x, v, s, w);
+  const RestoreMeasure m =
+      rk4Step<kAniso, kDamp>(P, c, k0, km, k1, static_cast<float>(h), x, v, s, w);
   const float limit = static_cast<float>(P.mass * (2.8 / (2.0 * h)) * (2.8 / (2.0 * h)));
   const bool unstable = anyTrue(s.tension_rate > limit);
-  if (!unstable || depth >= kMaxRefine) return;
+  if (!unstable || depth >= kMaxRefine) {
+    w.restored.length_error = vmax(w.restored.length_error, m.length_error);
+    w.restored.move_sq = vmax(w.restored.move_sq, m.move_sq);
+    return;
+  }
   // redo as two half steps from the state the step started from (kept in w.x0, w.v0)
   ++refined;
   for (int i = 0; i < n; ++i) x.a[i] = w.x0.a[i], v.a[i] = w.v0.a[i];
@@ -376,17 +406,13 @@ BlockResult integrateBlock(const Params& P, const BlockConsts& c, const FrameInp
   }
   res.refined = refined;
 
-  // what the frame left: the length error
-  V maxerr = splat(0);
+  // what the frame left: finite lanes; what its restores found and did
   IntV ok = ~IntV{};
   for (int i = 0; i < n; ++i)
     ok &= finite(x.a[i].x + x.a[i].y + x.a[i].z + v.a[i].x + v.a[i].y + v.a[i].z);
   res.finite = ok;
-  for (int i = 1; i < n; ++i) {
-    const V3 e = x.a[i] - x.a[i - 1];
-    maxerr = vmax(maxerr, vabs(vsqrt(dot(e, e)) / c.len(i - 1) - 1.0f));
-  }
-  res.max_length_error = maxerr;
+  res.max_length_error = w.restored.length_error;
+  res.max_length_correction = vsqrt(w.restored.move_sq);
   return res;
 }
 
@@ -487,6 +513,7 @@ DynamicsStats integrateBlocks(const Model& model, State& state, Level level, con
           ns.vx[o + i] = v.a[i].x[l], ns.vy[o + i] = v.a[i].y[l], ns.vz[o + i] = v.a[i].z[l];
         }
         out.max_length_error = std::max(out.max_length_error, r.max_length_error[l]);
+        out.max_length_correction = std::max(out.max_length_correction, r.max_length_correction[l]);
       }
       out.active_skeletons += live;
       out.refined += r.refined;

@@ -82,6 +82,8 @@ void step(const Model& model, State& state, const Controls& controls, double dt,
     const DynamicsStats d = integrateLevel(model, state, level, scratch.inputs);
     st.active_skeletons += d.active_skeletons;
     st.max_length_error = std::max(st.max_length_error, d.max_length_error);
+    st.max_length_correction_mm =
+        std::max(st.max_length_correction_mm, 1000.0f * d.max_length_correction);
     st.resets += d.resets;
     st.refined_substeps += d.refined;
   }

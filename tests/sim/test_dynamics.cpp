@@ -194,13 +194,16 @@ TEST(Dynamics, SegmentLengthsHeldOver1000Steps) {
   const Controls c = Controls::fromScene(sc);
   State s = sim::makeState(m, c, sim::LodMode::Strands);
   sim::Stepper st;
-  // 250 frames × 4 sub-steps (a few dozen under the sanitizer)
+  // 250 frames × 4 sub-steps (a few dozen under the sanitizer). After each step the
+  // lengths are held to float rounding (measured 8e-7); before its restore a sub-step
+  // leaves far more here (measured at most 0.26 with AVX-512, 0.21 with AVX2, mostly in
+  // the first sub-step after a collision response): bounded at about 2× that
   for (int f = 0; f < test::underSanitizer(250); ++f) {
     sim::step(m, s, c, 1.0 / 30, st);
     ASSERT_EQ(s.stats.resets, 0) << "frame " << f;
-    ASSERT_LT(s.stats.max_length_error, 1e-4f) << "frame " << f;
+    ASSERT_LT(s.stats.max_length_error, 0.5f) << "frame " << f;
+    ASSERT_LT(maxLengthError(m, s, Level::Strand), 1e-5) << "frame " << f;
   }
-  EXPECT_LT(maxLengthError(m, s, Level::Strand), 1e-4);
 }
 
 class RestEquilibrium : public ::testing::TestWithParam<StyleKind> {};
@@ -280,6 +283,87 @@ TEST(Dynamics, Rk4GlobalErrorShrinksAtLeast12TimesWhenDtHalves) {
   const double e2 = distance(chainAfterHalfSecond(4), ref);
   ASSERT_GT(e1, 1e-5) << "the setup must move enough to measure an error above float noise";
   EXPECT_GT(e1 / e2, 12.0) << "e(dt) = " << e1 << ", e(dt/2) = " << e2;
+}
+
+// the largest pre-restore length error and length correction (m) over the first `frames`
+// frames of the chain of chainAfterHalfSecond (segments of 4 cm) with `substeps` RK4 steps
+// per frame, and the sub-steps it refined
+struct LengthMeasure {
+  double error = 0, correction = 0;
+  int refined = 0;
+};
+LengthMeasure chainLengthMeasure(int substeps, int frames) {
+  Model m = handModel(5, 0.16f, Vec3::Zero(), Vec3::UnitX());
+  m.scene.physics.substeps = substeps;
+  m.scene.physics.k_root = 2e-4f;
+  m.scene.physics.k_phi = m.scene.physics.k_theta = 5e-5f;
+  m.scene.physics.node_mass = 1e-3f;
+  const Controls c = quietControls();
+  State s = sim::makeState(m, c, sim::LodMode::Strands);
+  sim::Stepper st;
+  LengthMeasure out;
+  for (int f = 0; f < frames; ++f) {
+    sim::step(m, s, c, 1.0 / 30, st);
+    EXPECT_EQ(s.stats.substeps, substeps) << "the springs are soft: no sub-steps added";
+    out.error = std::max<double>(out.error, s.stats.max_length_error);
+    out.correction = std::max<double>(out.correction, 1e-3 * s.stats.max_length_correction_mm);
+    out.refined += s.stats.refined_substeps;
+  }
+  return out;
+}
+
+TEST(Dynamics, PreRestoreLengthErrorShrinksAbout32TimesWhenDtHalves) {
+  // the tensions keep the lengths' second derivative at zero and every sub-step starts on
+  // the constraint (restored), so what a sub-step leaves before its restore is RK4's local
+  // error, O(h⁵). Measured at 2, 4, 8 sub-steps: 2.5e-3, 1.4e-4, 4.1e-6–4.3e-6 (AVX2 and
+  // AVX-512), ratios 18 and 32; a measure taken after the restore reads float rounding
+  // (~1e-7) and fails the first check
+  const LengthMeasure e2 = chainLengthMeasure(2, 15);
+  const LengthMeasure e4 = chainLengthMeasure(4, 15);
+  const LengthMeasure e8 = chainLengthMeasure(8, 15);
+  ASSERT_GT(e8.error, 1e-6) << "the finest step must leave an error above float noise";
+  EXPECT_EQ(e2.refined + e4.refined + e8.refined, 0) << "no step may be halved";
+  EXPECT_GT(e2.error / e4.error, 12.0) << e2.error << " " << e4.error;
+  EXPECT_GT(e4.error / e8.error, 20.0) << e4.error << " " << e8.error;
+  EXPECT_LT(e4.error, 3e-4);  // 2× the measured 1.4e-4
+  // node i is re-placed from its moved parent: its move is |its segment's length from there
+  // − rest|, at most the sum of the segments' errors up to it (≤ 4 × error × 4 cm). Measured
+  // 1.24–1.42 × error × 4 cm: the errors add up along the chain (a measure of each
+  // segment's own change, leaving out the parent's move, reads 0.97–1.01)
+  for (const LengthMeasure& e : {e2, e4, e8}) {
+    EXPECT_GT(e.correction, 1.1 * e.error * 0.04);
+    EXPECT_LT(e.correction, 4.0 * e.error * 0.04 * 1.01);
+  }
+}
+
+TEST(Dynamics, PendulumLengthCorrectionIsItsLengthErrorTimesItsLength) {
+  // one segment: the restore moves the tip along the segment by exactly |L − l|, so the
+  // largest move is the largest relative error × l. One RK4 step per frame of a short
+  // pendulum swinging 1 rad, so the error stands well above float noise
+  const float l = 0.05f;
+  Model m = handModel(2, l, Vec3::Zero(), -Vec3::UnitY());
+  m.scene.physics.k_root = 0;
+  m.scene.physics.k_phi = m.scene.physics.k_theta = 0;  // (no sub-steps added for them)
+  m.scene.physics.substeps = 1;
+  const Controls c = quietControls();
+  State s = sim::makeState(m, c, sim::LodMode::Strands);
+  bendAtRoot(m, s, 0, Vec3::UnitZ(), 1.0f);
+  sim::Stepper st;
+  double error = 0, correction = 0;
+  int refined = 0;
+  for (int f = 0; f < 30; ++f) {
+    sim::step(m, s, c, 1.0 / 30, st);
+    ASSERT_EQ(s.stats.substeps, 1);
+    error = std::max<double>(error, s.stats.max_length_error);
+    correction = std::max<double>(correction, 1e-3 * s.stats.max_length_correction_mm);
+    refined += s.stats.refined_substeps;
+  }
+  ASSERT_EQ(refined, 0);
+  // measured 3.5e-4, and a move of 1.00005 × error × l (AVX2 and AVX-512); a measure taken
+  // after the restore reads float rounding (~1e-7)
+  ASSERT_GT(error, 1e-5);
+  EXPECT_LT(error, 7e-4);
+  EXPECT_NEAR(correction, error * l, 0.005 * error * l);
 }
 
 State defaultRun(const Model& m, int threads, int frames) {
@@ -418,7 +502,10 @@ TEST(Dynamics, StableUnderStrongWindAndShaking) {
     sim::step(m, s, c, 1.0 / 30, st);
     for (float v : s.level(Level::Strand).vx) ASSERT_TRUE(std::isfinite(v));
     ASSERT_EQ(s.stats.resets, 0) << "frame " << f;
-    ASSERT_LT(s.stats.max_length_error, 1e-4f);
+    // lengths before the restores (measured at most 0.13 with AVX-512, 0.23 with AVX2,
+    // so bounded at about 2× that) and after the step (float rounding)
+    ASSERT_LT(s.stats.max_length_error, 0.5f);
+    ASSERT_LT(maxLengthError(m, s, Level::Strand), 1e-5);
     ASSERT_LT(s.stats.max_penetration_mm, 0.5f);
   }
   // nothing flies away: every node stays within its hair length of the head
@@ -446,7 +533,10 @@ TEST(Dynamics, SurvivesViolentShakingAndStormWind) {
   for (int f = 0; f < test::underSanitizer(150, 20); ++f) {
     sim::step(m, s, c, 1.0 / 30, st);
     ASSERT_EQ(s.stats.resets, 0) << "frame " << f;
-    ASSERT_LT(s.stats.max_length_error, 1e-4f) << "frame " << f;
+    // lengths before the restores (measured at most 0.43 with AVX-512, 0.50 with AVX2,
+    // so bounded at 2× that) and after the step (float rounding)
+    ASSERT_LT(s.stats.max_length_error, 1.0f) << "frame " << f;
+    ASSERT_LT(maxLengthError(m, s, Level::Strand), 1e-5) << "frame " << f;
     refined += s.stats.refined_substeps;
   }
   EXPECT_GT(refined, 0) << "this motion should make some blocks refine";
