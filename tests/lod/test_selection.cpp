@@ -7,9 +7,11 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <random>
 #include <vector>
 
 #include "lod/strands.h"
@@ -224,9 +226,10 @@ TEST(Selection, FarCameraKeepsEverythingAtStrips) {
 }
 
 TEST(Selection, SectionsBehindTheHeadSeenFromTheFaceAreHidden) {
-  // short hair in narrow sections: the occluder (a sphere 0.9 × the smallest radius of the
-  // head's ellipsoid) can hide a section only where all of its hair, grown by the
-  // section's reach, lies in the sphere's shadow, i.e. near the back of the head's centre
+  // short hair in narrow sections: the head (its mesh, and a sphere 0.9 × the smallest
+  // radius of its ellipsoid inside it) can hide a section only where all of its hair, grown
+  // to what can be drawn of it, lies behind the head as the camera sees it, i.e. behind the
+  // head's centre
   SceneDesc sc = smallScene();
   sc.hair.strands = 600;
   sc.hair.strips = 40;
@@ -271,6 +274,270 @@ TEST(Selection, CameraLookingAwayHidesEverything) {
     for (const SectionLod& L : s.section_lod) EXPECT_TRUE(L.hidden);
     for (int sec = 0; sec < ns; ++sec) EXPECT_TRUE(st.selector.measures[sec].occluded);
   }
+}
+
+// ---------------------------------------------------------------------------------------
+// occlusion by the head's and body's meshes, against a brute-force ray oracle
+
+// the built-in default scene (8045 strands in 173 sections), without or with the body
+const Model& defaultModel(bool body) {
+  static const Model plain = style::buildModel(SceneDesc{});
+  static const Model with_body = [] {
+    SceneDesc sc;
+    sc.body.mesh = "shoulders";
+    return style::buildModel(sc);
+  }();
+  return body ? with_body : plain;
+}
+
+// the camera of scenes/face.json: 0.6 m in front of the face (which looks along +z)
+lod::CameraView faceView() {
+  return lod::evaluateCamera(fixedCamera(Vec3(0.0f, 0.0f, 0.6f), Vec3(0.0f, -0.1f, 0.0f)), 0.0);
+}
+
+lod::CameraView viewFrom(const Vec3& position, const Vec3& target = Vec3(0.0f, -0.1f, 0.0f)) {
+  return lod::evaluateCamera(fixedCamera(position, target), 0.0);
+}
+
+// The head's (and body's) triangles in the world, in double: the head turned by R and
+// moved by T, the body moved by T only.
+struct Triangles {
+  std::vector<Vec3d> v0, e1, e2;  // (ntri) first vertex, edges to the other two
+};
+
+Triangles worldTriangles(const Model& m, const Mat3d& R, const Vec3d& T) {
+  Triangles t;
+  auto add = [&](const TriangleMesh& mesh, bool turns) {
+    for (const Eigen::Vector3i& f : mesh.triangles) {
+      Vec3d p[3];
+      for (int k = 0; k < 3; ++k) {
+        const Vec3d q = mesh.positions[f[k]].cast<double>();
+        p[k] = (turns ? Vec3d(R * q) : q) + T;
+      }
+      t.v0.push_back(p[0]);
+      t.e1.push_back(p[1] - p[0]);
+      t.e2.push_back(p[2] - p[0]);
+    }
+  };
+  add(m.head.mesh, true);
+  add(m.head.body, false);
+  return t;
+}
+
+// Möller–Trumbore: whether triangle k meets the segment e → p before p (t in (0, 1 − 1e-6):
+// a hit within about a micrometre of p does not hide it)
+bool hitsBefore(const Triangles& tri, int k, const Vec3d& e, const Vec3d& p) {
+  const Vec3d d = p - e;
+  const Vec3d h = d.cross(tri.e2[k]);
+  const double det = tri.e1[k].dot(h);
+  if (std::abs(det) < 1e-18) return false;
+  const Vec3d s = e - tri.v0[k];
+  const double u = s.dot(h) / det;
+  if (u < 0.0 || u > 1.0) return false;
+  const Vec3d q = s.cross(tri.e1[k]);
+  const double v = d.dot(q) / det;
+  if (v < 0.0 || u + v > 1.0) return false;
+  const double t = tri.e2[k].dot(q) / det;
+  return t > 0.0 && t < 1.0 - 1e-6;
+}
+
+// Whether point p is seen from e: no triangle met before it. Every triangle is tried; the
+// one that hid the last point is tried first, which changes only the time taken.
+bool seen(const Triangles& tri, const Vec3d& e, const Vec3d& p, int& hint) {
+  if (hint >= 0 && hitsBefore(tri, hint, e, p)) return false;
+  for (int k = 0; k < static_cast<int>(tri.v0.size()); ++k)
+    if (hitsBefore(tri, k, e, p)) {
+      hint = k;
+      return false;
+    }
+  return true;
+}
+
+// The oracle, per section of the model at rest (the head turned by R and moved by T):
+// -1 if none of the section's strand nodes (every strand, every node) is seen from the
+// camera — each is out of the view or behind a head or body triangle — else the first
+// node seen (index into the strand pool).
+std::vector<int> firstSeenNodes(const Model& m, const lod::CameraView& cam, const Mat3& R,
+                                const Vec3& T) {
+  const Triangles tri = worldTriangles(m, R.cast<double>(), T.cast<double>());
+  const Vec3d eye = cam.position.cast<double>();
+  const SkeletonPool& strands = m.pool(Level::Strand);
+  std::vector<int> first(m.sections.size(), -1);
+  int hint = -1;
+  for (int sec = 0; sec < static_cast<int>(m.sections.size()); ++sec) {
+    const Section& S = m.sections[sec];
+    for (int i = strands.node_offset[S.strand_begin];
+         i < strands.node_offset[S.strand_end] && first[sec] < 0; ++i) {
+      const Vec3 p = R * strands.rest_position[i] + T;
+      if (!cam.sphereOutside(cam.toCamera(p), 0.0f) && seen(tri, eye, p.cast<double>(), hint))
+        first[sec] = i;
+    }
+  }
+  return first;
+}
+
+struct OcclusionCheck {
+  int hidden = 0;          // sections the selection hides
+  int unseen = 0;          // sections the oracle sees nothing of (the most any test can hide)
+  int wrongly_hidden = 0;  // hidden, yet the oracle sees a node of them
+  double ms = 0.0;         // measureSections, the best of 5 runs
+};
+
+// The selection's occlusion on model m at rest, every section at `level`, the head turned
+// by R and moved by T, against the oracle's `first_seen`.
+OcclusionCheck checkOcclusion(const Model& m, const lod::CameraView& cam, Level level,
+                              const std::vector<int>& first_seen, const Mat3& R = Mat3::Identity(),
+                              const Vec3& T = Vec3::Zero()) {
+  State s = sim::makeState(m, Controls::fromScene(m.scene), LodMode::Strips);
+  for (int l = 0; l < kLevelCount; ++l)
+    for (int i = 0; i < m.pools[l].node_total; ++i)
+      s.level(static_cast<Level>(l)).setPosition(i, R * m.pools[l].rest_position[i] + T);
+  lod::resetLevels(m, s, level);
+  lod::Selector sel;
+  OcclusionCheck out;
+  out.ms = 1e9;
+  for (int run = 0; run < 5; ++run) {
+    const auto t0 = std::chrono::steady_clock::now();
+    lod::measureSections(m, s, m.scene.lod, cam, lod::HeadFrame{R, Vec3::Zero()}, T, sel);
+    const auto t1 = std::chrono::steady_clock::now();
+    out.ms = std::min(out.ms, std::chrono::duration<double, std::milli>(t1 - t0).count());
+  }
+  for (int sec = 0; sec < static_cast<int>(m.sections.size()); ++sec) {
+    const bool hidden = sel.measures[sec].occluded;
+    out.hidden += hidden ? 1 : 0;
+    out.unseen += first_seen[sec] < 0 ? 1 : 0;
+    if (hidden && first_seen[sec] >= 0) {
+      ++out.wrongly_hidden;
+      const SkeletonPool& strands = m.pool(Level::Strand);
+      const Vec3 p = R * strands.rest_position[first_seen[sec]] + T;
+      ADD_FAILURE() << "section " << sec << " is hidden at level " << levelIndex(level)
+                    << ", yet strand node " << first_seen[sec] << " at (" << p.transpose()
+                    << ") is seen from (" << cam.position.transpose() << ")";
+    }
+  }
+  return out;
+}
+
+TEST(Selection, FromTheFrontTheHeadHidesSectionsWhollyBehindIt) {
+  // The camera of scenes/face.json, on the default model at rest. Few sections can be
+  // hidden there: the long hair hangs below the head and past the neck on both sides, so
+  // the oracle sees nothing of only 5 of 173 sections, 19 with the built-in shoulders (a
+  // close-up, whose view also crops the hair below the chin: 31). Measured: 2, 10 and 18.
+  struct Case {
+    bool body;
+    lod::CameraView cam;
+    int at_least;
+  };
+  const Case cases[] = {{false, faceView(), 2},
+                        {true, faceView(), 8},
+                        {false, viewFrom(Vec3(0.0f, -0.05f, 0.35f), Vec3(0.0f, -0.05f, 0.0f)), 15}};
+  for (const Case& c : cases) {
+    const Model& m = defaultModel(c.body);
+    const OcclusionCheck r = checkOcclusion(
+        m, c.cam, Level::Strip, firstSeenNodes(m, c.cam, Mat3::Identity(), Vec3::Zero()));
+    std::printf(
+        "camera at (%.2f, %.2f, %.2f)%s: %d of %zu sections hidden (the oracle sees "
+        "nothing of %d), measureSections %.3f ms\n",
+        c.cam.position.x(), c.cam.position.y(), c.cam.position.z(),
+        c.body ? ", with the shoulders" : "", r.hidden, m.sections.size(), r.unseen, r.ms);
+    EXPECT_GE(r.hidden, c.at_least);
+    EXPECT_EQ(r.wrongly_hidden, 0);
+  }
+}
+
+TEST(Selection, OcclusionNeverHidesASectionTheCameraCanSee) {
+  // every section the selection hides, at every level, has none of its strand nodes seen
+  // by the oracle: from the front, along the default path, from behind, around and below
+  // the head, with the body, and with the head turned and moved
+  struct Case {
+    const char* name;
+    bool body;
+    lod::CameraView cam;
+    Mat3 R = Mat3::Identity();
+    Vec3 T = Vec3::Zero();
+  };
+  const CameraDesc path = SceneDesc{}.camera;
+  const Mat3 turned =
+      (Eigen::AngleAxisf(0.6f, Vec3::UnitY()) * Eigen::AngleAxisf(0.25f, Vec3::UnitX()))
+          .toRotationMatrix();
+  const Case cases[] = {
+      {"face", false, faceView()},
+      {"face, shoulders", true, faceView()},
+      {"path 0 s", false, lod::evaluateCamera(path, 0.0)},
+      {"path 2.5 s", false, lod::evaluateCamera(path, 2.5)},
+      {"path 5 s", false, lod::evaluateCamera(path, 5.0)},
+      {"path 8 s", false, lod::evaluateCamera(path, 8.0)},
+      {"behind", false, viewFrom(Vec3(0.0f, 0.0f, -0.8f))},
+      {"behind, shoulders", true, viewFrom(Vec3(0.0f, 0.0f, -0.8f))},
+      {"face close-up", false, viewFrom(Vec3(0.0f, -0.05f, 0.35f), Vec3(0.0f, -0.05f, 0.0f))},
+      {"above the face", true, viewFrom(Vec3(0.0f, 0.45f, 0.55f))},
+      {"below the face", true, viewFrom(Vec3(0.0f, -0.45f, 0.6f))},
+      {"side", true, viewFrom(Vec3(0.8f, 0.0f, 0.1f))},
+      {"face, head turned", true, faceView(), turned, Vec3(0.03f, -0.02f, 0.05f)},
+  };
+  int hidden = 0;
+  for (const Case& c : cases) {
+    const Model& m = defaultModel(c.body);
+    const std::vector<int> first = firstSeenNodes(m, c.cam, c.R, c.T);
+    for (const Level level : {Level::Strip, Level::Cluster, Level::Strand}) {
+      const OcclusionCheck r = checkOcclusion(m, c.cam, level, first, c.R, c.T);
+      EXPECT_EQ(r.wrongly_hidden, 0) << c.name;
+      if (level == Level::Strip)
+        std::printf("%-18s %3d hidden, the oracle sees nothing of %3d\n", c.name, r.hidden,
+                    r.unseen);
+      hidden += r.hidden;
+    }
+  }
+  EXPECT_GT(hidden, 100) << "the check should have hidden sections to check";
+}
+
+TEST(Selection, OcclusionBufferHidesOnlyWhatEveryRayFindsBehindTheMeshes) {
+  // the buffer alone against the oracle: small random footprints over the head and body,
+  // those it calls hidden sampled by rays at their nearest depth, corners and edges included
+  // (where a coverage that a silhouette only grazes would show)
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> u01(0.0f, 1.0f);
+  int hidden = 0, rays = 0;
+  for (const lod::CameraView& cam :
+       {faceView(), viewFrom(Vec3(0.0f, 0.45f, 0.55f)), viewFrom(Vec3(0.5f, -0.3f, -0.5f))}) {
+    const Model& m = defaultModel(true);
+    lod::OcclusionBuffer buf;
+    buf.prepare(m.head);
+    buf.build(cam, Mat3::Identity(), Vec3::Zero(), 0.02f);
+    ASSERT_TRUE(buf.valid);
+    const Triangles tri = worldTriangles(m, Mat3d::Identity(), Vec3d::Zero());
+    const float n = static_cast<float>(lod::OcclusionBuffer::kCells);
+    int hint = -1;
+    for (int k = 0; k < 3000; ++k) {
+      lod::OcclusionBuffer::Footprint f;
+      const float w = 0.5f + 6.0f * u01(rng), h = 0.5f + 6.0f * u01(rng);
+      const float x = (n - w) * u01(rng), y = (n - h) * u01(rng);
+      f.u_lo = buf.u0 + x / buf.cells_per_u;
+      f.u_hi = buf.u0 + (x + w) / buf.cells_per_u;
+      f.v_lo = buf.v0 + y / buf.cells_per_v;
+      f.v_hi = buf.v0 + (y + h) / buf.cells_per_v;
+      f.nearest = cam.toCamera(Vec3(0.0f, -0.1f, 0.0f)).z() + 0.3f * (u01(rng) - 0.5f);
+      f.empty = false;
+      if (!buf.hides(f)) continue;
+      ++hidden;
+      for (int r = 0; r < 12; ++r) {
+        // corners first, then points on the edges, then inside
+        const float a = r < 4 ? static_cast<float>(r & 1) : r < 8 ? u01(rng) : u01(rng);
+        const float b = r < 4   ? static_cast<float>(r >> 1)
+                        : r < 8 ? static_cast<float>(r & 1)
+                                : u01(rng);
+        const float u = f.u_lo + a * (f.u_hi - f.u_lo), v = f.v_lo + b * (f.v_hi - f.v_lo);
+        const Vec3 p = cam.position +
+                       f.nearest * (cam.forward + u * cam.right + v * cam.up);  // depth = nearest
+        ++rays;
+        EXPECT_FALSE(seen(tri, cam.position.cast<double>(), p.cast<double>(), hint))
+            << "footprint cells x " << x << " + " << w << ", y " << y << " + " << h << ", depth "
+            << f.nearest;
+      }
+    }
+  }
+  std::printf("%d hidden footprints, %d rays\n", hidden, rays);
+  EXPECT_GT(hidden, 500);
 }
 
 // ---------------------------------------------------------------------------------------
