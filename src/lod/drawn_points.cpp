@@ -43,8 +43,10 @@ void drawnPoints(const SkeletonPool& pool, Level level, int s, const Vec3* x, co
   int k = 0;
   for (int i = 0; i + 1 < n; ++i) {
     out[k++] = 0.5f * (x[i] - h[i] + x[i + 1] - h[i + 1]);
+    out[k++] = 0.5f * (x[i] + x[i + 1]);
     out[k++] = 0.5f * (x[i] + h[i] + x[i + 1] + h[i + 1]);
     out[k++] = x[i + 1] - h[i + 1];
+    out[k++] = x[i + 1];
     out[k++] = x[i + 1] + h[i + 1];
   }
 }

@@ -8,8 +8,9 @@
 //  - clusters: the tube, kTubeDirections points around each node at the cluster's radius
 //    there (the limit surface's radius; geometry's control rings are drawn out by Loop's
 //    shrinkage), across the segment into the node;
-//  - strips: the two edges, each node ∓ its half width in its node frame (the corners of the
-//    strip's quads), and the edges' midpoints between nodes.
+//  - strips: the two edges and the centre line across them, each node ∓ its half width in
+//    its node frame (the corners of the strip's quads) and the node itself, and the midpoints
+//    of the three between nodes.
 // The root node is left out at every level: a root sits on the scalp by design (a cluster's
 // root ring half inside it, a strip's root edge in the scalp's tangent plane, a chord of a
 // curved scalp), and no response can move it.
@@ -30,7 +31,7 @@ inline int drawnPointCount(Level level, int nodes) {
     case Level::Cluster:
       return kTubeDirections * (nodes - 1);
     case Level::Strip:
-      return 4 * nodes - 4;
+      return 6 * nodes - 6;
   }
   return 0;
 }

@@ -11,6 +11,27 @@
 #include "lod/transition.h"
 
 namespace hairlod::lod {
+namespace {
+
+using Points = std::array<Vec3, 8 * kMaxNodes>;
+
+// Skeleton k of `level` in section `sec`: its drawn points, and those of its drawn nodes
+// carried by their velocities over dt.
+void drawnNow(const Model& model, const State& state, Level level, int k, int sec, double dt,
+              Points& drawn, Points* ahead) {
+  const SkeletonPool& pool = model.pool(level);
+  const int o = pool.node_offset[k], n = pool.nodeCount(k);
+  std::array<Vec3, kMaxNodes> x;
+  x.fill(Vec3::Zero());  // (only the first n are read)
+  for (int i = 0; i < n; ++i) x[i] = state.drawnPosition(level, o + i, sec);
+  drawnPoints(pool, level, k, x.data(), state.head_rotation, drawn.data());
+  if (ahead == nullptr) return;
+  const float h = static_cast<float>(dt);
+  for (int i = 0; i < n; ++i) x[i] += h * state.level(level).velocity(o + i);
+  drawnPoints(pool, level, k, x.data(), state.head_rotation, ahead->data());
+}
+
+}  // namespace
 
 void TransitionMeasure::prepare(const Model& model) {
   model_id_ = model.id;
@@ -21,11 +42,33 @@ void TransitionMeasure::prepare(const Model& model) {
       first_[li][s + 1] =
           first_[li][s] + drawnPointCount(static_cast<Level>(li), pool.nodeCount(s));
     offset_[li].assign(static_cast<std::size_t>(first_[li].back()), Vec3::Zero());
+    predicted_[li].assign(static_cast<std::size_t>(first_[li].back()), Vec3::Zero());
   }
   kept_level_.assign(model.sections.size(), -1);
+  predicted_level_.assign(model.sections.size(), -1);
 }
 
-float TransitionMeasure::measure(const Model& model, const State& state) {
+void TransitionMeasure::switched(const Model& model, const State& state, double dt) {
+  if (model.id != model_id_) prepare(model);
+  const int ns = static_cast<int>(model.sections.size());
+  tbb::parallel_for(0, ns, [&](int sec) {
+    const SectionLod& L = state.section_lod[sec];
+    if (!L.fading || L.hidden || L.frames_at_level != 0) return;
+    const Level level = state.section_level[sec];
+    const int li = levelIndex(level);
+    int first = 0, end = 0;
+    sectionSkeletons(model.sections[sec], level, first, end);
+    Points drawn, ahead;
+    for (int k = first; k < end; ++k) {
+      drawnNow(model, state, level, k, sec, dt, drawn, &ahead);
+      const int f0 = first_[li][k], count = first_[li][k + 1] - f0;
+      std::copy(ahead.begin(), ahead.begin() + count, predicted_[li].begin() + f0);
+    }
+    predicted_level_[sec] = li;
+  });
+}
+
+float TransitionMeasure::measure(const Model& model, const State& state, double dt) {
   if (model.id != model_id_) prepare(model);
   const bool layout = !model.pool(Level::Cluster).parent_offset.empty() &&
                       !model.pool(Level::Strand).parent_offset.empty();
@@ -35,23 +78,22 @@ float TransitionMeasure::measure(const Model& model, const State& state) {
     const SectionLod& L = state.section_lod[sec];
     const Level level = state.section_level[sec];
     if (!layout || !L.fading || L.hidden || L.fade_from == level) {
-      kept_level_[sec] = -1;
+      kept_level_[sec] = predicted_level_[sec] = -1;
       return;
     }
     const bool refined = levelIndex(L.fade_from) < levelIndex(level);
     const int li = levelIndex(level);
-    const bool kept = kept_level_[sec] == li;
+    const bool kept = kept_level_[sec] == li, predicted = predicted_level_[sec] == li;
     const SkeletonPool& pool = model.pool(level);
     const Mat3& R = state.head_rotation;
     int first = 0, end = 0;
     sectionSkeletons(model.sections[sec], level, first, end);
-    std::array<Vec3, kMaxNodes> x, shadow, px;
+    std::array<Vec3, kMaxNodes> shadow, px;
     std::array<Frame, kMaxNodes> rest, cur;
-    std::array<Vec3, 4 * kMaxNodes> drawn, shown;
+    Points drawn, ahead, shown;
     float jump = 0.0f;
     for (int k = first; k < end; ++k) {
-      const int o = pool.node_offset[k], n = pool.nodeCount(k);
-      for (int i = 0; i < n; ++i) x[i] = state.drawnPosition(level, o + i, sec);
+      const int n = pool.nodeCount(k);
       if (refined) {
         // the child where its parent (the old level, simulated on) shows it
         const Level pl = L.fade_from;
@@ -64,17 +106,21 @@ float TransitionMeasure::measure(const Model& model, const State& state) {
       } else {
         parentFromChildren(model, state, level, k, R, shadow.data());
       }
-      drawnPoints(pool, level, k, x.data(), R, drawn.data());
+      drawnNow(model, state, level, k, sec, dt, drawn, &ahead);
       drawnPoints(pool, level, k, shadow.data(), R, shown.data());
       const int f0 = first_[li][k], count = first_[li][k + 1] - f0;
       for (int j = 0; j < count; ++j) {
         const Vec3 d = drawn[j] - shown[j];
         Vec3& before = offset_[li][f0 + j];
-        jump = std::max(jump, (d - (kept ? before : Vec3(Vec3::Zero()))).norm());
+        Vec3& pred = predicted_[li][f0 + j];
+        float r = (d - (kept ? before : Vec3(Vec3::Zero()))).norm();
+        if (predicted) r = std::min(r, (drawn[j] - pred).norm());
+        jump = std::max(jump, r);
         before = d;
+        pred = ahead[j];
       }
     }
-    kept_level_[sec] = li;
+    kept_level_[sec] = predicted_level_[sec] = li;
     float& w = worst.local();
     w = std::max(w, jump);
   });

@@ -61,7 +61,7 @@ float DrawnPenetration::measure(const Model& model, const collide::CollisionWorl
     tbb::parallel_for(tbb::blocked_range<int>(0, pool.skeleton_count, 32), [&](const auto& r) {
       Acc& a = acc.local();
       std::array<Vec3, kMaxNodes> x;
-      std::array<Vec3, 4 * kMaxNodes> pts;
+      std::array<Vec3, 8 * kMaxNodes> pts;
       for (int s = r.begin(); s != r.end(); ++s) {
         const int sec = pool.section[s];
         if (!collide::sectionSimulated(state, lv, sec)) continue;

@@ -64,11 +64,37 @@ void step(const Model& model, State& state, const Controls& controls, double dt,
   const HeadKinematics& k0 = scratch.inputs.head[0];
   const lod::HeadFrame head{k0.R.cast<float>(), k0.omega.cast<float>()};
   const lod::CameraView camera = lod::evaluateCamera(controls.camera, state.time);
+  // (the coarse fields that bound clearances from the second frame on: the first has no
+  // clearances to bound, and a throwaway stepper never needs them)
+  if (!scratch.collision_world.builtFor(model))
+    scratch.collision_world.build(model);
+  else
+    scratch.collision_world.buildClearanceFields();
+  const collide::CollisionParams params = collisionParams(model, controls);
+  scratch.levels_before.assign(state.section_level.begin(), state.section_level.end());
   const lod::LodStats ls = lod::updateLevels(model, state, controls.lod_mode, camera, head,
                                              k0.T.cast<float>(), scratch.selector);
   st.transitions = ls.transitions;
-  st.max_transition_jump_mm = ls.max_jump * 1000.0f;
   st.hidden_sections = ls.hidden_sections;
+  if (ls.transitions > 0) scratch.transition.switched(model, state, dt);
+  // a refinement's children, placed from their parent, taken out of the head and body (at
+  // the frame's start, where they were placed) before they are simulated or drawn
+  if (ls.transitions > 0) {
+    const collide::RigidMotion start{k0.R.cast<float>(), k0.T.cast<float>(), k0.dR.cast<float>(),
+                                     k0.dT.cast<float>()};
+    for (int li = 1; li < kLevelCount; ++li) {
+      scratch.placed.clear();
+      for (int s = 0; s < static_cast<int>(model.sections.size()); ++s) {
+        if (levelIndex(state.section_level[s]) != li || levelIndex(scratch.levels_before[s]) >= li)
+          continue;
+        int first = 0, end = 0;
+        lod::sectionSkeletons(model.sections[s], state.section_level[s], first, end);
+        for (int k = first; k < end; ++k) scratch.placed.push_back(k);
+      }
+      collide::resolveSkeletons(model, scratch.collision_world, state, start, params,
+                                static_cast<Level>(li), scratch.placed, scratch.collision);
+    }
+  }
   lod::captureVelocities(model, state, scratch.selector);
   const auto t_lod = Clock::now();
   // dynamics of every level some section is simulated at
@@ -93,30 +119,35 @@ void step(const Model& model, State& state, const Controls& controls, double dt,
   state.head_rotation = k1.R.cast<float>();
   state.head_translation = k1.T.cast<float>();
   state.head_omega = k1.omega.cast<float>();
-  // collisions: hair–hair, then head and body
-  // (the coarse fields that bound clearances from the second frame on: the first has no
-  // clearances to bound, and a throwaway stepper never needs them)
-  if (!scratch.collision_world.builtFor(model))
-    scratch.collision_world.build(model);
-  else
-    scratch.collision_world.buildClearanceFields();
   const collide::RigidMotion head_motion{k1.R.cast<float>(), k1.T.cast<float>(),
                                          k1.dR.cast<float>(), k1.dT.cast<float>()};
-  const collide::CollisionStats cs =
-      collide::collide(model, scratch.collision_world, state, head_motion,
-                       collisionParams(model, controls), scratch.collision);
-  st.max_penetration_mm = cs.max_penetration * 1000.0f;
+  // the drawn hair after the dynamics, before any response
+  st.max_penetration_before_response_mm =
+      1000.0f * scratch.drawn.measure(model, scratch.collision_world, state, head_motion);
+  const auto t_before = Clock::now();
+  // collisions: hair–hair, then head and body
+  const collide::CollisionStats cs = collide::collide(model, scratch.collision_world, state,
+                                                      head_motion, params, scratch.collision);
   st.hair_contacts = cs.hair_contacts;
+  st.hair_pushes_capped = cs.hair_pushes_capped;
   st.head_contacts = cs.head_contacts;
   st.hair_pairs_tested = cs.hair_pairs_tested;
   const auto t_col = Clock::now();
   lod::updateMorphs(model, state);
+  collide::keepMorphsOutside(model, scratch.collision_world, state, head_motion, params);
   lod::measureForces(model, state, dt, scratch.selector);
+  const auto t_lod_after = Clock::now();
+  // what is drawn, after the step
+  st.max_penetration_mm =
+      1000.0f * scratch.drawn.measure(model, scratch.collision_world, state, head_motion);
+  st.max_transition_jump_mm = 1000.0f * scratch.transition.measure(model, state, dt);
+  st.hair_overlap_mm = 1000.0f * collide::hairOverlap(model, state, params, scratch.collision);
   using Ms = std::chrono::duration<double, std::milli>;
-  st.lod_ms = Ms(t_lod - t_inputs).count() + Ms(Clock::now() - t_col).count();
+  st.lod_ms = Ms(t_lod - t_inputs).count() + Ms(t_lod_after - t_col).count();
+  st.measure_ms = Ms(t_before - t_dyn).count() + Ms(Clock::now() - t_lod_after).count();
   // the inputs (head kinematics, wind) belong to the dynamics
   st.dyn_ms = Ms(t_inputs - t_start).count() + Ms(t_dyn - t_lod).count();
-  st.collide_ms = Ms(t_col - t_dyn).count();
+  st.collide_ms = Ms(t_col - t_before).count();
   state.stats = st;
   state.time += dt;
   state.frame += 1;

@@ -7,6 +7,8 @@
 #include "core/model.h"
 #include "core/state.h"
 #include "lod/selection.h"
+#include "lod/transition_measure.h"
+#include "sim/drawn_penetration.h"
 #include "sim/dynamics.h"
 
 namespace hairlod::sim {
@@ -29,15 +31,22 @@ struct Stepper {
   lod::Selector selector;
   collide::CollisionWorld collision_world;  // the head's and body's hierarchies (built once)
   collide::CollisionScratch collision;
+  DrawnPenetration drawn;             // max_penetration_mm and the same before the response
+  lod::TransitionMeasure transition;  // max_transition_jump_mm
+  std::vector<Level> levels_before;   // each section's level before the frame's switches
+  std::vector<int> placed;            // skeletons a refinement placed this frame
 };
 
 /// The collision parameters of a model's scene and the frame's controls.
 collide::CollisionParams collisionParams(const Model& model, const Controls& controls);
 
 /// Advances the state by one frame of length dt (s): level-of-detail selection and
-/// transitions (lod::updateLevels, through controls.camera), then per simulated level
-/// model.scene.physics.substeps (or more) RK4 sub-steps with length restore, then hair–hair,
-/// head and body collisions (collide::collide); fills state.stats.
+/// transitions (lod::updateLevels, through controls.camera; a refinement's children are
+/// then taken out of the head and body, collide::resolveSkeletons), then per simulated
+/// level model.scene.physics.substeps (or more) RK4 sub-steps with length restore, then
+/// hair–hair, head and body collisions (collide::collide); fills state.stats, the drawn
+/// measures included (DrawnPenetration after the dynamics and after the collisions,
+/// lod::TransitionMeasure).
 void step(const Model& model, State& state, const Controls& controls, double dt, Stepper& scratch);
 /// The same with a throwaway scratch (allocates; for tests and simple hosts).
 void step(const Model& model, State& state, const Controls& controls, double dt);

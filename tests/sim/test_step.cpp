@@ -61,8 +61,17 @@ TEST(Step, AdvancesTimeAndFillsStatistics) {
   EXPECT_EQ(s.stats.sections_at[levelIndex(Level::Strand)], 20);
   EXPECT_EQ(s.stats.sections_at[levelIndex(Level::Strip)], 0);
   EXPECT_GT(s.stats.dyn_ms, 0.0);
-  EXPECT_GE(s.stats.hair_contacts, 0);
-  EXPECT_LT(s.stats.max_length_error, 1e-4f);
+  EXPECT_GT(s.stats.collide_ms, 0.0);
+  EXPECT_GT(s.stats.measure_ms, 0.0);
+  // the hair lies packed at its roots: some pairs overlap beyond their rest overlap
+  EXPECT_GT(s.stats.hair_pairs_tested, 0);
+  EXPECT_GT(s.stats.hair_contacts, 0);
+  EXPECT_LE(s.stats.hair_pushes_capped, s.stats.hair_contacts);
+  EXPECT_GE(s.stats.hair_overlap_mm, 0.0f);
+  EXPECT_LE(s.stats.max_penetration_mm, 0.5f);
+  // before the restore (measured 9.3e-4 on both kernels), and the restore's moves
+  EXPECT_LT(s.stats.max_length_error, 2e-3f);
+  EXPECT_GT(s.stats.max_length_correction_mm, 0.0f);
 }
 
 TEST(Step, SteppingWithAndWithoutAScratchAgree) {
