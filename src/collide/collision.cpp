@@ -365,10 +365,12 @@ void hairHair(const Model& model, const CollisionWorld& world, State& state,
 
 // Sets node's final position q (its parent's end p) and its velocity: no stretching velocity
 // relative to the parent and, where it touched a surface (outward `normal`, moving at
-// `surface_velocity`), no speed into the surface and Coulomb friction along it.
+// `surface_velocity`), no speed into the surface and Coulomb friction along it; with
+// `stick`, no speed along it either (only away from it).
 [[gnu::always_inline]] inline void setResponse(NodeState& ns, int node, const Vec3& p,
                                                const Vec3& q, bool touched, const Vec3& normal,
-                                               const Vec3& surface_velocity, float friction) {
+                                               const Vec3& surface_velocity, float friction,
+                                               bool stick = false) {
   ns.setPosition(node, q);
   const Vec3 d = (q - p).normalized();
   Vec3 v = ns.velocity(node);
@@ -382,6 +384,7 @@ void hairHair(const Model& model, const CollisionWorld& world, State& state,
       const float keep = vt_len > 1e-12f ? std::max(0.0f, 1.0f - friction * -vn / vt_len) : 0.0f;
       vr = keep * vt;
     }
+    if (stick) vr = std::max(0.0f, vr.dot(normal)) * normal;
     v = surface_velocity + vr;
   }
   ns.setVelocity(node, v);
@@ -440,6 +443,7 @@ struct SkeletonSegment {
 // and the surface's velocity.
 struct SurfaceContact {
   bool touched = false;
+  bool stick = false;  // speed along the surface taken off too (a strip's edge: see meshesForStrip)
   Vec3 normal = Vec3::UnitY(), velocity = Vec3::Zero();
 };
 
@@ -478,7 +482,7 @@ void walkNode(const SkeletonPool& pool, NodeState& ns, int node, int index,
   SurfaceContact sc;
   resolve(seg, q, sc, res);
   if (sc.touched) ++res.contacts;
-  setResponse(ns, node, seg.p, q, sc.touched, sc.normal, sc.velocity, P.friction);
+  setResponse(ns, node, seg.p, q, sc.touched, sc.normal, sc.velocity, P.friction, sc.stick);
 }
 
 // Walks skeleton s from the root outward, node by node (walkNode).
@@ -667,31 +671,34 @@ SkeletonResult meshesForSkeleton(const SkeletonPool& pool, NodeState& ns, int s,
 }
 
 // Head and body by their hierarchies for one strip, root outward. A strip segment is the box
-// of its three clusters (paper §5.3): its centre line and its two edge lines, parent node ∓ the
-// parent's core half width to tip ∓ the tip's (stripCoreHalfWidth, carried by the node frames,
-// so the box's base is its parent's tip edge), each swept by the strip's radius: as wide and
-// as thick as the strip is drawn. (The rectangle query of the whole box was tried first: a
-// rectangle keeps the tip's width down to its base, where only the parent can move it, and
-// its pushes there, amplified by turning the segment about its parent, kicked the strip.)
-// Each line nearer than its reach turns the segment about its (final) parent node so that its
-// closest point leaves by the shortfall, as a strand's segment does; a line whose tip end is
-// inside has that end put back at its reach. The width turns with the segment (its frame is
-// carried along it). The root segment starts on the scalp: only its tip's three points are
-// queried. A segment skips its queries while its clearance, last found (the least of its three
-// lines) less how far its ends and widths moved since, or its parent's less its reach from the
-// parent node, shows it clear.
+// of its clusters (paper §5.3) along three lines: its centre line, swept by the strip's radius
+// (the reach of its middle cluster), and its two drawn edges, parent node ∓ the parent's drawn
+// half width to tip ∓ the tip's (carried by the node frames, so the box's base is its parent's
+// tip edge), which keep the offset: the drawn surface stays out of the head and body, and the
+// edges push only where the strip is rolled or bent across a curved surface. (Edges swept by
+// the full radius were tried: on a curved head both edges touch at rest, their pushes along
+// the surface's tilted normals rolled the strip from edge to edge frame after frame, and a
+// still strip chattered at ~1 m/s. The rectangle query of the whole box before that: it keeps
+// the tip's width down to its base, where only the parent can move it, and its pushes there,
+// amplified by turning the segment about its parent, kicked the strip by up to 46 mm.)
+// Each line nearer than its reach needs the tip moved along its contact's normal (or, for a
+// line whose tip end is inside, that end put back on the surface); one move gives each line
+// what it needs. The width turns with the segment (its frame is carried along it). The root
+// segment starts on the scalp: only its tip's three points are queried. A segment skips its
+// queries while its clearance, last found, less how far its ends and widths moved since, or
+// its parent's less its reach from the parent node, shows it clear.
 SkeletonResult meshesForStrip(const SkeletonPool& pool, NodeState& ns, int s, const Mat3& head_R,
                               const Collider* cols, int ncol, const CollisionParams& P,
                               std::array<CollisionScratch::Clearance, 2>& cache) {
   Frame frame = rootFrame(pool, s, head_R);  // the parent node's frame (final)
   const int o = pool.node_offset[s];
-  Vec3 base_w = frame.toWorld(stripCoreHalfWidth(pool, o));  // the parent's core half width
+  Vec3 base_w = frame.toWorld(pool.half_width[o]);  // the parent's drawn half width
   float parent_clear[2] = {-kInf, -kInf};
   const auto widthAt = [&](const Vec3& p, const Vec3& q, int node) {
     const Vec3 e = q - p;
     const float l = e.norm();
     const Frame f = l > 1e-12f ? transportFrame(frame, e / l) : frame;
-    const Vec3 w = f.toWorld(stripCoreHalfWidth(pool, node));
+    const Vec3 w = f.toWorld(pool.half_width[node]);
     return Vec3(w - w.dot(f.z) * f.z);
   };
   const auto resolve = [&](const SkeletonSegment& seg, Vec3& q, SurfaceContact& sc,
@@ -699,6 +706,7 @@ SkeletonResult meshesForStrip(const SkeletonPool& pool, NodeState& ns, int s, co
     const int node = seg.node, i = seg.index;
     const Vec3& p = seg.p;
     const float len = seg.length, reach = seg.reach;
+    const float edge_reach = 0.25f * P.offset;
     bool moved = false;
     float seen[2] = {-kInf, -kInf};
     for (int round = 0; round < kRounds; ++round) {
@@ -728,14 +736,26 @@ SkeletonResult meshesForStrip(const SkeletonPool& pool, NodeState& ns, int s, co
         const float look = own > -kInf     ? reach + kMargin + shift
                            : clear > -kInf ? reach + kMargin + std::max(0.0f, -clear)
                                            : kFar;
-        // the three lines (their nearest contact, and whether any end inside)
+        // the three lines: what each needs of the tip (a move along its contact's normal, or
+        // for a line whose tip end is inside, that end put back on the surface at its reach),
+        // then one move that gives each line what it needs, the largest need first and each
+        // other's remainder along its own normal after it (a strip lying across a curved
+        // surface touches with both edges: pushed by one edge at a time it rolled from edge to
+        // edge, frame after frame)
+        struct Need {
+          Vec3 normal, on_mesh;
+          float amount;  // m, along the normal
+          bool edge = false;
+        };
+        Need needs[3];
+        int count = 0, largest = -1;
         float least = look;
-        bool contact = false;
-        MeshContact near;
         int hint = cl.hint[node] >= 0 ? cl.hint[node] : i > 1 ? cl.hint[node - 1] : -1;
         for (int k = -1; k <= 1; ++k) {
           const float f = static_cast<float>(k);
           const Vec3 a = la + f * lw0, b = lb + f * lw;
+          // the centre line keeps the strip's reach, an edge the offset (see above)
+          const float need = k == 0 ? reach : edge_reach;
           ++res.queries;
           MeshContact hit;
           const bool found = i == 1 ? col.bvh->closestToPoint(b, look, hit, hint)
@@ -743,56 +763,83 @@ SkeletonResult meshesForStrip(const SkeletonPool& pool, NodeState& ns, int s, co
           if (!found) continue;
           hint = hit.triangle;
           const bool outside = hit.distance > kTouching && !hit.inside;
-          const float d = outside ? hit.distance : -1.0f;
-          if (d < least) {
-            least = d;
-            near = hit;
-            if (i == 1) near.t = 1.0f;
-            near.on_query = b;  // the line's tip end (for a crossing)
-            contact = d < reach;
+          // (the clearance kept is the centre line's: an edge's counts as its distance plus
+          // what its reach falls short of the centre's)
+          least = std::min(least, outside ? hit.distance + (reach - need) : -1.0f);
+          if (outside && hit.distance >= need) continue;
+          Need& nd = needs[count];
+          if (outside) {
+            // the line turned about p so that its closest point leaves by the shortfall
+            const float t = i == 1 ? 1.0f : std::max(hit.t, 0.2f);
+            nd = {hit.normal, hit.on_mesh, (need + kPushSlack - hit.distance) / t};
+          } else {
+            // the line crosses the surface or lies inside. Its tip end inside: that end back
+            // on the surface at its reach. Else it crosses near its base (an edge's base, its
+            // parent's drawn edge, may be inside where the parent could not lift it, as at a
+            // root on a curved scalp): that is the parent's to mend, and a move of the tip
+            // there would throw the segment; nearer the tip it is turned out as above
+            MeshContact tip;
+            if (col.bvh->closestToPoint(b, len + look, tip, hit.triangle) && tip.inside) {
+              const Vec3 move = tip.on_mesh + (need + kPushSlack) * tip.normal - b;
+              const float ml = move.norm();
+              nd = {ml > 1e-12f ? Vec3(move / ml) : tip.normal, tip.on_mesh, ml};
+            } else if (i > 1 && hit.t >= 0.25f) {
+              nd = {hit.normal, hit.on_mesh, (need + kPushSlack) / hit.t};
+            } else {
+              continue;
+            }
           }
+          nd.edge = k != 0;
+          if (largest < 0 || nd.amount > needs[largest].amount) largest = count;
+          ++count;
         }
         cl.hint[node] = hint;
-        if (!contact) {
+        if (count == 0) {
           cl.distance[node] = seen[c] = least;
           continue;
         }
         cl.distance[node] = -1.0f;  // in contact: unknown until it is queried again
         seen[c] = -kInf;
-        Vec3 dq;
-        if (least > 0.0f) {
-          // the line turned about p so that its closest point leaves by the shortfall
-          dq = ((reach + kPushSlack - near.distance) / std::max(near.t, 0.2f)) * near.normal;
-        } else {
-          // the line crosses the surface or lies inside: its tip end is inside (its base, the
-          // parent's tip, is outside); put it back on the surface at its reach
-          MeshContact tip;
-          if (col.bvh->closestToPoint(near.on_query, len + look, tip, near.triangle) && tip.inside)
-            near = MeshContact{tip.distance, true, near.on_query, tip.on_mesh,
-                               tip.normal,   1.0f, tip.triangle};
-          dq = near.on_mesh + (reach + kPushSlack) * near.normal - near.on_query;
+        Vec3 dq = needs[largest].amount * needs[largest].normal;
+        for (int k = 0; k < count; ++k) {
+          const float rest = needs[k].amount - dq.dot(needs[k].normal);
+          if (k != largest && rest > 0.0f) dq += rest * needs[k].normal;
         }
         q += col.R * dq;
-        sc.normal = col.R * near.normal;
-        sc.velocity = col.velocity(near.on_mesh);
+        sc.normal = col.R * needs[largest].normal;
+        sc.velocity = col.velocity(needs[largest].on_mesh);
+        sc.stick = sc.stick || needs[largest].edge;
         moved = sc.touched = true;
       }
       if (!moved) break;
     }
     if (moved) {
+      // the rounds ended with a move: the length restored, then a tip point (the node or an
+      // end of its drawn width) still inside is put back on the surface (the segment turned by
+      // its depth along the surface's normal, its length kept), twice at most; what is left
+      // is measured (for the response's own count; the drawn measure is the step's)
       q = p + len * (q - p).normalized();
-      // what is left inside at the tip (for the response's own count; the drawn measure is
-      // the step's)
-      const Vec3 w = widthAt(p, q, node);
-      for (int c = 0; c < ncol; ++c) {
-        cache[c].distance[node] = -1.0f;
-        for (int k = -1; k <= 1; ++k) {
-          MeshContact chk;
-          if (cols[c].bvh->closestToPoint(cols[c].toLocal(q + static_cast<float>(k) * w), kFar,
-                                          chk) &&
-              chk.inside)
-            res.penetration = std::max(res.penetration, chk.distance);
+      for (int mend = 0; mend < 2; ++mend) {
+        const Vec3 w = widthAt(p, q, node);
+        bool inside = false;
+        for (int c = 0; c < ncol; ++c) {
+          cache[c].distance[node] = -1.0f;
+          for (int k = -1; k <= 1; ++k) {
+            MeshContact chk;
+            if (!cols[c].bvh->closestToPoint(cols[c].toLocal(q + static_cast<float>(k) * w), kFar,
+                                             chk) ||
+                !chk.inside)
+              continue;
+            if (mend == 1) {
+              res.penetration = std::max(res.penetration, chk.distance);
+              continue;
+            }
+            q += (chk.distance + edge_reach + kPushSlack) * (cols[c].R * chk.normal);
+            inside = true;
+          }
         }
+        if (!inside) break;
+        q = p + len * (q - p).normalized();
       }
     }
     for (int c = 0; c < ncol; ++c) parent_clear[c] = moved ? -kInf : seen[c];
@@ -804,7 +851,7 @@ SkeletonResult meshesForStrip(const SkeletonPool& pool, NodeState& ns, int s, co
     const Vec3 e = ns.position(o + i) - ns.position(o + i - 1);
     const float l = e.norm();
     if (l > 1e-12f) frame = transportFrame(frame, e / l);
-    base_w = frame.toWorld(stripCoreHalfWidth(pool, o + i));
+    base_w = frame.toWorld(pool.half_width[o + i]);
     base_w -= base_w.dot(frame.z) * frame.z;
   }
   return res;
@@ -1036,7 +1083,8 @@ SkeletonResult fieldsForSkeletons(const SkeletonPool& pool, NodeState& ns, const
 }
 
 // Head and body by their distance fields for one strip, root outward: the segment's three
-// lines (meshesForStrip) sampled at their tip ends and midpoints, each nearer than its reach
+// lines (meshesForStrip: the centre with the strip's reach, the drawn edges with a quarter of
+// the offset) sampled at their tip ends and midpoints, each nearer than its reach
 // turning the segment about its parent node by its shortfall over where along it lies; then
 // the tip node measured as fieldSegment does.
 SkeletonResult fieldsForStrip(const SkeletonPool& pool, NodeState& ns, int s, const Mat3& head_R,
@@ -1044,7 +1092,7 @@ SkeletonResult fieldsForStrip(const SkeletonPool& pool, NodeState& ns, int s, co
                               std::array<CollisionScratch::Clearance, 2>& cache) {
   Frame frame = rootFrame(pool, s, head_R);
   const int o = pool.node_offset[s];
-  Vec3 base_w = frame.toWorld(stripCoreHalfWidth(pool, o));
+  Vec3 base_w = frame.toWorld(pool.half_width[o]);
   const auto resolve = [&](const SkeletonSegment& seg, Vec3& q, SurfaceContact& sc,
                            SkeletonResult& res) {
     const Vec3& p = seg.p;
@@ -1054,7 +1102,7 @@ SkeletonResult fieldsForStrip(const SkeletonPool& pool, NodeState& ns, int s, co
       const float el = e.norm();
       if (el > 1e-12f) q = p + (len / el) * e;
       const Frame f = transportFrame(frame, (q - p).normalized());
-      Vec3 w = f.toWorld(stripCoreHalfWidth(pool, seg.node));
+      Vec3 w = f.toWorld(pool.half_width[seg.node]);
       w -= w.dot(f.z) * f.z;
       bool moved = false;
       for (int c = 0; c < ncol; ++c) {
@@ -1067,12 +1115,15 @@ SkeletonResult fieldsForStrip(const SkeletonPool& pool, NodeState& ns, int s, co
           const Vec3 local = col.toLocal(x);
           Vec3 g;
           const float dist = col.field->sample(local, g);
-          if (dist >= reach) continue;
+          // the centre keeps the strip's reach, the drawn edges a quarter of the offset (as
+          // meshesForStrip)
+          const float need = j % 3 == 1 ? reach : std::min(0.25f * P.offset, reach);
+          if (dist >= need) continue;
           const float gl = g.norm();
           const Vec3 nl =
               gl > 1e-6f ? Vec3(g / gl) : Vec3(local - col.bvh->boundingSphere().p).normalized();
           const Vec3 normal = col.R * nl;
-          q += ((reach + kPushSlack - dist) / along) * normal;
+          q += ((need + kPushSlack - dist) / along) * normal;
           sc.normal = normal;
           sc.velocity = col.velocity(local - dist * nl);
           moved = sc.touched = true;
@@ -1091,7 +1142,7 @@ SkeletonResult fieldsForStrip(const SkeletonPool& pool, NodeState& ns, int s, co
     const Vec3 e = ns.position(o + i) - ns.position(o + i - 1);
     const float l = e.norm();
     if (l > 1e-12f) frame = transportFrame(frame, e / l);
-    base_w = frame.toWorld(stripCoreHalfWidth(pool, o + i));
+    base_w = frame.toWorld(pool.half_width[o + i]);
     base_w -= base_w.dot(frame.z) * frame.z;
   }
   return res;

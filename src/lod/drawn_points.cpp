@@ -42,9 +42,12 @@ void drawnPoints(const SkeletonPool& pool, Level level, int s, const Vec3* x, co
                                                 : pool.half_width[o + i]);
   int k = 0;
   for (int i = 0; i + 1 < n; ++i) {
-    out[k++] = 0.5f * (x[i] - h[i] + x[i + 1] - h[i + 1]);
+    // (the first segment's edge midpoints lie halfway to the root's edge, a chord of the
+    // scalp: they are taken a quarter of the way from node 1's corners instead)
+    const float t = i == 0 ? 0.25f : 0.5f;
+    out[k++] = (1.0f - t) * (x[i + 1] - h[i + 1]) + t * (x[i] - h[i]);
     out[k++] = 0.5f * (x[i] + x[i + 1]);
-    out[k++] = 0.5f * (x[i] + h[i] + x[i + 1] + h[i + 1]);
+    out[k++] = (1.0f - t) * (x[i + 1] + h[i + 1]) + t * (x[i] + h[i]);
     out[k++] = x[i + 1] - h[i + 1];
     out[k++] = x[i + 1];
     out[k++] = x[i + 1] + h[i + 1];

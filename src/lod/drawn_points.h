@@ -13,7 +13,9 @@
 //    of the three between nodes.
 // The root node is left out at every level: a root sits on the scalp by design (a cluster's
 // root ring half inside it, a strip's root edge in the scalp's tangent plane, a chord of a
-// curved scalp), and no response can move it.
+// curved scalp, up to ~1 mm inside for the widest strips), and no response can move it; a
+// strip's first edge points are taken a quarter of the way from node 1 to the root, not
+// halfway.
 
 #include "core/frames.h"
 #include "core/model.h"
