@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "sanitizer.h"
 #include "sim/step.h"
 #include "style/model_builder.h"
 
@@ -36,7 +37,8 @@ TEST(Consistency, StripFollowsTheMeanOfItsStrands) {
   sim::Stepper st_s, st_k;
   const SkeletonPool& sp = m.pool(Level::Strip);
   const SkeletonPool& kp = m.pool(Level::Strand);
-  const int frames = 150;  // 5 s at 30 fps
+  // 5 s at 30 fps (1 s under the sanitizers: two 8045-strand runs with every collision)
+  const int frames = test::underSanitizer(150, 30);
   const double dt = 1.0 / sc.physics.fps;
   // the strip's distance from its strands' mean at rest (zero: a parent's rest shape is
   // its children's mean), as a reference
