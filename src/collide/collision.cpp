@@ -1385,17 +1385,54 @@ float hairOverlap(const Model& model, const State& state, const CollisionParams&
   tbb::combinable<float> worst(0.0f);
   tbb::parallel_for(0, w.response_chunks, [&](int k) {
     float& d = worst.local();
-    for (const PairResponse& pr : w.responses[k]) {
+    // the exact distance of a pair with a strip; two lines eight at a time in float lanes
+    // (lanes::closestLines, the grid's own test), in double where float cannot pick their
+    // closest points
+    const std::vector<PairResponse>& rs = w.responses[k];
+    int batch[8], n = 0;
+    const auto exact = [&](const PairResponse& pr) {
       const int a = pr.volume[0], b = pr.volume[1];
-      float gap;
-      if (segs.isStrip(a) || segs.isStrip(b))
-        gap = segs.isStrip(a) && segs.isStrip(b) ? distance(segs.rect(a), segs.rect(b))
-              : segs.isStrip(a)                  ? distance(segs.rect(a), segs.line(b))
-                                                 : distance(segs.line(a), segs.rect(b));
-      else
-        gap = distance(segs.line(a), segs.line(b));
+      const float gap = segs.isStrip(a) && segs.isStrip(b) ? distance(segs.rect(a), segs.rect(b))
+                        : segs.isStrip(a)                  ? distance(segs.rect(a), segs.line(b))
+                        : segs.isStrip(b)                  ? distance(segs.line(a), segs.rect(b))
+                                                           : distance(segs.line(a), segs.line(b));
       d = std::max(d, -gap - pr.allowed);
+    };
+    const auto flush = [&]() {
+      F8 p1[3], d1[3], p2[3], d2[3], reach, allowed;
+      for (int q = 0; q < 8; ++q) {
+        const PairResponse& pr = rs[batch[q < n ? q : 0]];
+        const int a = pr.volume[0], b = pr.volume[1];
+        const float pa[3] = {segs.ax[a], segs.ay[a], segs.az[a]};
+        const float qa[3] = {segs.bx[a], segs.by[a], segs.bz[a]};
+        const float pb[3] = {segs.ax[b], segs.ay[b], segs.az[b]};
+        const float qb[3] = {segs.bx[b], segs.by[b], segs.bz[b]};
+        for (int e = 0; e < 3; ++e) {
+          p1[e][q] = pa[e], d1[e][q] = qa[e] - pa[e];
+          p2[e][q] = pb[e], d2[e][q] = qb[e] - pb[e];
+        }
+        reach[q] = segs.r[a] + segs.r[b];
+        allowed[q] = pr.allowed;
+      }
+      const lanes::ClosestLines cl = lanes::closestLines(p1, d1, p2, d2);
+      const F8 over = reach - cl.distance - allowed;
+      for (int q = 0; q < n; ++q)
+        if (cl.valid[q])
+          d = std::max(d, over[q]);
+        else
+          exact(rs[batch[q]]);
+      n = 0;
+    };
+    for (int j = 0; j < static_cast<int>(rs.size()); ++j) {
+      const PairResponse& pr = rs[j];
+      if (segs.isStrip(pr.volume[0]) || segs.isStrip(pr.volume[1])) {
+        exact(pr);
+        continue;
+      }
+      batch[n++] = j;
+      if (n == 8) flush();
     }
+    if (n > 0) flush();
   });
   return worst.combine([](float x, float y) { return std::max(x, y); });
 }
