@@ -66,10 +66,13 @@ void step(const Model& model, State& state, const Controls& controls, double dt,
   const lod::CameraView camera = lod::evaluateCamera(controls.camera, state.time);
   // (the coarse fields that bound clearances from the second frame on: the first has no
   // clearances to bound, and a throwaway stepper never needs them)
+  using Ms = std::chrono::duration<double, std::milli>;
+  const auto t_world = Clock::now();
   if (!scratch.collision_world.builtFor(model))
     scratch.collision_world.build(model);
   else
     scratch.collision_world.buildClearanceFields();
+  double collide_before_ms = Ms(Clock::now() - t_world).count();  // counted as collision
   const collide::CollisionParams params = collisionParams(model, controls);
   scratch.levels_before.assign(state.section_level.begin(), state.section_level.end());
   const lod::LodStats ls = lod::updateLevels(model, state, controls.lod_mode, camera, head,
@@ -80,6 +83,7 @@ void step(const Model& model, State& state, const Controls& controls, double dt,
   // a refinement's children, placed from their parent, taken out of the head and body (at
   // the frame's start, where they were placed) before they are simulated or drawn
   if (ls.transitions > 0) {
+    const auto t_placed = Clock::now();
     const collide::RigidMotion start{k0.R.cast<float>(), k0.T.cast<float>(), k0.dR.cast<float>(),
                                      k0.dT.cast<float>()};
     for (int li = 1; li < kLevelCount; ++li) {
@@ -94,6 +98,7 @@ void step(const Model& model, State& state, const Controls& controls, double dt,
       collide::resolveSkeletons(model, scratch.collision_world, state, start, params,
                                 static_cast<Level>(li), scratch.placed, scratch.collision);
     }
+    collide_before_ms += Ms(Clock::now() - t_placed).count();
   }
   lod::captureVelocities(model, state, scratch.selector);
   const auto t_lod = Clock::now();
@@ -142,12 +147,11 @@ void step(const Model& model, State& state, const Controls& controls, double dt,
       1000.0f * scratch.drawn.measure(model, scratch.collision_world, state, head_motion);
   st.max_transition_jump_mm = 1000.0f * scratch.transition.measure(model, state, dt);
   st.hair_overlap_mm = 1000.0f * collide::hairOverlap(model, state, params, scratch.collision);
-  using Ms = std::chrono::duration<double, std::milli>;
-  st.lod_ms = Ms(t_lod - t_inputs).count() + Ms(t_lod_after - t_col).count();
+  st.lod_ms = Ms(t_lod - t_inputs).count() - collide_before_ms + Ms(t_lod_after - t_col).count();
   st.measure_ms = Ms(t_before - t_dyn).count() + Ms(Clock::now() - t_lod_after).count();
   // the inputs (head kinematics, wind) belong to the dynamics
   st.dyn_ms = Ms(t_inputs - t_start).count() + Ms(t_dyn - t_lod).count();
-  st.collide_ms = Ms(t_col - t_before).count();
+  st.collide_ms = collide_before_ms + Ms(t_col - t_before).count();
   state.stats = st;
   state.time += dt;
   state.frame += 1;
