@@ -674,12 +674,13 @@ SkeletonResult meshesForSkeleton(const SkeletonPool& pool, NodeState& ns, int s,
 // of its clusters (paper §5.3) along three lines: its centre line, swept by the strip's radius
 // (the reach of its middle cluster), and its two drawn edges, parent node ∓ the parent's drawn
 // half width to tip ∓ the tip's (carried by the node frames, so the box's base is its parent's
-// tip edge), which keep the offset: the drawn surface stays out of the head and body, and the
-// edges push only where the strip is rolled or bent across a curved surface. (Edges swept by
-// the full radius were tried: on a curved head both edges touch at rest, their pushes along
-// the surface's tilted normals rolled the strip from edge to edge frame after frame, and a
-// still strip chattered at ~1 m/s. The rectangle query of the whole box before that: it keeps
-// the tip's width down to its base, where only the parent can move it, and its pushes there,
+// tip edge), which keep a quarter of the offset: the drawn surface stays out of the head and
+// body, and the edges push only where the strip is rolled or bent across a curved surface.
+// (Edges swept by the full radius, and edges at the offset, were tried: on a curved head both
+// edges touch at rest, their pushes along the surface's tilted normals rolled the strip from
+// edge to edge frame after frame, and a still strip chattered at ~1 m/s; an edge's contact
+// also takes the speed along the surface off. The rectangle query of the whole box before that: it
+// keeps the tip's width down to its base, where only the parent can move it, and its pushes there,
 // amplified by turning the segment about its parent, kicked the strip by up to 46 mm.)
 // Each line nearer than its reach needs the tip moved along its contact's normal (or, for a
 // line whose tip end is inside, that end put back on the surface); one move gives each line
@@ -754,7 +755,7 @@ SkeletonResult meshesForStrip(const SkeletonPool& pool, NodeState& ns, int s, co
         for (int k = -1; k <= 1; ++k) {
           const float f = static_cast<float>(k);
           const Vec3 a = la + f * lw0, b = lb + f * lw;
-          // the centre line keeps the strip's reach, an edge the offset (see above)
+          // the centre line keeps the strip's reach, an edge a quarter of the offset (above)
           const float need = k == 0 ? reach : edge_reach;
           ++res.queries;
           MeshContact hit;
