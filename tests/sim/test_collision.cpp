@@ -229,6 +229,15 @@ TEST(Collision, ResultsDoNotDependOnThreads) {
     EXPECT_EQ(one.stats.head_contacts, two.stats.head_contacts) << k;
     EXPECT_GT(one.stats.head_contacts, 0) << k;
     EXPECT_EQ(one.stats.hair_pairs_tested, two.stats.hair_pairs_tested) << k;
+    // the drawn measures too
+    EXPECT_EQ(one.stats.max_penetration_mm, two.stats.max_penetration_mm) << k;
+    EXPECT_EQ(one.stats.max_penetration_before_response_mm,
+              two.stats.max_penetration_before_response_mm)
+        << k;
+    EXPECT_GT(one.stats.max_penetration_before_response_mm, 0.0f) << k;
+    EXPECT_EQ(one.stats.hair_overlap_mm, two.stats.hair_overlap_mm) << k;
+    EXPECT_EQ(one.stats.hair_pushes_capped, two.stats.hair_pushes_capped) << k;
+    EXPECT_EQ(one.stats.max_length_error, two.stats.max_length_error) << k;
   }
 }
 
