@@ -428,6 +428,16 @@ Vec3 turnOutOfSurfaces(const Vec3& p, Vec3 q, float len, int ncol, const InsideO
 struct SkeletonResult {
   int contacts = 0, queries = 0;
   float penetration = 0.0f;
+  void add(const SkeletonResult& r) {
+    contacts += r.contacts;
+    queries += r.queries;
+    penetration = std::max(penetration, r.penetration);
+  }
+  void addTo(CollisionStats& out) const {
+    out.head_contacts += contacts;
+    out.head_queries += queries;
+    out.max_penetration = std::max(out.max_penetration, penetration);
+  }
 };
 
 // The segment ending at `node` (the index-th of its skeleton) as the head and body see it:
@@ -1239,16 +1249,10 @@ CollisionStats resolveSkeletons(const Model& model, const CollisionWorld& world,
           : strip          ? meshesForStrip(pool, ns, s, head.R, cols, ncol, P, w.clearance[li])
           : P.field        ? fieldsForSkeletons(pool, ns, &s, 1, cols, ncol, P, w.clearance[li])
                            : meshesForSkeleton(pool, ns, s, cols, ncol, P, w.clearance[li], seed);
-      a.contacts += res.contacts;
-      a.queries += res.queries;
-      a.penetration = std::max(a.penetration, res.penetration);
+      a.add(res);
     }
   });
-  acc.combine_each([&](const SkeletonResult& a) {
-    out.head_contacts += a.contacts;
-    out.head_queries += a.queries;
-    out.max_penetration = std::max(out.max_penetration, a.penetration);
-  });
+  acc.combine_each([&](const SkeletonResult& a) { a.addTo(out); });
   return out;
 }
 
@@ -1268,59 +1272,38 @@ CollisionStats collide(const Model& model, const CollisionWorld& world, State& s
     const Level lv = static_cast<Level>(li);
     const SkeletonPool& pool = model.pools[li];
     NodeState& ns = state.nodes[li];
-    struct Acc {
-      int contacts = 0, queries = 0;
-      float penetration = 0.0f;
-    };
-    tbb::combinable<Acc> acc;
+    tbb::combinable<SkeletonResult> acc;
     if (P.field) {
       // eight skeletons at a time, in fixed groups (lanes change the cost, never the result)
       const int groups = (pool.skeleton_count + 7) / 8;
       tbb::parallel_for(tbb::blocked_range<int>(0, groups, 8), [&](const auto& r) {
-        Acc& a = acc.local();
+        SkeletonResult& a = acc.local();
         for (int g = r.begin(); g != r.end(); ++g) {
           int skel[8], count = 0;
           for (int s = 8 * g; s < std::min(8 * g + 8, pool.skeleton_count); ++s)
             if (sectionSimulated(state, lv, pool.section[s])) skel[count++] = s;
           if (count == 0) continue;
           if (lv == Level::Strip && !pool.half_width.empty()) {
-            for (int k = 0; k < count; ++k) {
-              const SkeletonResult one =
-                  fieldsForStrip(pool, ns, skel[k], head.R, cols, ncol, P, w.clearance[li]);
-              a.contacts += one.contacts;
-              a.queries += one.queries;
-              a.penetration = std::max(a.penetration, one.penetration);
-            }
+            for (int k = 0; k < count; ++k)
+              a.add(fieldsForStrip(pool, ns, skel[k], head.R, cols, ncol, P, w.clearance[li]));
             continue;
           }
-          const SkeletonResult k =
-              fieldsForSkeletons(pool, ns, skel, count, cols, ncol, P, w.clearance[li]);
-          a.contacts += k.contacts;
-          a.queries += k.queries;
-          a.penetration = std::max(a.penetration, k.penetration);
+          a.add(fieldsForSkeletons(pool, ns, skel, count, cols, ncol, P, w.clearance[li]));
         }
       });
     } else {
       tbb::parallel_for(tbb::blocked_range<int>(0, pool.skeleton_count, 64), [&](const auto& r) {
-        Acc& a = acc.local();
+        SkeletonResult& a = acc.local();
         int seed[2] = {-1, -1};  // hints for root segments never queried (they change the cost)
         for (int s = r.begin(); s != r.end(); ++s) {
           if (!sectionSimulated(state, lv, pool.section[s])) continue;
-          const SkeletonResult k =
-              lv == Level::Strip && !pool.half_width.empty()
-                  ? meshesForStrip(pool, ns, s, head.R, cols, ncol, P, w.clearance[li])
-                  : meshesForSkeleton(pool, ns, s, cols, ncol, P, w.clearance[li], seed);
-          a.contacts += k.contacts;
-          a.queries += k.queries;
-          a.penetration = std::max(a.penetration, k.penetration);
+          a.add(lv == Level::Strip && !pool.half_width.empty()
+                    ? meshesForStrip(pool, ns, s, head.R, cols, ncol, P, w.clearance[li])
+                    : meshesForSkeleton(pool, ns, s, cols, ncol, P, w.clearance[li], seed));
         }
       });
     }
-    acc.combine_each([&](const Acc& a) {
-      out.head_contacts += a.contacts;
-      out.head_queries += a.queries;
-      out.max_penetration = std::max(out.max_penetration, a.penetration);
-    });
+    acc.combine_each([&](const SkeletonResult& a) { a.addTo(out); });
   }
   return out;
 }

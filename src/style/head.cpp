@@ -191,4 +191,26 @@ Head buildHead(const HeadDesc& desc, const TriangleMesh* obj, const BodyDesc& bo
   return head;
 }
 
+TriangleMesh sphereMesh(const Vec3& c, float r, int rings) {
+  TriangleMesh m;
+  rings = std::max(rings, 2);
+  const int seg = 2 * rings;
+  for (int i = 0; i <= rings; ++i) {
+    const double lat = kPi * (0.5 - static_cast<double>(i) / rings);
+    for (int j = 0; j < seg; ++j) {
+      const double lon = 2.0 * kPi * j / seg;
+      const Vec3d d(std::cos(lat) * std::sin(lon), std::sin(lat), std::cos(lat) * std::cos(lon));
+      m.positions.push_back(c + r * d.cast<float>());
+    }
+  }
+  for (int i = 0; i < rings; ++i)
+    for (int j = 0; j < seg; ++j) {
+      const int a = i * seg + j, b = (i + 1) * seg + j, cc = (i + 1) * seg + (j + 1) % seg,
+                d = i * seg + (j + 1) % seg;
+      if (i > 0) m.triangles.emplace_back(a, b, d);
+      if (i < rings - 1) m.triangles.emplace_back(d, b, cc);
+    }
+  return m;
+}
+
 }  // namespace hairlod::style

@@ -37,6 +37,11 @@ inline int craniumLastRow(int rings) {
 /// that hair falling down the back lands on it. 1520 triangles, world frame at rest.
 TriangleMesh proceduralShoulders();
 
+/// A latitude-longitude sphere of radius r around c (rings ≥ 2 rows from pole to pole, twice
+/// as many columns; counter-clockwise outside, no normals): a simple head for tests and
+/// hosts. Its facets lie within r·(1 − cos(π/rings)) inside the true sphere.
+TriangleMesh sphereMesh(const Vec3& c, float r, int rings);
+
 /// BodyDesc::mesh naming the built-in body.
 inline constexpr const char* kBuiltInShoulders = "shoulders";
 

@@ -117,29 +117,6 @@ TEST(Collision, EveryLevelStaysOutOfTheHead) {
     }
 }
 
-// A latitude-longitude sphere of radius r around c (its facets lie within r·(1 − cos(π/rings))
-// inside the true sphere: 9 µm for r = 3 cm and 64 rings).
-TriangleMesh sphereMesh(const Vec3& c, float r, int rings) {
-  TriangleMesh m;
-  const int seg = 2 * rings;
-  for (int i = 0; i <= rings; ++i) {
-    const double lat = kPi * (0.5 - static_cast<double>(i) / rings);
-    for (int j = 0; j < seg; ++j) {
-      const double lon = 2.0 * kPi * j / seg;
-      const Vec3d d(std::cos(lat) * std::sin(lon), std::sin(lat), std::cos(lat) * std::cos(lon));
-      m.positions.push_back(c + r * d.cast<float>());
-    }
-  }
-  for (int i = 0; i < rings; ++i)
-    for (int j = 0; j < seg; ++j) {
-      const int a = i * seg + j, b = (i + 1) * seg + j, cc = (i + 1) * seg + (j + 1) % seg,
-                d = i * seg + (j + 1) % seg;
-      if (i > 0) m.triangles.emplace_back(a, b, d);
-      if (i < rings - 1) m.triangles.emplace_back(d, b, cc);
-    }
-  return m;
-}
-
 // The least distance outside the sphere (c, r) of strip k's drawn points (negative: inside),
 // by the sphere itself (not the mesh the collision sees).
 float stripClearance(const Model& m, const State& s, int k, const Vec3& c, float r) {
@@ -179,7 +156,7 @@ void stripLeavesASphere(bool across) {
   const Vec3 away = (x[i] - m.head.ellipsoid_center).dot(normal) > 0.0f ? normal : Vec3(-normal);
   const Vec3 center =
       across ? Vec3(x[i] - (r - 0.003f) * away) : Vec3(x[i] + w + (r - 0.005f) * across_dir);
-  m.head.mesh = sphereMesh(center, r, 64);
+  m.head.mesh = style::sphereMesh(center, r, 64);
   m.head.body = TriangleMesh{};
   m.id = newModelId();
   const float before = stripClearance(m, rest, k, center, r);

@@ -21,28 +21,6 @@ bool craniumTriangle(const Eigen::Vector3i& t, int rings) {
   return t.maxCoeff() < craniumVertexCount(rings);
 }
 
-// a latitude-longitude sphere of radius r around c, without normals
-TriangleMesh sphereMesh(const Vec3& c, float r, int rings) {
-  TriangleMesh m;
-  const int seg = 2 * rings;
-  for (int i = 0; i <= rings; ++i) {
-    const double lat = kPi * (0.5 - static_cast<double>(i) / rings);
-    for (int j = 0; j < seg; ++j) {
-      const double lon = 2.0 * kPi * j / seg;
-      const Vec3d d(std::cos(lat) * std::sin(lon), std::sin(lat), std::cos(lat) * std::cos(lon));
-      m.positions.push_back(c + r * d.cast<float>());
-    }
-  }
-  for (int i = 0; i < rings; ++i)
-    for (int j = 0; j < seg; ++j) {
-      const int a = i * seg + j, b = (i + 1) * seg + j, cc = (i + 1) * seg + (j + 1) % seg,
-                d = i * seg + (j + 1) % seg;
-      if (i > 0) m.triangles.emplace_back(a, b, d);
-      if (i < rings - 1) m.triangles.emplace_back(d, b, cc);
-    }
-  return m;
-}
-
 // |(p - c) / r|: 1 on the ellipsoid, < 1 inside
 float ellipsoidNorm(const Vec3& p, const Vec3& c, const Vec3& r) {
   return (p - c).cwiseQuotient(r).norm();
@@ -167,7 +145,7 @@ TEST(FitInnerEllipsoid, ProceduralHeadGivesTheCranium) {
 TEST(FitInnerEllipsoid, TranslatedScaledSphere) {
   const Vec3 center(0.3f, -1.2f, 0.05f);
   const float radius = 0.25f;
-  const TriangleMesh m = sphereMesh(center, radius, 24);
+  const TriangleMesh m = style::sphereMesh(center, radius, 24);
   Vec3 c, r;
   fitInnerEllipsoid(m, c, r);
   EXPECT_NEAR((c - center).norm(), 0.0f, 1e-4f * radius);
@@ -194,7 +172,7 @@ TEST(BuildHead, BuiltInHead) {
 }
 
 TEST(BuildHead, ObjMeshFitsTheEllipsoidAndComputesMissingNormals) {
-  const TriangleMesh sphere = sphereMesh(Vec3(0, 0.01f, 0), 0.09f, 16);
+  const TriangleMesh sphere = style::sphereMesh(Vec3(0, 0.01f, 0), 0.09f, 16);
   ASSERT_TRUE(sphere.normals.empty());
   const Head head = buildHead(HeadDesc{}, &sphere);
   ASSERT_EQ(head.mesh.normals.size(), sphere.positions.size());
@@ -214,7 +192,7 @@ TEST(BuildHead, ExplicitEllipsoidOverrides) {
   const Head builtin = buildHead(desc, nullptr);
   EXPECT_EQ(builtin.ellipsoid_center, desc.ellipsoid_center);
   EXPECT_EQ(builtin.ellipsoid_radii, desc.ellipsoid_radii);
-  const TriangleMesh sphere = sphereMesh(Vec3::Zero(), 0.1f, 12);
+  const TriangleMesh sphere = style::sphereMesh(Vec3::Zero(), 0.1f, 12);
   const Head obj = buildHead(desc, &sphere);
   EXPECT_EQ(obj.ellipsoid_center, desc.ellipsoid_center);
   EXPECT_EQ(obj.ellipsoid_radii, desc.ellipsoid_radii);
