@@ -1,38 +1,18 @@
 #pragma once
-// Eight pairs of segment cores at once, in float lanes (GCC vector extensions: AVX2 where the
-// build has it, else what the compiler makes of them): the hair grid's test of two lines and
-// the response's rest overlap share these, so that a distance is computed one way wherever
-// it is computed in lanes.
-#include <immintrin.h>
-
+// Eight pairs of segment cores at once, in float lanes (core/lanes.h): the hair grid's test of
+// two lines and the response's rest overlap share this kernel, so that a distance is computed
+// one way wherever it is computed in lanes.
 #include <cmath>
+
+#include "core/lanes.h"
 
 namespace hairlod::collide::lanes {
 
-typedef float F8 __attribute__((vector_size(32)));
-typedef int I8 __attribute__((vector_size(32)));
-
-/// Bit k set where lane k of the mask is.
-inline unsigned maskBits(I8 mask) {
-#if defined(__AVX__)
-  return static_cast<unsigned>(_mm256_movemask_ps(reinterpret_cast<__m256>(mask)));
-#else
-  unsigned bits = 0;
-  for (int k = 0; k < 8; ++k) bits |= (mask[k] & 1u) << k;
-  return bits;
-#endif
-}
-
-/// x·y for three lanes each (x, y, z).
-inline F8 dot3(const F8* x, const F8* y) {
-  return x[0] * y[0] + x[1] * y[1] + x[2] * y[2];
-}
-
-/// v clamped to [0, 1] lane by lane (a NaN to 0).
-inline F8 clamp01(F8 v) {
-  v = v > 0.0f ? v : F8{};
-  return v < 1.0f ? v : F8{} + 1.0f;
-}
+using hairlod::lanes::clamp01;
+using hairlod::lanes::dot3;
+using hairlod::lanes::F8;
+using hairlod::lanes::I8;
+using hairlod::lanes::maskBits;
 
 /// The closest points of segments p1 + s·d1 and p2 + t·d2 (s, t in [0, 1]; each argument
 /// three lanes of x, y, z), by Ericson §5.1.9 in float, lane by lane.

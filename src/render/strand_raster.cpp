@@ -67,8 +67,8 @@ std::uint32_t mixColor(std::uint32_t a, std::uint32_t b, double t) {
 }
 
 // eight lanes: two pixels' four sample slots
-using vec8::v8f;
-using vec8::v8i;
+using lanes::F8;
+using lanes::I8;
 typedef float v4f __attribute__((vector_size(16)));
 typedef std::uint32_t v4u __attribute__((vector_size(16)));
 
@@ -285,13 +285,13 @@ void StrandRasterizer::draw(const RasterPoint* pts, const std::uint32_t* colors,
         std::memcpy(&bs.depth[q], &depths, sizeof depths);
       }
     // two pixels side by side, four sample slots each: lane 4k + s is pixel k's sample s
-    const v8f sx = {sp.x[0],     sp.x[1],     sp.x[2],     sp.x[3],
-                    sp.x[0] + 1, sp.x[1] + 1, sp.x[2] + 1, sp.x[3] + 1};
-    const v8f sy = {sp.y[0], sp.y[1], sp.y[2], sp.y[3], sp.y[0], sp.y[1], sp.y[2], sp.y[3]};
-    const v8i lane_bit = {1, 2, 4, 8, 1, 2, 4, 8};
-    const v8i upper = {0, 0, 0, 0, -1, -1, -1, -1};
-    const v8f row_offset = {0, 1, 2, 3, 4, 5, 6, 7};
-    const v8f pixel_lane = {0, 0, 0, 0, 1, 1, 1, 1};
+    const F8 sx = {sp.x[0],     sp.x[1],     sp.x[2],     sp.x[3],
+                   sp.x[0] + 1, sp.x[1] + 1, sp.x[2] + 1, sp.x[3] + 1};
+    const F8 sy = {sp.y[0], sp.y[1], sp.y[2], sp.y[3], sp.y[0], sp.y[1], sp.y[2], sp.y[3]};
+    const I8 lane_bit = {1, 2, 4, 8, 1, 2, 4, 8};
+    const I8 upper = {0, 0, 0, 0, -1, -1, -1, -1};
+    const F8 row_offset = {0, 1, 2, 3, 4, 5, 6, 7};
+    const F8 pixel_lane = {0, 0, 0, 0, 1, 1, 1, 1};
     for (int i = band_first_[band]; i < band_first_[band + 1]; ++i) {
       const Record& rec = band_records_[i];
       const Record::End& a = rec.a;
@@ -330,54 +330,54 @@ void StrandRasterizer::draw(const RasterPoint* pts, const std::uint32_t* colors,
       // rectangle's sides sets at the row's lowest and highest samples (both linear in the
       // height, so the slice of the strip lies between their extremes there)
       for (int yb = y0; yb <= y1; yb += 8) {
-        const v8f s0 = row_offset + (static_cast<float>(yb) + sy_min - kReach - a.y);
-        const v8f s1 = row_offset + (static_cast<float>(yb) + sy_max + kReach - a.y);
-        v8f xlo = v8f{} - kHuge, xhi = v8f{} + kHuge;
-        v8i skip = {};
+        const F8 s0 = row_offset + (static_cast<float>(yb) + sy_min - kReach - a.y);
+        const F8 s1 = row_offset + (static_cast<float>(yb) + sy_max + kReach - a.y);
+        F8 xlo = F8{} - kHuge, xhi = F8{} + kHuge;
+        I8 skip = {};
         if (side_x) {  // |across| ≤ hw: x within hw / |uy| of the centre line
-          const v8f c0 = a.x + s0 * side_slope, c1 = a.x + s1 * side_slope;
-          xlo = vec8::vmin(c0, c1) - side_half;
-          xhi = vec8::vmax(c0, c1) + side_half;
+          const F8 c0 = a.x + s0 * side_slope, c1 = a.x + s1 * side_slope;
+          xlo = lanes::vmin(c0, c1) - side_half;
+          xhi = lanes::vmax(c0, c1) + side_half;
         } else {
           skip |= (s0 > hw_y) | (s1 < -hw_y);
         }
         if (end_x) {  // 0 < t < 1: x between the ends' lines
-          const v8f e0 = a.x - s0 * end_slope, e1 = a.x - s1 * end_slope;
-          xlo = vec8::vmax(xlo, vec8::vmin(e0, e1) + end_lo);
-          xhi = vec8::vmin(xhi, vec8::vmax(e0, e1) + end_hi);
+          const F8 e0 = a.x - s0 * end_slope, e1 = a.x - s1 * end_slope;
+          xlo = lanes::vmax(xlo, lanes::vmin(e0, e1) + end_lo);
+          xhi = lanes::vmin(xhi, lanes::vmax(e0, e1) + end_hi);
         } else {
           skip |= (s1 < end_ylo) | (s0 > end_yhi);
         }
         skip |= ~(xlo <= xhi);
         // clamped as floats first: near a side parallel to the rows or columns the bounds
         // are far off the image and must not overflow the int
-        const v8i cx0 = vec8::toInt(vec8::vceil(vec8::vclamp(xlo - sx_max - kReach, 0.0f, fw)));
-        const v8i cx1 =
-            vec8::toInt(vec8::vfloor(vec8::vclamp(xhi - sx_min + kReach, -1.0f, fw - 1.0f)));
+        const I8 cx0 = vec8::toInt(vec8::vceil(lanes::vclamp(xlo - sx_max - kReach, 0.0f, fw)));
+        const I8 cx1 =
+            vec8::toInt(vec8::vfloor(lanes::vclamp(xhi - sx_min + kReach, -1.0f, fw - 1.0f)));
         const int block_rows = std::min(8, y1 - yb + 1);
         for (int k = 0; k < block_rows; ++k) {
           if (skip[k]) continue;
           const int y = yb + k, x0 = cx0[k], x1 = cx1[k];
-          const v8f ry = sy + (static_cast<float>(y) - a.y);
-          const v8f ry_t = ry * ty - 0.5f, ry_u = ry * ux;
+          const F8 ry = sy + (static_cast<float>(y) - a.y);
+          const F8 ry_t = ry * ty - 0.5f, ry_u = ry * ux;
           // the colour is taken at each pixel's centre (GL shades a fragment once per
           // pixel): its parameter along the segment, for pixel x0's lanes and x0 + 1's
-          v8f tc = pixel_lane * tx + ((static_cast<float>(x0) + 0.5f - a.x) * ux +
-                                      (static_cast<float>(y) + 0.5f - a.y) * uy) *
-                                         inv_len;
+          F8 tc = pixel_lane * tx + ((static_cast<float>(x0) + 0.5f - a.x) * ux +
+                                     (static_cast<float>(y) + 0.5f - a.y) * uy) *
+                                        inv_len;
           // branch-free: whether a pair draws is unpredictable, so every pair visited
           // computes its colours and writes back its slots (unchanged where none is covered)
           for (int x = x0; x <= x1; x += 2, tc += 2.0f * tx) {
             // pixels x and x + 1 (the second's lanes masked off past the image's edge)
-            const v8f rx = sx + (static_cast<float>(x) - a.x);
+            const F8 rx = sx + (static_cast<float>(x) - a.x);
             // t along the segment, centred: inside for t ∈ (0, 1), i.e. |t − ½| < ½
-            const v8f tm = rx * tx + ry_t;
-            const v8f across = ry_u - rx * uy;
-            const v8f z = (a.z + 0.5f * dz) + tm * dz;
+            const F8 tm = rx * tx + ry_t;
+            const F8 across = ry_u - rx * uy;
+            const F8 z = (a.z + 0.5f * dz) + tm * dz;
             const std::size_t q = (static_cast<std::size_t>(y - r0) * width + x) * 4;
-            v8f d;
+            F8 d;
             std::memcpy(&d, &bs.depth[q], sizeof d);
-            v8i in = (vec8::vabs(tm) < 0.5f) & (vec8::vabs(across) <= hw) & (z < d);
+            I8 in = (lanes::vabs(tm) < 0.5f) & (lanes::vabs(across) <= hw) & (z < d);
             if (x + 1 >= width) in &= ~upper;
             if (!z_inside) in &= (z >= 0.0f) & (z <= 1.0f);
             if (masked) {
@@ -387,21 +387,20 @@ void StrandRasterizer::draw(const RasterPoint* pts, const std::uint32_t* colors,
                                                      static_cast<float>(y) + 0.5f, S));
               };
               const int m0 = maskAt(x), m1 = x + 1 < width ? maskAt(x + 1) : 0;
-              in &= (lane_bit & (upper ? v8i{} + m1 : v8i{} + m0)) != 0;
+              in &= (lane_bit & (upper ? I8{} + m1 : I8{} + m0)) != 0;
             }
             // the colours as pack255 packs them (the ends' colours and t in [0, 1] keep
             // every channel within 0..255)
-            v8f t = vec8::vclamp(tc, 0.0f, 1.0f);
+            F8 t = lanes::vclamp(tc, 0.0f, 1.0f);
             if (perspective) t = t * b.q / (a.q + t * (b.q - a.q));
-            const v8i red = vec8::toInt(ar + t * dr + 0.5f),
-                      green = vec8::toInt(ag + t * dg + 0.5f),
-                      blue = vec8::toInt(ab + t * db + 0.5f);
-            const v8i col = red | (green << 8) | (blue << 16) | static_cast<int>(0xFF000000u);
-            const v8f nd = in ? z : d;
+            const I8 red = vec8::toInt(ar + t * dr + 0.5f), green = vec8::toInt(ag + t * dg + 0.5f),
+                     blue = vec8::toInt(ab + t * db + 0.5f);
+            const I8 col = red | (green << 8) | (blue << 16) | static_cast<int>(0xFF000000u);
+            const F8 nd = in ? z : d;
             std::memcpy(&bs.depth[q], &nd, sizeof nd);
-            v8i c;
+            I8 c;
             std::memcpy(&c, &bs.color[q], sizeof c);
-            const v8i nc = in ? col : c;
+            const I8 nc = in ? col : c;
             std::memcpy(&bs.color[q], &nc, sizeof nc);
           }
         }

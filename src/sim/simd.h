@@ -1,12 +1,14 @@
 #pragma once
-// A kW-wide float vector (GCC/Clang vector extension) and the few maths functions the
-// dynamics kernels need, written so that each lane does exactly what a scalar would do:
-// results do not depend on how blocks are spread over threads.
+// The dynamics kernel's lanes: kW-wide float and int vectors (core/lanes.h at the kernel's
+// width) and the few maths functions it needs beyond core's, written so that each lane does
+// exactly what a scalar would do: results do not depend on how blocks are spread over
+// threads.
 
 #include <cmath>
 
 #include <immintrin.h>
 
+#include "core/lanes.h"
 #include "core/model.h"
 
 #ifndef HAIRLOD_SIMD_WIDTH
@@ -20,33 +22,18 @@ namespace hairlod::sim {
 constexpr int kW = HAIRLOD_SIMD_WIDTH;
 static_assert(kLanes % kW == 0, "a block must split into whole packs");
 
-typedef float FloatV __attribute__((vector_size(kW * sizeof(float))));
-typedef int IntV __attribute__((vector_size(kW * sizeof(int))));
+typedef lanes::Floats<kW> FloatV;
+typedef lanes::Ints<kW> IntV;
+
+using lanes::gather;
+using lanes::vabs;
+using lanes::vmax;
+using lanes::vmin;
+using lanes::vrsqrt;
+using lanes::vsqrt;
 
 inline FloatV splat(float s) {
-  return FloatV{} + s;
-}
-
-inline FloatV vsqrt(FloatV x) {
-  // g++ turns this loop into packed square roots (-fno-math-errno)
-  FloatV r;
-  for (int l = 0; l < kW; ++l) r[l] = std::sqrt(x[l]);
-  return r;
-}
-
-/// 1/sqrt(x) for x > 0: the hardware estimate refined by one Newton step (relative error
-/// about 1e-7, like a float division), much cheaper than a square root and a division.
-inline FloatV vrsqrt(FloatV x) {
-  FloatV y;
-#if HAIRLOD_SIMD_WIDTH == 16
-  y = (FloatV)_mm512_maskz_rsqrt14_ps(0xFFFF, (__m512)x);
-#elif HAIRLOD_SIMD_WIDTH == 8
-  y = (FloatV)_mm256_rsqrt_ps((__m256)x);
-#else
-  for (int l = 0; l < kW; ++l) y[l] = 1.0f / std::sqrt(x[l]);
-  return y;
-#endif
-  return y * (1.5f - 0.5f * x * y * y);
+  return lanes::splat<kW>(s);
 }
 
 /// 1/x: the hardware estimate refined by one Newton step (relative error about 1e-7).
@@ -74,30 +61,9 @@ inline bool anyTrue(IntV m) {
 #endif
 }
 
-/// base[idx[l]] for every lane (hardware gather where there is one).
-inline FloatV gather(const float* base, IntV idx) {
-#if HAIRLOD_SIMD_WIDTH == 16
-  return (FloatV)_mm512_mask_i32gather_ps(_mm512_setzero_ps(), 0xFFFF, (__m512i)idx, base, 4);
-#elif HAIRLOD_SIMD_WIDTH == 8
-  return (FloatV)_mm256_i32gather_ps(base, (__m256i)idx, 4);
-#else
-  FloatV r;
-  for (int l = 0; l < kW; ++l) r[l] = base[idx[l]];
-  return r;
-#endif
-}
-
 /// Lanes whose value is finite (x − x is 0 for a finite x and NaN otherwise).
-inline IntV finite(FloatV x) { return (x - x) == 0.0f; }
-
-inline FloatV vmax(FloatV a, FloatV b) {
-  return a > b ? a : b;
-}
-inline FloatV vmin(FloatV a, FloatV b) {
-  return a < b ? a : b;
-}
-inline FloatV vabs(FloatV a) {
-  return a < 0 ? -a : a;
+inline IntV finite(FloatV x) {
+  return (x - x) == 0.0f;
 }
 
 /// sin(x) for |x| < 1e5, error below 1e-6: reduction to [-π/2, π/2] and an odd Taylor
