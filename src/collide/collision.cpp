@@ -32,8 +32,11 @@ void CollisionWorld::build(const Model& model) {
   body_.build(model.head.body);
   head_field_ = DistanceField{};
   body_field_ = DistanceField{};
-  if (model.scene.physics.collision_surface == PhysicsDesc::CollisionSurface::Field)
-    buildFields(model.scene.physics.field_spacing);
+  const PhysicsDesc& ph = model.scene.physics;
+  if (ph.collision_surface != PhysicsDesc::CollisionSurface::Mesh)
+    buildFields(ph.field_spacing);
+  else if (ph.hair_hair == PhysicsDesc::HairHair::Volume)
+    buildClearanceFields();  // (hair as a volume reads them from the first frame: its solids)
   const SkeletonPool& strips = model.pool(Level::Strip);
   rest_strip_width_.assign(static_cast<std::size_t>(strips.node_total), Vec3::Zero());
   if (strips.half_width.empty()) return;
@@ -109,10 +112,10 @@ CollisionStats resolveSkeletons(const Model& model, const CollisionWorld& world,
     for (std::size_t k = r.begin(); k != r.end(); ++k) {
       const int s = skeletons[k];
       const SkeletonResult res =
-          strip && P.field ? fieldsForStrip(pool, ns, s, head.R, cols, ncol, P, w.clearance[li])
-          : strip          ? meshesForStrip(pool, ns, s, head.R, cols, ncol, P, w.clearance[li])
-          : P.field        ? fieldsForSkeletons(pool, ns, &s, 1, cols, ncol, P, w.clearance[li])
-                           : meshesForSkeleton(pool, ns, s, cols, ncol, P, w.clearance[li], seed);
+          strip && P.field[li] ? fieldsForStrip(pool, ns, s, head.R, cols, ncol, P, w.clearance[li])
+          : strip              ? meshesForStrip(pool, ns, s, head.R, cols, ncol, P, w.clearance[li])
+          : P.field[li]        ? fieldsForSkeletons(pool, ns, &s, 1, cols, ncol, P, w.clearance[li])
+                        : meshesForSkeleton(pool, ns, s, cols, ncol, P, w.clearance[li], seed);
       a.add(res);
     }
   });
@@ -123,9 +126,24 @@ CollisionStats resolveSkeletons(const Model& model, const CollisionWorld& world,
 CollisionStats collide(const Model& model, const CollisionWorld& world, State& state,
                        const RigidMotion& head, const CollisionParams& P, CollisionScratch& w) {
   CollisionStats out;
-  if (P.hair) {
+  if (P.hair && P.hair_hair == CollisionParams::HairHair::Volume) {
+    DensityParams dp = P.density;
+    dp.max_push = P.max_push;
+    if (P.head) {
+      Collider cols[2];
+      const int ncol = colliders(world, head, cols);
+      for (int c = 0; c < ncol; ++c) dp.solids[c] = {cols[c].field, cols[c].R, cols[c].T};
+    }
+    const DensityStats ds = w.density.resolve(model, state, dp);
+    out.hair_volumes = ds.samples;
+    out.hair_contacts = ds.packed;
+    out.hair_pushes = ds.pushes;
+    out.hair_pushes_capped = ds.capped;
+    out.hair_max_push = ds.max_push;
+    w.response_chunks = 0;  // (no pairs pushed)
+  } else if (P.hair) {
     w.segments.gather(model, state, P.strands_as);
-    out.segments = w.segments.count;
+    out.segments = out.hair_volumes = w.segments.count;
     hairHair(model, world, state, P, w, out);
   }
   Collider cols[2];
@@ -137,7 +155,7 @@ CollisionStats collide(const Model& model, const CollisionWorld& world, State& s
     const SkeletonPool& pool = model.pools[li];
     NodeState& ns = state.nodes[li];
     tbb::combinable<SkeletonResult> acc;
-    if (P.field) {
+    if (P.field[li]) {
       // eight skeletons at a time, in fixed groups (lanes change the cost, never the result)
       const int groups = (pool.skeleton_count + 7) / 8;
       tbb::parallel_for(tbb::blocked_range<int>(0, groups, 8), [&](const auto& r) {

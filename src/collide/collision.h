@@ -43,6 +43,7 @@
 #include <vector>
 
 #include "collide/distance_field.h"
+#include "collide/hair_density.h"
 #include "collide/hair_grid.h"
 #include "collide/hair_segments.h"
 #include "collide/mesh_bvh.h"
@@ -52,14 +53,24 @@
 namespace hairlod::collide {
 
 struct CollisionParams {
-  bool head = true;           // head and body
-  bool hair = true;           // hair–hair
-  float offset = 0.001f;      // m, hair keeps this far outside the head and body surfaces
-  float friction = 0.3f;      // Coulomb friction against the head and body
-  float hair_damping = 0.5f;  // fraction of two hair volumes' approaching speed removed
-  float max_push = 0.002f;    // m, the most a hair–hair contact moves a node in a frame
+  bool head = true;            // head and body
+  bool hair = true;            // hair–hair
+  float offset = 0.001f;       // m, hair keeps this far outside the head and body surfaces
+  float friction = 0.3f;       // Coulomb friction against the head and body
+  float hair_damping = 1.0f;   // fraction of two hair volumes' approaching speed removed
+  float max_push = 0.002f;     // m, the most a hair–hair contact moves a node in a frame
+  float tolerance = 0.0005f;   // m, overlap beyond the rest overlap that is not pushed out
+  float hair_friction = 0.1f;  // pairs: Coulomb friction between hair volumes
+  float dt = 1.0f / 30.0f;     // s, the frame (a push's speed, for friction)
   StrandVolumes strands_as = StrandVolumes::Groups;
-  bool field = false;      // head and body by their distance fields
+  // hair–hair by pairs of volumes (the grid, the response below) or as a density
+  // (HairDensity, with `density`)
+  enum class HairHair : std::uint8_t { Pairs, Volume };
+  HairHair hair_hair = HairHair::Volume;
+  DensityParams density;
+  // per level (strips, clusters, strands): head and body by their distance fields, else by the
+  // meshes' hierarchies
+  std::array<bool, kLevelCount> field{};
   float cell_size = 0.0f;  // m, hair grid cell; 0: the mean segment length
 };
 
@@ -110,8 +121,12 @@ class CollisionWorld {
 
 struct CollisionStats {
   std::int64_t hair_pairs_tested = 0;  // exact hair–hair volume tests
-  int hair_contacts = 0;               // overlapping hair pairs (beyond their rest overlap)
+  int hair_volumes = 0;                // hair volumes in the grid (volume: samples splatted)
+  int hair_contacts = 0;               // overlapping hair pairs (beyond their rest overlap;
+                                       //   volume: samples denser than they may be)
+  int hair_pushes = 0;                 // of those, the ones that moved hair
   int hair_pushes_capped = 0;          // of those, the pushes cut to max_push
+  float hair_max_push = 0.0f;          // m, the largest push
   int head_contacts = 0;               // segments that touched the head or body
   int head_queries = 0;                // segment queries against the meshes (the rest skipped;
                                        //   with fields: the nodes' penetration measurements)
@@ -126,14 +141,16 @@ struct CollisionScratch {
   GridStats grid_stats;
   // a pushing contact's response, computed where the grid finds it (in parallel), then
   // summed (see kSumParts): volume[0] moves by −(its share)·(push, damp)·normal and volume[1]
-  // by +(its share)·(push, damp)·normal, a share being the other volume's part of the pair's
+  // by +(its share)·(push·normal, dv), a share being the other volume's part of the pair's
   // mass, spread over each volume's two nodes by where along it the contact is
   struct PairResponse {
     int volume[2];
     float at[2];      // where along each core (0: its start, 1: its end)
     float normal[3];  // from volume[0]'s core to volume[1]'s
-    float push;       // m, the overlap pushed out (beyond the rest overlap, at most max_push)
-    float damp;       // m/s, the approaching speed taken off
+    float push;       // m, the overlap pushed out (beyond the rest overlap and the
+                      //   tolerance, at most max_push; 0: a contact that only slows)
+    float dv[3];      // m/s, the change of volume[1]'s velocity relative to volume[0]'s: the
+                      //   approaching speed taken off and the friction along the contact
     float allowed;    // m, the overlap the pair had at rest (not pushed out)
   };
   std::vector<std::vector<PairResponse>> responses;  // by grid chunk, in the grid's order
@@ -186,6 +203,7 @@ struct CollisionScratch {
   };
   std::vector<ResponseVolume> volumes;  // (segments)
   HairSegments after;                   // the volumes after the response (hairOverlap)
+  HairDensity density;                  // hair–hair as a density (CollisionParams::hair_hair)
 };
 
 /// Detects and resolves the frame's collisions for every active skeleton of `state`, the
@@ -210,11 +228,26 @@ CollisionStats resolveSkeletons(const Model& model, const CollisionWorld& world,
 int keepMorphsOutside(const Model& model, const CollisionWorld& world, State& state,
                       const RigidMotion& head, const CollisionParams& params);
 
-/// After collide(): the deepest overlap beyond their rest overlap (m, 0 if none) of the pairs
-/// that pushed this frame, measured again on the volumes as the whole response left them
-/// (hair–hair, then head and body). Pairs that did not push are not measured again.
-float hairOverlap(const Model& model, const State& state, const CollisionParams& params,
-                  CollisionScratch& scratch);
+/// After collide(): the deepest overlap beyond their rest overlap (m, 0 if none) of the hair
+/// volumes as the whole response left them (hair–hair, then head and body). With hair–hair
+/// "pairs", of the pairs that touched this frame (measured again; pairs that did not touch are
+/// not); with "volume", which has no pairs, of every pair (measureHairOverlaps).
+float hairOverlap(const Model& model, const CollisionWorld& world, const State& state,
+                  const CollisionParams& params, CollisionScratch& scratch);
+
+/// An oracle for hair passing through hair, whatever physics.hair_hair: of the pairs of active
+/// hair volumes (as the pairs response sees them: strands by `params.strands_as`), how many
+/// overlap beyond their rest overlap by more than `slack` (m), and the deepest such overlap (m,
+/// among the pairs within a cell of the grid), by the grid and the exact pair test. Moves
+/// nothing; uses `scratch`'s volumes, grid and records (call it on a scratch of its own, or
+/// after the frame's response).
+struct HairOverlaps {
+  int count = 0;
+  float deepest = 0.0f;
+};
+HairOverlaps measureHairOverlaps(const Model& model, const CollisionWorld& world,
+                                 const State& state, const CollisionParams& params, float slack,
+                                 CollisionScratch& scratch);
 
 /// The deepest any node of any active skeleton lies inside the head or body (m, 0 if
 /// none), by the hierarchy: a check independent of the response's bookkeeping.

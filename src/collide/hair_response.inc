@@ -1,8 +1,9 @@
 // A part of collision.cpp's translation unit (see there): the hair–hair response
 // (collision.h, step 1). The grid's contacts between the active volumes are turned, eight at a
-// time, into pushes (the overlap beyond the pair's rest overlap, at most max_push) and damping
-// of the approaching speed; the corrections are summed per node in two fixed parts and applied
-// as each node's mean (Jacobi), so the result does not depend on threads.
+// time, into pushes (the overlap beyond the pair's rest overlap and the tolerance, at most
+// max_push), the approaching speed taken off and friction along the contact; the corrections are
+// summed per node in two fixed parts and applied as each node's mean (Jacobi), so the result does
+// not depend on threads.
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
@@ -153,19 +154,33 @@ void respond(const CollisionParams& P, const HairContact* c, int n,
     }
   }
   const F8 excess = -dist - allowed;
-  const I8 pushes = excess > kRestSlack;
-  // the approaching speed of the two volumes at their closest points, damped
-  F8 vn{};
+  const I8 touches = excess > kRestSlack;
+  // the relative velocity of the two volumes at their closest points: its approaching part
+  // taken off (× hair_damping: 1 is inelastic), and Coulomb friction along the contact, by
+  // hair_friction × the normal speed removed (that of the push over the frame included)
+  F8 vrel[3], vn{};
   const F8 nn[3] = {nx, ny, nz};
   for (int e = 0; e < 3; ++e) {
     const F8 vx = (1.0f - s) * x[V::kVa + e] + s * x[V::kVb + e];
     const F8 vy = (1.0f - t) * y[V::kVa + e] + t * y[V::kVb + e];
-    vn += (vy - vx) * nn[e];
+    vrel[e] = vy - vx;
+    vn += vrel[e] * nn[e];
   }
-  const F8 push = excess < P.max_push ? excess : F8{} + P.max_push;
+  F8 push = excess - P.tolerance;
+  push = push > 0.0f ? push : F8{};
+  push = push < P.max_push ? push : F8{} + P.max_push;
   const F8 damp = vn < 0.0f ? -P.hair_damping * vn : F8{};
+  F8 vt[3], vt2{};
+  for (int e = 0; e < 3; ++e) {
+    vt[e] = vrel[e] - vn * nn[e];
+    vt2 += vt[e] * vt[e];
+  }
+  const F8 vtl = ::hairlod::lanes::vsqrt(vt2);
+  F8 slow = P.hair_friction * (damp + push * (1.0f / P.dt));
+  slow = slow < vtl ? slow : vtl;
+  const F8 along = vtl > 0.0f ? slow / vtl : F8{};
   for (int q = 0; q < n; ++q) {
-    if (!pushes[q]) continue;
+    if (!touches[q]) continue;
     PairResponse& pr = out.emplace_back();
     pr.volume[0] = c[q].a;
     pr.volume[1] = c[q].b;
@@ -173,7 +188,7 @@ void respond(const CollisionParams& P, const HairContact* c, int n,
     pr.at[1] = t[q];
     pr.normal[0] = nx[q], pr.normal[1] = ny[q], pr.normal[2] = nz[q];
     pr.push = push[q];
-    pr.damp = damp[q];
+    for (int e = 0; e < 3; ++e) pr.dv[e] = damp[q] * nn[e][q] - along[q] * vt[e][q];
     pr.allowed = allowed[q];
   }
 }
@@ -187,15 +202,15 @@ void addCorrection(const PairResponse& pr, int e,
   const CollisionScratch::SumTarget& v = targets[pr.volume[e]];
   const float other = targets[pr.volume[1 - e]].strands;
   const float share = (e == 0 ? -other : other) / (v.strands + other);
-  const float px = share * pr.push, pv = share * pr.damp;
+  const float px = share * pr.push;
   // one add of eight lanes: the seven sums depend on the last add to the node (often the
   // contact before), which eight scalar adds through memory would wait on one by one
   const CollisionScratch::NodeSum add = {px * pr.normal[0],
                                          px * pr.normal[1],
                                          px * pr.normal[2],
-                                         pv * pr.normal[0],
-                                         pv * pr.normal[1],
-                                         pv * pr.normal[2],
+                                         share * pr.dv[0],
+                                         share * pr.dv[1],
+                                         share * pr.dv[2],
                                          1.0f,
                                          0.0f};
   const float t = pr.at[e];
@@ -254,7 +269,8 @@ void hairHair(const Model& model, const CollisionWorld& world, State& state,
   out.hair_contacts = nc;
   // summed per node: each part's responses in order into its own sums, then the parts in
   // order per node (so independent of the thread count)
-  std::array<int, kParts> capped{};
+  std::array<int, kParts> capped{}, pushed{};
+  std::array<float, kParts> largest{};
   tbb::parallel_for(0, kParts, [&](int h) {
     const int begin = static_cast<int>(static_cast<std::int64_t>(nc) * h / kParts);
     const int end = static_cast<int>(static_cast<std::int64_t>(nc) * (h + 1) / kParts);
@@ -268,12 +284,17 @@ void hairHair(const Model& model, const CollisionWorld& world, State& state,
       for (; j < last; ++j) {
         const PairResponse& pr = rs[j - w.chunk_first[k]];
         capped[h] += pr.push >= P.max_push ? 1 : 0;
+        pushed[h] += pr.push > 0.0f ? 1 : 0;
+        largest[h] = std::max(largest[h], pr.push);
         addCorrection(pr, 0, w.targets, w.parts[h]);
         addCorrection(pr, 1, w.targets, w.parts[h]);
       }
     }
   });
   for (const int c : capped) out.hair_pushes_capped += c;
+  out.hair_pushes = 0;
+  for (const int c : pushed) out.hair_pushes += c;
+  for (const float l : largest) out.hair_max_push = std::max(out.hair_max_push, l);
   const int gs = CollisionScratch::kSlots - 1;
   CollisionScratch::NodeSums& sum0 = w.parts[0];
   for (int h = 1; h < kParts; ++h) {
@@ -329,5 +350,53 @@ void hairHair(const Model& model, const CollisionWorld& world, State& state,
 }
 
 }  // namespace
+
+HairOverlaps measureHairOverlaps(const Model& model, const CollisionWorld& world,
+                                 const State& state, const CollisionParams& params, float slack,
+                                 CollisionScratch& w) {
+  CollisionParams P = params;
+  P.tolerance = std::max(slack, 0.0f);
+  P.max_push = std::numeric_limits<float>::infinity();
+  HairSegments& segs = w.segments;
+  segs.gather(model, state, P.strands_as);
+  if (static_cast<int>(w.volumes.size()) < segs.count) {
+    w.volumes.resize(segs.count);
+    w.targets.resize(segs.count);
+  }
+  tbb::parallel_for(tbb::blocked_range<int>(0, segs.count, 1024), [&](const auto& r) {
+    for (int g = r.begin(); g != r.end(); ++g)
+      volumeRecords(model, world, segs, g, w.volumes[g], w.targets[g]);
+  });
+  struct Count final : HairGrid::ContactSink {
+    const CollisionParams& P;
+    CollisionScratch& w;
+    std::vector<int> found;
+    std::vector<float> deepest;
+    float slack;
+    Count(const CollisionParams& p, CollisionScratch& s, float l) : P(p), w(s), slack(l) {}
+    void chunks(int n) override {
+      if (static_cast<int>(w.responses.size()) < n) w.responses.resize(n);
+      found.assign(static_cast<std::size_t>(n), 0);
+      deepest.assign(static_cast<std::size_t>(n), 0.0f);
+    }
+    void contacts(int k, const HairContact* c, int n) override {
+      std::vector<PairResponse>& rs = w.responses[k];
+      rs.clear();
+      respond(P, c, n, w.volumes, rs);
+      // (push: the overlap beyond the rest overlap less the slack, uncapped)
+      for (const PairResponse& pr : rs) {
+        if (pr.push <= 0.0f) continue;
+        found[k] += 1;
+        deepest[k] = std::max(deepest[k], pr.push + slack);
+      }
+    }
+  } sink(P, w, std::max(slack, 0.0f));
+  w.grid.findContacts(segs, P.cell_size, sink, w.grid_stats);
+  w.response_chunks = 0;  // (the records are not this frame's response)
+  HairOverlaps out;
+  for (const int f : sink.found) out.count += f;
+  for (const float d : sink.deepest) out.deepest = std::max(out.deepest, d);
+  return out;
+}
 
 }  // namespace hairlod::collide

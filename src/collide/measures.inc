@@ -19,8 +19,10 @@ using PairResponse = CollisionScratch::PairResponse;
 
 }  // namespace
 
-float hairOverlap(const Model& model, const State& state, const CollisionParams& P,
-                  CollisionScratch& w) {
+float hairOverlap(const Model& model, const CollisionWorld& world, const State& state,
+                  const CollisionParams& P, CollisionScratch& w) {
+  if (P.hair && P.hair_hair == CollisionParams::HairHair::Volume)
+    return measureHairOverlaps(model, world, state, P, 0.0f, w).deepest;
   if (!P.hair || w.response_chunks == 0) return 0.0f;
   HairSegments& segs = w.after;
   segs.gather(model, state, P.strands_as);

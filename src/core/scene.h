@@ -74,18 +74,30 @@ struct PhysicsDesc {
   float air_drag = 5.0e-4f;          // N·s/m per node, drag toward the wind velocity (air damping)
   float friction = 0.3f;             // Coulomb friction against the head and body
   float collision_offset = 0.002f;   // m, hair keeps this far outside the head and body surfaces
-  // what hair collides with: the meshes themselves (exact, the hierarchy's queries) or their
-  // signed distance fields sampled on a grid (fast, approximate; collide/distance_field.h)
-  enum class CollisionSurface : std::uint8_t { Mesh, Field };
-  CollisionSurface collision_surface = CollisionSurface::Mesh;
+  // what hair collides with: the meshes themselves (exact, the hierarchy's queries), their
+  // signed distance fields sampled on a grid (fast, approximate; collide/distance_field.h), or
+  // (auto) the fields for strands and clusters and the meshes for strips, whose wide edges the
+  // fields' node samples keep less well out (docs/benchmarks.md)
+  enum class CollisionSurface : std::uint8_t { Mesh, Field, Auto };
+  CollisionSurface collision_surface = CollisionSurface::Auto;
   float field_spacing = 0.003f;  // m, the distance field's grid spacing
-  bool hair_collision = true;    // push overlapping hair apart (hair–hair)
-  float hair_damping = 0.5f;     // fraction of two hair volumes' approaching speed removed
-  float hair_max_push = 0.002f;  // m, the most a hair–hair contact moves a node per frame
-  bool strand_groups = true;     // strands meet other hair as their cluster's group volume
-                                 //   (false: every strand segment its own volume)
-  int substeps = 4;              // RK4 steps per frame (at least; more where needed for stability)
-  float fps = 30.0f;             // frames per second
+  // hair–hair: pairs of swept-sphere volumes (paper §5.3, collide/hair_grid.h), the hair as a
+  // density on a grid (collide/hair_density.h), or none
+  enum class HairHair : std::uint8_t { Pairs, Volume, Off };
+  HairHair hair_hair = HairHair::Volume;
+  float hair_damping = 1.0f;       // pairs: fraction of the speed of hair into other hair removed
+  float hair_max_push = 0.002f;    // m, the most hair–hair moves a node per frame
+  float hair_tolerance = 0.0005f;  // m, pairs: overlap beyond the rest overlap not pushed out
+  float hair_friction = 0.1f;      // friction between hair: pairs, the Coulomb coefficient; volume,
+                               //   the fraction a frame the velocity is drawn to the hair around
+  float hair_stiffness = 0.1f;  // volume: the fraction of the excess packing relaxed a frame
+  float hair_density_tolerance = 0.5f;  // volume: packed beyond the hair's median rest density
+                                        //   × (1 + this)
+  float hair_volume_cell = 0.0f;        // m, volume: the grid's cell (0: the mean segment length)
+  bool strand_groups = true;            // strands meet other hair as their cluster's group volume
+                                        //   (false: every strand segment its own volume)
+  int substeps = 4;   // RK4 steps per frame (at least; more where needed for stability)
+  float fps = 30.0f;  // frames per second
 };
 
 struct HeadDesc {

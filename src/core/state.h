@@ -51,8 +51,12 @@ struct StepStats {
   // same measure after the dynamics, before the collision response (sim::DrawnPenetration)
   float max_penetration_mm = 0.0f;
   float max_penetration_before_response_mm = 0.0f;
-  int hair_contacts = 0;               // overlapping hair–hair pairs pushed apart this step
+  int hair_volumes = 0;                // hair–hair volumes this step (volume: samples splatted)
+  int hair_contacts = 0;               // hair–hair pairs nearer than at rest this step (volume:
+                                       //   samples denser than their rest density)
+  int hair_pushes = 0;                 // of those, the ones that moved hair
   int hair_pushes_capped = 0;          // of those, the pushes cut to physics.hair_max_push
+  float hair_max_push_mm = 0.0f;       // the largest hair–hair push this step
   float hair_overlap_mm = 0.0f;        // deepest hair–hair overlap beyond rest after response
   int head_contacts = 0;               // hair segments touching the head or body this step
   std::int64_t hair_pairs_tested = 0;  // exact hair–hair volume tests this step

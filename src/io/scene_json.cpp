@@ -555,12 +555,21 @@ void readPhysics(Obj o, PhysicsDesc& p) {
   o.number("friction", p.friction, {0, 2});
   o.number("collision_offset", p.collision_offset, {0, 0.05, kM});
   int surface = static_cast<int>(p.collision_surface);
-  if (o.choice("collision_surface", surface, {"mesh", "field"}))
+  if (o.choice("collision_surface", surface, {"mesh", "field", "auto"}))
     p.collision_surface = static_cast<PhysicsDesc::CollisionSurface>(surface);
   o.number("field_spacing", p.field_spacing, {0.0005, 0.05, kM});
-  o.flag("hair_collision", p.hair_collision);
+  if (o.get("hair_collision") != nullptr)
+    o.fail("hair_collision", "replaced by physics.hair_hair: \"pairs\", \"volume\" or \"off\"");
+  int hair_hair = static_cast<int>(p.hair_hair);
+  if (o.choice("hair_hair", hair_hair, {"pairs", "volume", "off"}))
+    p.hair_hair = static_cast<PhysicsDesc::HairHair>(hair_hair);
   o.number("hair_damping", p.hair_damping, {0, 1});
   o.number("hair_max_push", p.hair_max_push, {0, 0.05, kM});
+  o.number("hair_tolerance", p.hair_tolerance, {0, 0.05, kM});
+  o.number("hair_friction", p.hair_friction, {0, 1});
+  o.number("hair_stiffness", p.hair_stiffness, {0, 1});
+  o.number("hair_density_tolerance", p.hair_density_tolerance, {0, 10});
+  o.number("hair_volume_cell", p.hair_volume_cell, {0, 0.5, kM});
   o.flag("strand_groups", p.strand_groups);
   o.integer("substeps", p.substeps, 1, 1000);
   o.number("fps", p.fps, {1, 1000, "frames/s"});
@@ -846,11 +855,17 @@ Json physicsJson(const PhysicsDesc& p) {
   j["friction"] = floatJson(p.friction);
   j["collision_offset"] = floatJson(p.collision_offset);
   j["collision_surface"] =
-      std::array<const char*, 2>{"mesh", "field"}[static_cast<int>(p.collision_surface)];
+      std::array<const char*, 3>{"mesh", "field", "auto"}[static_cast<int>(p.collision_surface)];
   j["field_spacing"] = floatJson(p.field_spacing);
-  j["hair_collision"] = p.hair_collision;
+  j["hair_hair"] =
+      std::array<const char*, 3>{"pairs", "volume", "off"}[static_cast<int>(p.hair_hair)];
   j["hair_damping"] = floatJson(p.hair_damping);
   j["hair_max_push"] = floatJson(p.hair_max_push);
+  j["hair_tolerance"] = floatJson(p.hair_tolerance);
+  j["hair_friction"] = floatJson(p.hair_friction);
+  j["hair_stiffness"] = floatJson(p.hair_stiffness);
+  j["hair_density_tolerance"] = floatJson(p.hair_density_tolerance);
+  j["hair_volume_cell"] = floatJson(p.hair_volume_cell);
   j["strand_groups"] = p.strand_groups;
   j["substeps"] = p.substeps;
   j["fps"] = floatJson(p.fps);

@@ -42,13 +42,25 @@ collide::CollisionParams collisionParams(const Model& model, const Controls& con
   const PhysicsDesc& ph = model.scene.physics;
   collide::CollisionParams p;
   p.head = controls.head_collision;
-  p.hair = controls.hair_collision && ph.hair_collision;
+  p.hair = controls.hair_collision && ph.hair_hair != PhysicsDesc::HairHair::Off;
+  p.hair_hair = ph.hair_hair == PhysicsDesc::HairHair::Volume
+                    ? collide::CollisionParams::HairHair::Volume
+                    : collide::CollisionParams::HairHair::Pairs;
+  p.density.friction = ph.hair_friction;
+  p.density.stiffness = ph.hair_stiffness;
+  p.density.tolerance = ph.hair_density_tolerance;
+  p.density.cell = ph.hair_volume_cell;
   p.offset = ph.collision_offset;
   p.friction = ph.friction;
   p.hair_damping = ph.hair_damping;
   p.max_push = ph.hair_max_push;
+  p.tolerance = ph.hair_tolerance;
+  p.hair_friction = ph.hair_friction;
   p.strands_as = ph.strand_groups ? collide::StrandVolumes::Groups : collide::StrandVolumes::Each;
-  p.field = ph.collision_surface == PhysicsDesc::CollisionSurface::Field;
+  using CS = PhysicsDesc::CollisionSurface;
+  for (int li = 0; li < kLevelCount; ++li)
+    p.field[li] = ph.collision_surface == CS::Field ||
+                  (ph.collision_surface == CS::Auto && static_cast<Level>(li) != Level::Strip);
   return p;
 }
 
@@ -73,7 +85,8 @@ void step(const Model& model, State& state, const Controls& controls, double dt,
   else
     scratch.collision_world.buildClearanceFields();
   double collide_before_ms = Ms(Clock::now() - t_world).count();  // counted as collision
-  const collide::CollisionParams params = collisionParams(model, controls);
+  collide::CollisionParams params = collisionParams(model, controls);
+  params.dt = params.density.dt = static_cast<float>(dt);
   scratch.levels_before.assign(state.section_level.begin(), state.section_level.end());
   const lod::LodStats ls = lod::updateLevels(model, state, controls.lod_mode, camera, head,
                                              k0.T.cast<float>(), scratch.selector);
@@ -133,8 +146,11 @@ void step(const Model& model, State& state, const Controls& controls, double dt,
   // collisions: hair–hair, then head and body
   const collide::CollisionStats cs = collide::collide(model, scratch.collision_world, state,
                                                       head_motion, params, scratch.collision);
+  st.hair_volumes = cs.hair_volumes;
   st.hair_contacts = cs.hair_contacts;
+  st.hair_pushes = cs.hair_pushes;
   st.hair_pushes_capped = cs.hair_pushes_capped;
+  st.hair_max_push_mm = 1000.0f * cs.hair_max_push;
   st.head_contacts = cs.head_contacts;
   st.hair_pairs_tested = cs.hair_pairs_tested;
   const auto t_col = Clock::now();
@@ -146,7 +162,8 @@ void step(const Model& model, State& state, const Controls& controls, double dt,
   st.max_penetration_mm =
       1000.0f * scratch.drawn.measure(model, scratch.collision_world, state, head_motion);
   st.max_transition_jump_mm = 1000.0f * scratch.transition.measure(model, state, dt);
-  st.hair_overlap_mm = 1000.0f * collide::hairOverlap(model, state, params, scratch.collision);
+  st.hair_overlap_mm = 1000.0f * collide::hairOverlap(model, scratch.collision_world, state, params,
+                                                      scratch.collision);
   st.lod_ms = Ms(t_lod - t_inputs).count() - collide_before_ms + Ms(t_lod_after - t_col).count();
   st.measure_ms = Ms(t_before - t_dyn).count() + Ms(Clock::now() - t_lod_after).count();
   // the inputs (head kinematics, wind) belong to the dynamics

@@ -79,6 +79,14 @@ void expectSameScene(const SceneDesc& a, const SceneDesc& b) {
   EXPECT_EQ(a.physics.collision_offset, b.physics.collision_offset);
   EXPECT_EQ(a.physics.collision_surface, b.physics.collision_surface);
   EXPECT_EQ(a.physics.field_spacing, b.physics.field_spacing);
+  EXPECT_EQ(a.physics.hair_hair, b.physics.hair_hair);
+  EXPECT_EQ(a.physics.hair_damping, b.physics.hair_damping);
+  EXPECT_EQ(a.physics.hair_max_push, b.physics.hair_max_push);
+  EXPECT_EQ(a.physics.hair_tolerance, b.physics.hair_tolerance);
+  EXPECT_EQ(a.physics.hair_friction, b.physics.hair_friction);
+  EXPECT_EQ(a.physics.hair_stiffness, b.physics.hair_stiffness);
+  EXPECT_EQ(a.physics.hair_density_tolerance, b.physics.hair_density_tolerance);
+  EXPECT_EQ(a.physics.hair_volume_cell, b.physics.hair_volume_cell);
   EXPECT_EQ(a.physics.substeps, b.physics.substeps);
   EXPECT_EQ(a.physics.fps, b.physics.fps);
   // wind
@@ -259,6 +267,14 @@ SceneDesc nonDefaultScene() {
   s.physics.collision_offset = 0.003f;
   s.physics.collision_surface = PhysicsDesc::CollisionSurface::Field;
   s.physics.field_spacing = 0.004f;
+  s.physics.hair_hair = PhysicsDesc::HairHair::Pairs;
+  s.physics.hair_damping = 0.75f;
+  s.physics.hair_max_push = 0.003f;
+  s.physics.hair_tolerance = 0.001f;
+  s.physics.hair_friction = 0.25f;
+  s.physics.hair_stiffness = 0.2f;
+  s.physics.hair_density_tolerance = 1.5f;
+  s.physics.hair_volume_cell = 0.015f;
   s.physics.substeps = 8;
   s.physics.fps = 60.0f;
   s.wind.direction = Vec3(0.6f, 0.0f, -0.8f);
@@ -793,7 +809,17 @@ TEST(SceneJsonErrors, BadEnumString) {
   expectError(R"({"simulation": {"lod": "strand"}})", "simulation.lod",
               "expected one of: strands, clusters, strips, auto");
   expectError(R"({"physics": {"collision_surface": "sdf"}})", "physics.collision_surface",
-              "expected one of: mesh, field; got \"sdf\"");
+              "expected one of: mesh, field, auto; got \"sdf\"");
+  expectError(R"({"physics": {"hair_hair": "grid"}})", "physics.hair_hair",
+              "expected one of: pairs, volume, off; got \"grid\"");
+  expectError(R"({"physics": {"hair_collision": false}})", "physics.hair_collision",
+              "replaced by physics.hair_hair");
+  expectError(R"({"physics": {"hair_friction": 2}})", "physics.hair_friction", "[0, 1]");
+  expectError(R"({"physics": {"hair_stiffness": -0.1}})", "physics.hair_stiffness", "[0, 1]");
+  expectError(R"({"physics": {"hair_density_tolerance": 11}})", "physics.hair_density_tolerance",
+              "[0, 10]");
+  expectError(R"({"physics": {"hair_volume_cell": 1}})", "physics.hair_volume_cell", "[0, 0.5]");
+  expectError(R"({"physics": {"hair_tolerance": "a"}})", "physics.hair_tolerance", "number");
   expectError(R"({"physics": {"field_spacing": 0}})", "physics.field_spacing", "[0.0005, 0.05]");
 }
 

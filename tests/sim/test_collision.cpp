@@ -184,11 +184,15 @@ TEST(Collision, AStripPushedIntoAHeadIsPutOutWithItsEdgesOutside) {
 }
 
 TEST(Collision, ResultsDoNotDependOnThreads) {
-  for (const auto surface :
-       {PhysicsDesc::CollisionSurface::Mesh, PhysicsDesc::CollisionSurface::Field}) {
+  using HH = PhysicsDesc::HairHair;
+  for (const auto& [surface, hair] :
+       {std::pair{PhysicsDesc::CollisionSurface::Mesh, HH::Pairs},
+        std::pair{PhysicsDesc::CollisionSurface::Field, HH::Pairs},
+        std::pair{PhysicsDesc::CollisionSurface::Field, HH::Volume}}) {
     SceneDesc sc = shakingScene(900, 30);
     sc.wind.speed = 3.0f;
     sc.physics.collision_surface = surface;
+    sc.physics.hair_hair = hair;
     const Model m = style::buildModel(sc);
     const Controls c = Controls::fromScene(sc);
     auto run = [&](int threads) {
@@ -199,7 +203,10 @@ TEST(Collision, ResultsDoNotDependOnThreads) {
       return s;
     };
     const State one = run(1), two = run(2);
-    const int k = static_cast<int>(surface);
+    const int k = static_cast<int>(surface) + 2 * static_cast<int>(hair);
+    EXPECT_GT(one.stats.hair_pushes, 0) << k;
+    EXPECT_EQ(one.stats.hair_pushes, two.stats.hair_pushes) << k;
+    EXPECT_EQ(one.stats.hair_max_push_mm, two.stats.hair_max_push_mm) << k;
     EXPECT_EQ(one.level(Level::Strand).px, two.level(Level::Strand).px) << k;
     EXPECT_EQ(one.level(Level::Strand).vy, two.level(Level::Strand).vy) << k;
     EXPECT_EQ(one.stats.hair_contacts, two.stats.hair_contacts) << k;
@@ -218,11 +225,85 @@ TEST(Collision, ResultsDoNotDependOnThreads) {
   }
 }
 
+// The default head (8045 strands) in gusty wind, shaking 20° at 0.8 Hz, for 3 s, with each
+// hair–hair model: what passes through (pairs nearer than their rest overlap allows by more
+// than 1 mm, counted by the exact pair test whatever the model), how far the hair stands off
+// the head, and whether the contacts settle.
+struct HairHairRun {
+  int overlaps = 0;       // pairs beyond their rest overlap by 1 mm, the last frame
+  float standoff = 0.0f;  // m, mean signed distance of the strands' nodes from the head
+  float pushing = 0.0f;   // of the contacts, the part that pushed (mean over the last second)
+  float max_push_mm = 0.0f;
+  double collide_ms = 0.0;
+};
+
+HairHairRun runHairHair(PhysicsDesc::HairHair hair, int frames) {
+  SceneDesc sc;
+  sc.simulation.lod = "strands";
+  sc.motion.kind = MotionKind::Shake;
+  sc.motion.amplitude_deg = 20;
+  sc.motion.frequency = 0.8f;
+  sc.physics.collision_surface = PhysicsDesc::CollisionSurface::Field;
+  sc.physics.hair_hair = hair;
+  const Model m = style::buildModel(sc);
+  const Controls c = Controls::fromScene(sc);
+  State s = sim::makeState(m, c, LodMode::Strands);
+  sim::Stepper st;
+  HairHairRun out;
+  int counted = 0;
+  for (int f = 0; f < frames; ++f) {
+    sim::step(m, s, c, 1.0 / 30, st);
+    if (f >= frames - 30) {
+      out.pushing += s.stats.hair_contacts > 0
+                         ? float(s.stats.hair_pushes) / float(s.stats.hair_contacts)
+                         : 0.0f;
+      out.max_push_mm = std::max(out.max_push_mm, s.stats.hair_max_push_mm);
+      out.collide_ms += s.stats.collide_ms;
+      counted += 1;
+    }
+  }
+  out.pushing /= float(std::max(counted, 1));
+  out.collide_ms /= std::max(counted, 1);
+  collide::CollisionWorld world;
+  world.build(m);
+  collide::CollisionScratch scratch;
+  collide::CollisionParams params = sim::collisionParams(m, c);
+  out.overlaps = collide::measureHairOverlaps(m, world, s, params, 1e-3f, scratch).count;
+  const NodeState& ns = s.level(Level::Strand);
+  const SkeletonPool& pool = m.pool(Level::Strand);
+  double sum = 0.0;
+  int n = 0;
+  for (int k = 0; k < pool.skeleton_count; ++k)
+    for (int i = pool.node_offset[k] + 1; i < pool.node_offset[k + 1]; ++i) {
+      Vec3 g;
+      const Vec3 local = s.head_rotation.transpose() * (ns.position(i) - s.head_translation);
+      sum += world.headField().sample(local, g);
+      n += 1;
+    }
+  out.standoff = static_cast<float>(sum / n);
+  return out;
+}
+
+TEST(Collision, HairHairModelsCompared) {
+  const int frames = test::underSanitizer(90, 6);
+  using HH = PhysicsDesc::HairHair;
+  const HairHairRun pairs = runHairHair(HH::Pairs, frames);
+  const HairHairRun volume = runHairHair(HH::Volume, frames);
+  const HairHairRun off = runHairHair(HH::Off, frames);
+  for (const auto& [name, r] : {std::pair{"pairs", pairs}, {"volume", volume}, {"off", off}})
+    std::printf(
+        "%-6s overlaps beyond 1 mm %6d  standoff %.2f mm  pushing %.3f  max push %.3f mm  collide "
+        "%.1f ms\n",
+        name, r.overlaps, 1000 * r.standoff, r.pushing, r.max_push_mm, r.collide_ms);
+}
+
 TEST(Collision, ClearanceFieldsChangeTheCostNotTheResult) {
   // the exact collision with and without the coarse fields that bound clearances
   // (CollisionWorld::buildClearanceFields): the same state bit for bit, fewer mesh queries
   SceneDesc sc = shakingScene(900, 30);
   sc.wind.speed = 3.0f;
+  sc.physics.collision_surface = PhysicsDesc::CollisionSurface::Mesh;
+  sc.physics.hair_hair = PhysicsDesc::HairHair::Pairs;  // (the volume reads the fields: solids)
   const Model m = style::buildModel(sc);
   Controls c = Controls::fromScene(sc);
   c.head_collision = c.hair_collision = false;  // step() runs the dynamics; collide() below
@@ -346,14 +427,54 @@ TEST(Collision, HairHairResponseReducesOverlap) {
     collide::CollisionParams p;
     p.head = false;
     p.strands_as = as;
+    p.hair_hair = collide::CollisionParams::HairHair::Pairs;
+    p.tolerance = 0.0f;  // (the strips' overlaps here are all below the default's 0.5 mm)
     collide::CollisionWorld world;
     world.build(m);
     collide::CollisionScratch scratch;
     const collide::CollisionStats cs = collide::collide(m, world, s, headMotion(s), p, scratch);
     EXPECT_GT(cs.hair_contacts, 0);
+    EXPECT_GT(cs.hair_pushes, 0);
+    EXPECT_LE(cs.hair_pushes, cs.hair_contacts);
     EXPECT_GT(cs.hair_pairs_tested, cs.hair_contacts);
     const float after = excessOverlap(m, s, as);
     EXPECT_LT(after, before) << "mode " << static_cast<int>(mode);
+  }
+}
+
+TEST(Collision, HairAsAVolumeStopsPackingAndKeepsHairApart) {
+  // at every level: hair crossing freely for a second, then one volume pass (head off): the
+  // packed hair's grid velocity is made to stop converging, and the pairs that pass through
+  // each other (by the exact pair test) are fewer after it than before
+  for (const LodMode mode : {LodMode::Strips, LodMode::Clusters, LodMode::Strands}) {
+    SceneDesc sc = shakingScene(400, 16);
+    sc.wind.speed = 5.0f;
+    const Model m = style::buildModel(sc);
+    Controls c = Controls::fromScene(sc);
+    c.lod_mode = mode;
+    c.hair_collision = false;  // let the hair cross freely first
+    State s = sim::makeState(m, c, mode);
+    sim::Stepper st;
+    for (int f = 0; f < 30; ++f) sim::step(m, s, c, 1.0 / 30, st);
+    collide::CollisionParams p = sim::collisionParams(m, Controls::fromScene(sc));
+    p.head = false;
+    ASSERT_EQ(p.hair_hair, collide::CollisionParams::HairHair::Volume);
+    collide::CollisionWorld world;
+    world.build(m);
+    collide::CollisionScratch probe;
+    const collide::HairOverlaps before = collide::measureHairOverlaps(m, world, s, p, 0.0f, probe);
+    collide::CollisionScratch scratch;
+    const collide::CollisionStats cs = collide::collide(m, world, s, headMotion(s), p, scratch);
+    const collide::HairOverlaps after = collide::measureHairOverlaps(m, world, s, p, 0.0f, probe);
+    std::printf(
+        "mode %d: %d samples, %d packed, %d moved; pairs overlapping beyond rest %d -> %d, "
+        "deepest %.2f -> %.2f mm\n",
+        static_cast<int>(mode), cs.hair_volumes, cs.hair_contacts, cs.hair_pushes, before.count,
+        after.count, 1e3f * before.deepest, 1e3f * after.deepest);
+    EXPECT_GT(cs.hair_contacts, 0);
+    EXPECT_GT(cs.hair_pushes, 0);
+    EXPECT_EQ(cs.hair_pairs_tested, 0);
+    EXPECT_LT(after.count, before.count) << "mode " << static_cast<int>(mode);
   }
 }
 

@@ -63,11 +63,10 @@ TEST(Step, AdvancesTimeAndFillsStatistics) {
   EXPECT_GT(s.stats.dyn_ms, 0.0);
   EXPECT_GT(s.stats.collide_ms, 0.0);
   EXPECT_GT(s.stats.measure_ms, 0.0);
-  // the hair lies packed at its roots: some pairs overlap beyond their rest overlap
-  EXPECT_GT(s.stats.hair_pairs_tested, 0);
-  EXPECT_GT(s.stats.hair_contacts, 0);
-  EXPECT_LE(s.stats.hair_pushes_capped, s.stats.hair_contacts);
-  EXPECT_GE(s.stats.hair_overlap_mm, 0.0f);
+  // hair–hair as a volume (the default): every strand node splatted, no pairs
+  EXPECT_EQ(s.stats.hair_volumes, m.pool(Level::Strand).node_total);
+  EXPECT_EQ(s.stats.hair_pairs_tested, 0);
+  EXPECT_LE(s.stats.hair_pushes_capped, s.stats.hair_pushes);
   EXPECT_LE(s.stats.max_penetration_mm, 0.5f);
   // before the restore (measured 9.3e-4 on both kernels), and the restore's moves
   EXPECT_LT(s.stats.max_length_error, 2e-3f);

@@ -1,0 +1,396 @@
+#include "collide/hair_density.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/combinable.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "collide/hair_segments.h"
+#include "core/frames.h"
+
+namespace hairlod::collide {
+
+namespace {
+
+constexpr int kMaxVertices = 1 << 22;  // the grid grows its cell beyond this many vertices
+constexpr int kMaxWidth = 64;          // samples across a strip at most
+constexpr float kMoved = 1e-6f;        // m, a sample moved less than this was not pushed
+
+// Trilinear weights of point x in the grid (origin o, cell h): the lower vertex and the
+// fractions along each axis.
+struct Cell {
+  int i, j, k;
+  float fx, fy, fz;
+};
+
+inline Cell cellOf(float x, float y, float z, float ox, float oy, float oz, float inv_h) {
+  const float gx = (x - ox) * inv_h, gy = (y - oy) * inv_h, gz = (z - oz) * inv_h;
+  Cell c;
+  c.i = static_cast<int>(std::floor(gx));
+  c.j = static_cast<int>(std::floor(gy));
+  c.k = static_cast<int>(std::floor(gz));
+  c.fx = gx - float(c.i), c.fy = gy - float(c.j), c.fz = gz - float(c.k);
+  return c;
+}
+
+// How many samples a node of skeleton s of level lv splats across its width: a strip's
+// clusters, else one.
+int widthSamples(const Model& model, Level lv, int s) {
+  if (lv != Level::Strip || model.pool(Level::Strip).half_width.empty()) return 1;
+  const Section& sec = model.sections[model.pool(Level::Strip).section[s]];
+  return std::clamp(sec.cluster_end - sec.cluster_begin, 1, kMaxWidth);
+}
+
+}  // namespace
+
+int HairDensity::gatherSamples(const Model& model, const State* state, int rest_level) {
+  // the skeletons and where their samples start
+  runs_.clear();
+  int total = 0;
+  for (int li = 0; li < kLevelCount; ++li) {
+    if (state == nullptr && li != rest_level) continue;
+    const Level lv = static_cast<Level>(li);
+    const SkeletonPool& pool = model.pools[li];
+    for (int s = 0; s < pool.skeleton_count; ++s) {
+      if (state != nullptr && !sectionSimulated(*state, lv, pool.section[s])) continue;
+      const int width = widthSamples(model, lv, s);
+      runs_.push_back({li, s, total, width, pool.nodeCount(s)});
+      total += pool.nodeCount(s) * width;
+    }
+  }
+  if (static_cast<int>(samples_.size()) < total) samples_.resize(static_cast<std::size_t>(total));
+  const Mat3 R = state != nullptr ? state->head_rotation : Mat3::Identity();
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, runs_.size(), 32), [&](const auto& range) {
+    Frame frames[kMaxNodes];
+    for (std::size_t r = range.begin(); r != range.end(); ++r) {
+      const Run& run = runs_[r];
+      const Level lv = static_cast<Level>(run.level);
+      const SkeletonPool& pool = model.pools[run.level];
+      const int s = run.skeleton, o = pool.node_offset[s], n = pool.nodeCount(s);
+      const NodeState* ns = state != nullptr ? &state->nodes[run.level] : nullptr;
+      auto position = [&](int i) {
+        return ns != nullptr ? ns->position(o + i) : pool.rest_position[o + i];
+      };
+      const Section& sec = model.sections[pool.section[s]];
+      // the strands at each sample: a strip's clusters', a cluster's, a strand's one
+      float mass[kMaxWidth];
+      if (run.width > 1) {
+        const SkeletonPool& clusters = model.pool(Level::Cluster);
+        const int ncl = sec.cluster_end - sec.cluster_begin;
+        for (int k = 0; k < run.width; ++k)
+          mass[k] = ncl == run.width ? float(clusters.weight(sec.cluster_begin + k))
+                                     : float(sec.strand_end - sec.strand_begin) / float(run.width);
+        nodeFrames(position, n, rootFrame(pool, s, R), frames);
+      } else {
+        mass[0] = lv == Level::Strip     ? float(std::max(sec.strand_end - sec.strand_begin, 1))
+                  : lv == Level::Cluster ? float(pool.weight(s))
+                                         : 1.0f;
+      }
+      const float* rest = nullptr;
+      if (state != nullptr) rest = rest_[run.level].data() + rest_first_[run.level][s];
+      for (int i = 0; i < n; ++i) {
+        const Vec3 p = position(i);
+        const Vec3 v = ns != nullptr ? ns->velocity(o + i) : Vec3::Zero();
+        Vec3 w = Vec3::Zero();
+        if (run.width > 1) {
+          const Frame& f = frames[i];
+          w = f.toWorld(stripCoreHalfWidth(pool, o + i));
+          w -= w.dot(f.z) * f.z;
+        }
+        for (int k = 0; k < run.width; ++k) {
+          const float t = run.width > 1 ? -1.0f + 2.0f * float(k) / float(run.width - 1) : 0.0f;
+          const Vec3 x = p + t * w;
+          const int q = run.first + i * run.width + k;
+          samples_[q] = {x.x(), x.y(), x.z(), mass[k],
+                         v.x(), v.y(), v.z(), rest != nullptr ? rest[i * run.width + k] : 0.0f};
+        }
+      }
+    }
+  });
+  return total;
+}
+
+void HairDensity::splat(int count) {
+  // the grid around the samples, an empty layer of vertices beyond them on every side
+  float lo[3] = {1e30f, 1e30f, 1e30f}, hi[3] = {-1e30f, -1e30f, -1e30f};
+  for (int q = 0; q < count; ++q) {
+    const Sample& s = samples_[q];
+    lo[0] = std::min(lo[0], s.x), hi[0] = std::max(hi[0], s.x);
+    lo[1] = std::min(lo[1], s.y), hi[1] = std::max(hi[1], s.y);
+    lo[2] = std::min(lo[2], s.z), hi[2] = std::max(hi[2], s.z);
+  }
+  if (count == 0) lo[0] = lo[1] = lo[2] = hi[0] = hi[1] = hi[2] = 0.0f;
+  float h = h_;
+  auto dims = [&](int a) { return static_cast<int>(std::ceil((hi[a] - lo[a]) / h)) + 4; };
+  while (double(dims(0)) * dims(1) * dims(2) > kMaxVertices) h *= 1.25f;
+  h_frame_ = h;
+  ox_ = lo[0] - h, oy_ = lo[1] - h, oz_ = lo[2] - h;
+  nx_ = dims(0), ny_ = dims(1), nz_ = dims(2);
+  const std::size_t nv = std::size_t(nx_) * ny_ * nz_;
+  const float inv_h = 1.0f / h;
+  // mass and momentum, each part into its own vertices (fixed parts: any thread count)
+  tbb::parallel_for(0, kParts, [&](int part) {
+    std::vector<std::array<float, 5>>& m = mass_[part];
+    if (m.size() < nv) m.resize(nv);
+    std::fill(m.begin(), m.begin() + std::ptrdiff_t(nv), std::array<float, 5>{});
+    const int q0 = int(std::int64_t(count) * part / kParts);
+    const int q1 = int(std::int64_t(count) * (part + 1) / kParts);
+    for (int q = q0; q < q1; ++q) {
+      const Sample& s = samples_[q];
+      const Cell c = cellOf(s.x, s.y, s.z, ox_, oy_, oz_, inv_h);
+      const float wx[2] = {1.0f - c.fx, c.fx}, wy[2] = {1.0f - c.fy, c.fy},
+                  wz[2] = {1.0f - c.fz, c.fz};
+      for (int dk = 0; dk < 2; ++dk)
+        for (int dj = 0; dj < 2; ++dj) {
+          const std::size_t row = (std::size_t(c.k + dk) * ny_ + (c.j + dj)) * nx_ + c.i;
+          for (int di = 0; di < 2; ++di) {
+            const float w = s.m * wx[di] * wy[dj] * wz[dk];
+            std::array<float, 5>& a = m[row + di];
+            a[0] += w, a[1] += w * s.vx, a[2] += w * s.vy, a[3] += w * s.vz, a[4] += w * s.rest;
+          }
+        }
+    }
+  });
+  // density (strands per m³) and velocity per vertex
+  if (grid_.size() < nv) grid_.resize(nv), grid_rest_.resize(nv);
+  const float inv_vol = inv_h * inv_h * inv_h;
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nv, 4096), [&](const auto& r) {
+    for (std::size_t v = r.begin(); v != r.end(); ++v) {
+      std::array<float, 5> sum = mass_[0][v];
+      for (int part = 1; part < kParts; ++part)
+        for (int f = 0; f < 5; ++f) sum[f] += mass_[part][v][f];
+      const float inv_m = sum[0] > 0.0f ? 1.0f / sum[0] : 0.0f;
+      grid_[v] = {sum[0] * inv_vol, sum[1] * inv_m, sum[2] * inv_m, sum[3] * inv_m};
+      grid_rest_[v] = sum[4] * inv_m;
+    }
+  });
+  // each cell's density: the mean of its corners', where every corner holds hair
+  const std::size_t nc = std::size_t(nx_ - 1) * (ny_ - 1) * (nz_ - 1);
+  if (cell_rho_.size() < nc) cell_rho_.resize(nc), cell_target_.resize(nc);
+  tbb::parallel_for(0, nz_ - 1, [&](int k) {
+    for (int j = 0; j < ny_ - 1; ++j)
+      for (int i = 0; i < nx_ - 1; ++i) {
+        float sum = 0.0f, least = 1e30f, rest = 0.0f;
+        for (int c = 0; c < 8; ++c) {
+          const std::size_t v = vertex(i + (c & 1), j + ((c >> 1) & 1), k + (c >> 2));
+          sum += grid_[v][0], least = std::min(least, grid_[v][0]), rest += grid_rest_[v];
+        }
+        cell_rho_[cellIndex(i, j, k)] = least > 0.0f ? 0.125f * sum : 0.0f;
+        cell_target_[cellIndex(i, j, k)] = 0.125f * rest;
+      }
+  });
+}
+
+void HairDensity::read(const std::vector<std::array<float, 4>>& f, const Sample& s,
+                       float out[4]) const {
+  const Cell c = cellOf(s.x, s.y, s.z, ox_, oy_, oz_, 1.0f / h_frame_);
+  const float wx[2] = {1.0f - c.fx, c.fx}, wy[2] = {1.0f - c.fy, c.fy}, wz[2] = {1.0f - c.fz, c.fz};
+  out[0] = out[1] = out[2] = out[3] = 0.0f;
+  for (int dk = 0; dk < 2; ++dk)
+    for (int dj = 0; dj < 2; ++dj) {
+      const std::size_t row = vertex(c.i, c.j + dj, c.k + dk);
+      for (int di = 0; di < 2; ++di) {
+        const float w = wx[di] * wy[dj] * wz[dk];
+        const std::array<float, 4>& a = f[row + di];
+        for (int e = 0; e < 4; ++e) out[e] += w * a[e];
+      }
+    }
+}
+
+void HairDensity::prepare(const Model& model, const DensityParams& P) {
+  if (model_id_ == model.id && cell_param_ == P.cell) return;
+  model_id_ = model.id;
+  cell_param_ = P.cell;
+  double len = 0.0;
+  int segs = 0;
+  for (const SkeletonPool& pool : model.pools)
+    for (int s = 0; s < pool.skeleton_count; ++s)
+      for (int i = 0; i + 1 < pool.nodeCount(s); ++i, ++segs)
+        len += pool.segment_length[pool.node_offset[s] + i];
+  h_ = std::max(P.cell > 0.0f ? P.cell : segs > 0 ? float(len / segs) : 0.01f, 1e-4f);
+  // each level at rest alone: every sample's density there (what it carries as ρ_r)
+  for (int li = 0; li < kLevelCount; ++li) {
+    const int count = gatherSamples(model, nullptr, li);
+    splat(count);
+    rest_first_[li].assign(static_cast<std::size_t>(model.pools[li].skeleton_count) + 1, count);
+    for (const Run& run : runs_) rest_first_[li][run.skeleton] = run.first;
+    std::vector<float>& rest = rest_[li];
+    rest.resize(static_cast<std::size_t>(count));
+    tbb::parallel_for(tbb::blocked_range<int>(0, count, 1024), [&](const auto& r) {
+      float f[4];
+      for (int q = r.begin(); q != r.end(); ++q) {
+        read(grid_, samples_[q], f);
+        rest[q] = f[0];
+      }
+    });
+  }
+  // ρ̄: the median density of the cells the hair fills at rest, on its finest level
+  int level = kLevelCount - 1;
+  while (level > 0 && model.pools[level].skeleton_count == 0) --level;
+  splat(gatherSamples(model, nullptr, level));
+  std::vector<float> filled;
+  const std::size_t nc = std::size_t(nx_ - 1) * (ny_ - 1) * (nz_ - 1);
+  for (std::size_t c = 0; c < nc; ++c)
+    if (cell_rho_[c] > 0.0f) filled.push_back(cell_rho_[c]);
+  target_ = 0.0f;
+  if (!filled.empty()) {
+    const auto mid = filled.begin() + std::ptrdiff_t(filled.size() / 2);
+    std::nth_element(filled.begin(), mid, filled.end());
+    target_ = *mid;
+  }
+}
+
+DensityStats HairDensity::resolve(const Model& model, State& state, const DensityParams& P) {
+  prepare(model, P);
+  DensityStats out;
+  const int count = gatherSamples(model, &state, -1);
+  out.samples = count;
+  if (count == 0 || target_ <= 0.0f) return out;
+  splat(count);
+  const std::size_t nv = std::size_t(nx_) * ny_ * nz_;
+  const std::size_t nc = std::size_t(nx_ - 1) * (ny_ - 1) * (nz_ - 1);
+  if (start_.size() < nv) start_.resize(nv);
+  std::copy(grid_.begin(), grid_.begin() + std::ptrdiff_t(nv), start_.begin());
+  const float h = h_frame_, grow = 1.0f + P.tolerance;
+  const float relax = P.stiffness / std::max(P.dt, 1e-6f);
+  int packed_cells = 0;
+  float max_packing = 0.0f;
+  for (std::size_t c = 0; c < nc; ++c) {
+    float& t = cell_target_[c];
+    t = grow * std::max(target_, t);
+    if (cell_rho_[c] > t) {
+      packed_cells += 1;
+      max_packing = std::max(max_packing, cell_rho_[c] / t);
+    }
+  }
+  // the vertices of packed cells inside a solid
+  if (solid_.size() < nv) solid_.resize(nv);
+  std::fill(solid_.begin(), solid_.begin() + std::ptrdiff_t(nv), std::uint8_t{0});
+  if (packed_cells > 0)
+    tbb::parallel_for(0, nz_ - 1, [&](int k) {
+      for (int j = 0; j < ny_ - 1; ++j)
+        for (int i = 0; i < nx_ - 1; ++i) {
+          if (cell_rho_[cellIndex(i, j, k)] <= cell_target_[cellIndex(i, j, k)]) continue;
+          for (int c = 0; c < 8; ++c) {
+            const int a = i + (c & 1), b = j + ((c >> 1) & 1), e = k + (c >> 2);
+            std::uint8_t& flag = solid_[vertex(a, b, e)];
+            if (flag != 0) continue;  // (a race writes the same value)
+            const Vec3 x(ox_ + h * float(a), oy_ + h * float(b), oz_ + h * float(e));
+            bool inside = false;
+            for (const DensitySolid& sd : P.solids) {
+              if (sd.field == nullptr || sd.field->empty()) continue;
+              Vec3 g;
+              inside = inside || sd.field->sample(sd.R.transpose() * (x - sd.T), g) < 0.0f;
+            }
+            flag = inside ? 2 : 1;
+          }
+        }
+    });
+  out.packed_cells = packed_cells;
+  out.max_packing = max_packing;
+  // the projection: packed cells may converge no faster than their packing relaxes. Gauss–
+  // Seidel over the packed cells in eight colours (the parity of i, j, k: cells of one colour
+  // share no corner, so each colour's cells are corrected in parallel, in any order, exactly):
+  // each meets its constraint through its free corners, κ = (wanted − ∇·u) · 4h / (3 n_free)
+  for (auto& list : packed_) list.clear();
+  for (int k = 0; k < nz_ - 1; ++k)
+    for (int j = 0; j < ny_ - 1; ++j)
+      for (int i = 0; i < nx_ - 1; ++i)
+        if (cell_rho_[cellIndex(i, j, k)] > cell_target_[cellIndex(i, j, k)])
+          packed_[(i & 1) | ((j & 1) << 1) | ((k & 1) << 2)].push_back({i, j, k});
+  for (int it = 0; it < kIterations && packed_cells > 0; ++it)
+    for (const std::vector<std::array<int, 3>>& list : packed_)
+      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, list.size(), 256), [&](const auto& r) {
+        for (std::size_t q = r.begin(); q != r.end(); ++q) {
+          const int i = list[q][0], j = list[q][1], k = list[q][2];
+          const std::size_t cell = cellIndex(i, j, k);
+          const float rho = cell_rho_[cell], packed = cell_target_[cell];
+          float div = 0.0f;
+          int free = 0;
+          std::size_t corner[8];
+          for (int c = 0; c < 8; ++c) {
+            corner[c] = vertex(i + (c & 1), j + ((c >> 1) & 1), k + (c >> 2));
+            const std::array<float, 4>& u = grid_[corner[c]];
+            div += float(2 * (c & 1) - 1) * u[1] + float(2 * ((c >> 1) & 1) - 1) * u[2] +
+                   float(2 * (c >> 2) - 1) * u[3];
+            free += solid_[corner[c]] == 2 ? 0 : 1;
+          }
+          div *= 0.25f / h;
+          const float wanted = relax * (rho / packed - 1.0f);
+          if (div >= wanted || free == 0) continue;
+          const float kappa = (wanted - div) * 4.0f * h / (3.0f * float(free));
+          for (int c = 0; c < 8; ++c) {
+            if (solid_[corner[c]] == 2) continue;
+            std::array<float, 4>& u = grid_[corner[c]];
+            u[1] += kappa * float(2 * (c & 1) - 1);
+            u[2] += kappa * float(2 * ((c >> 1) & 1) - 1);
+            u[3] += kappa * float(2 * (c >> 2) - 1);
+          }
+        }
+      });
+  // each sample takes the grid's change of velocity where it is, and friction
+  if (static_cast<int>(delta_.size()) < count) delta_.resize(static_cast<std::size_t>(count));
+  struct Acc {
+    int packed = 0, pushes = 0, capped = 0;
+    float max_push = 0.0f;
+  };
+  tbb::combinable<Acc> acc;
+  const float inv_h = 1.0f / h;
+  tbb::parallel_for(tbb::blocked_range<int>(0, count, 1024), [&](const auto& r) {
+    Acc& a = acc.local();
+    for (int q = r.begin(); q != r.end(); ++q) {
+      const Sample& s = samples_[q];
+      float now[4], before[4];
+      read(grid_, s, now);
+      read(start_, s, before);
+      const Cell c = cellOf(s.x, s.y, s.z, ox_, oy_, oz_, inv_h);
+      const std::size_t cell = cellIndex(c.i, c.j, c.k);
+      const float packed = cell_target_[cell];
+      if (cell_rho_[cell] > packed) a.packed += 1;
+      Vec3 du(now[1] - before[1], now[2] - before[2], now[3] - before[3]);
+      Vec3 dx = du * P.dt;
+      const float l = dx.norm();
+      if (l > P.max_push) {  // (the velocity keeps its whole change)
+        dx *= P.max_push / l;
+        a.capped += 1;
+      }
+      if (l > kMoved) {
+        a.pushes += 1;
+        a.max_push = std::max(a.max_push, std::min(l, P.max_push));
+      }
+      const Vec3 v = Vec3(s.vx, s.vy, s.vz) + du;
+      const Vec3 around(now[1], now[2], now[3]);
+      const Vec3 dv = du + (P.friction * std::min(now[0] / packed, 1.0f)) * (around - v);
+      delta_[q] = {dx.x(), dx.y(), dx.z(), dv.x(), dv.y(), dv.z()};
+    }
+  });
+  acc.combine_each([&](const Acc& a) {
+    out.packed += a.packed, out.pushes += a.pushes, out.capped += a.capped;
+    out.max_push = std::max(out.max_push, a.max_push);
+  });
+  // each node (but the root, which follows the head) takes the mean of its samples' moves
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, runs_.size(), 64), [&](const auto& range) {
+    for (std::size_t r = range.begin(); r != range.end(); ++r) {
+      const Run& run = runs_[r];
+      const SkeletonPool& pool = model.pools[run.level];
+      NodeState& ns = state.nodes[run.level];
+      const int o = pool.node_offset[run.skeleton];
+      const float inv = 1.0f / float(run.width);
+      for (int i = 1; i < run.nodes; ++i) {
+        float sum[6] = {0, 0, 0, 0, 0, 0};
+        for (int k = 0; k < run.width; ++k) {
+          const std::array<float, 6>& d = delta_[run.first + i * run.width + k];
+          for (int e = 0; e < 6; ++e) sum[e] += d[e];
+        }
+        const int node = o + i;
+        ns.px[node] += inv * sum[0], ns.py[node] += inv * sum[1], ns.pz[node] += inv * sum[2];
+        ns.vx[node] += inv * sum[3], ns.vy[node] += inv * sum[4], ns.vz[node] += inv * sum[5];
+      }
+    }
+  });
+  return out;
+}
+
+}  // namespace hairlod::collide
