@@ -1,26 +1,31 @@
-// Collision (src/collide) per 1/30 s frame, the step's own collide_ms (manual time):
-//  - BM_CollideStrands/threads: the default head (8045 strands) at strands, the head
-//    shaking 20° at 0.8 Hz in the default gusty wind: hair–hair (strands as groups, the
-//    default) + head, after 20 frames of settling;
+// Collision (src/collide) per 1/30 s frame, the step's own collide_ms (manual time), on the
+// default head (8045 strands) shaking 20° at 0.8 Hz in the default gusty wind, after 20 frames
+// of settling. The defaults: hair–hair as a volume, the head by its fields for strands and
+// clusters and by its mesh for strips (collision_surface "auto").
+//  - BM_CollideStrands/threads: at strands, hair–hair + head;
 //  - BM_CollideStrandsHeadOnly, BM_CollideStrandsHairOnly: one of the two parts alone;
-//  - BM_CollideStrandsField, BM_CollideStrandsFieldHeadOnly: the same colliding with the
-//    head's distance field (collision_surface "field"; max_pen_mm: the deepest node left
-//    inside the true mesh over the timed frames, as every benchmark reports);
-//  - BM_CollideStrandsEach/threads: the same with every strand segment its own volume in
-//    the hair grid (StrandVolumes::Each);
-//  - BM_CollideClusters, BM_CollideStrips: every section at that level;
+//  - BM_CollideStrandsPairs (hair–hair "pairs", strands as groups), BM_CollideStrandsMesh
+//    (the exact mesh), BM_CollideStrandsMeshPairs (both: the defaults before the volume),
+//    BM_CollideStrandsEach (pairs, every strand segment its own volume);
+//  - BM_CollideClusters, BM_CollideStrips (and …Pairs): every section at that level;
+//  - BM_Frame/level (0 strips, 1 clusters, 2 strands): the whole step() at one level, the time
+//    being its dyn_ms + collide_ms + lod_ms (the drawn measures, measure_ms, left out: they
+//    are the stats' cost, not the simulation's);
 //  - BM_CollideScaling/strands: 1k … 32k strands on the same head (the default strips and
 //    clusters), 2 threads; the log-log slope of cost against strands is printed at the end.
-// Arg: worker threads (or strands for the scaling series).
+// Every benchmark reports max_pen_mm: the deepest node left inside the true mesh.
+// Arg: worker threads (or strands for the scaling series, or the level).
 
 #include <benchmark/benchmark.h>
 #include <tbb/global_control.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <utility>
 
 #include "sim/step.h"
 #include "style/model_builder.h"
@@ -46,15 +51,21 @@ const Model& model(int strands) {
   return it->second;
 }
 
-// the default head colliding with its distance fields (collision_surface "field")
-const Model& fieldModel() {
-  static const Model m = [] {
+// the default head with another head surface or hair–hair model
+const Model& variantModel(PhysicsDesc::CollisionSurface surface, PhysicsDesc::HairHair hair) {
+  static std::map<std::pair<int, int>, Model> models;
+  const std::pair<int, int> key{static_cast<int>(surface), static_cast<int>(hair)};
+  auto it = models.find(key);
+  if (it == models.end()) {
     SceneDesc sc = shakingScene(8045);
-    sc.physics.collision_surface = PhysicsDesc::CollisionSurface::Field;
-    return style::buildModel(sc);
-  }();
-  return m;
+    sc.physics.collision_surface = surface;
+    sc.physics.hair_hair = hair;
+    it = models.emplace(key, style::buildModel(sc)).first;
+  }
+  return it->second;
 }
+using CS = PhysicsDesc::CollisionSurface;
+using HH = PhysicsDesc::HairHair;
 
 struct Totals {
   double pairs = 0, contacts = 0, head = 0, queries = 0, frames = 0;
@@ -132,21 +143,26 @@ void BM_CollideStrandsHairOnly(benchmark::State& bs) {
 }
 BENCHMARK(BM_CollideStrandsHairOnly)->Apply(oneAndTwoThreads);
 
-// the same with the head's distance field (collision_surface "field")
-void BM_CollideStrandsField(benchmark::State& bs) {
-  runCollide(bs, fieldModel(), LodMode::Strands, static_cast<int>(bs.range(0)),
+void BM_CollideStrandsPairs(benchmark::State& bs) {
+  runCollide(bs, variantModel(CS::Auto, HH::Pairs), LodMode::Strands, static_cast<int>(bs.range(0)),
              collide::StrandVolumes::Groups);
 }
-BENCHMARK(BM_CollideStrandsField)->Apply(oneAndTwoThreads);
+BENCHMARK(BM_CollideStrandsPairs)->Apply(oneAndTwoThreads);
 
-void BM_CollideStrandsFieldHeadOnly(benchmark::State& bs) {
-  runCollide(bs, fieldModel(), LodMode::Strands, static_cast<int>(bs.range(0)),
-             collide::StrandVolumes::Groups, nullptr, Parts::HeadOnly);
+void BM_CollideStrandsMesh(benchmark::State& bs) {
+  runCollide(bs, variantModel(CS::Mesh, HH::Volume), LodMode::Strands,
+             static_cast<int>(bs.range(0)), collide::StrandVolumes::Groups);
 }
-BENCHMARK(BM_CollideStrandsFieldHeadOnly)->Apply(oneAndTwoThreads);
+BENCHMARK(BM_CollideStrandsMesh)->Apply(oneAndTwoThreads);
+
+void BM_CollideStrandsMeshPairs(benchmark::State& bs) {
+  runCollide(bs, variantModel(CS::Mesh, HH::Pairs), LodMode::Strands, static_cast<int>(bs.range(0)),
+             collide::StrandVolumes::Groups);
+}
+BENCHMARK(BM_CollideStrandsMeshPairs)->Apply(oneAndTwoThreads);
 
 void BM_CollideStrandsEach(benchmark::State& bs) {
-  runCollide(bs, model(8045), LodMode::Strands, static_cast<int>(bs.range(0)),
+  runCollide(bs, variantModel(CS::Auto, HH::Pairs), LodMode::Strands, static_cast<int>(bs.range(0)),
              collide::StrandVolumes::Each);
 }
 BENCHMARK(BM_CollideStrandsEach)
@@ -155,21 +171,63 @@ BENCHMARK(BM_CollideStrandsEach)
     ->UseManualTime()
     ->Iterations(10);
 
+void levelBenchmarks(benchmark::internal::Benchmark* b) {
+  b->Arg(2)->Unit(benchmark::kMillisecond)->UseManualTime()->Iterations(60);
+}
+
 void BM_CollideClusters(benchmark::State& bs) {
   runCollide(bs, model(8045), LodMode::Clusters, static_cast<int>(bs.range(0)),
              collide::StrandVolumes::Groups);
 }
-BENCHMARK(BM_CollideClusters)
-    ->Arg(2)
-    ->Unit(benchmark::kMillisecond)
-    ->UseManualTime()
-    ->Iterations(60);
+BENCHMARK(BM_CollideClusters)->Apply(levelBenchmarks);
+
+void BM_CollideClustersPairs(benchmark::State& bs) {
+  runCollide(bs, variantModel(CS::Auto, HH::Pairs), LodMode::Clusters,
+             static_cast<int>(bs.range(0)), collide::StrandVolumes::Groups);
+}
+BENCHMARK(BM_CollideClustersPairs)->Apply(levelBenchmarks);
 
 void BM_CollideStrips(benchmark::State& bs) {
   runCollide(bs, model(8045), LodMode::Strips, static_cast<int>(bs.range(0)),
              collide::StrandVolumes::Groups);
 }
-BENCHMARK(BM_CollideStrips)->Arg(2)->Unit(benchmark::kMillisecond)->UseManualTime()->Iterations(60);
+BENCHMARK(BM_CollideStrips)->Apply(levelBenchmarks);
+
+void BM_CollideStripsPairs(benchmark::State& bs) {
+  runCollide(bs, variantModel(CS::Auto, HH::Pairs), LodMode::Strips, static_cast<int>(bs.range(0)),
+             collide::StrandVolumes::Groups);
+}
+BENCHMARK(BM_CollideStripsPairs)->Apply(levelBenchmarks);
+
+// The whole frame at one level (2 threads): what step() spends on the simulation
+void BM_Frame(benchmark::State& bs) {
+  tbb::global_control g(tbb::global_control::max_allowed_parallelism, 2);
+  const Model& m = model(8045);
+  const LodMode mode =
+      std::array{LodMode::Strips, LodMode::Clusters, LodMode::Strands}[bs.range(0)];
+  Controls controls = Controls::fromScene(m.scene);
+  controls.lod_mode = mode;
+  State state = sim::makeState(m, controls, mode);
+  sim::Stepper stepper;
+  const double dt = 1.0 / m.scene.physics.fps;
+  for (int f = 0; f < 20; ++f) sim::step(m, state, controls, dt, stepper);
+  double dyn = 0, col = 0, frames = 0;
+  for (auto _ : bs) {
+    sim::step(m, state, controls, dt, stepper);
+    const StepStats& st = state.stats;
+    bs.SetIterationTime((st.dyn_ms + st.collide_ms + st.lod_ms) * 1e-3);
+    dyn += st.dyn_ms, col += st.collide_ms, frames += 1;
+  }
+  bs.counters["dyn_ms"] = dyn / frames;
+  bs.counters["collide_ms"] = col / frames;
+}
+BENCHMARK(BM_Frame)
+    ->Arg(2)
+    ->Arg(1)
+    ->Arg(0)
+    ->Unit(benchmark::kMillisecond)
+    ->UseManualTime()
+    ->Iterations(60);
 
 void BM_CollideScaling(benchmark::State& bs) {
   const int strands = static_cast<int>(bs.range(0));

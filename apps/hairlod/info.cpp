@@ -4,8 +4,11 @@
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
+#include <array>
 #include <memory>
 
+#include "collide/hair_grid.h"
+#include "collide/hair_segments.h"
 #include "common.h"
 #include "core/controls.h"
 #include "sim/step.h"
@@ -38,6 +41,37 @@ void runInfo(const std::string& scene_path) {
     const SkeletonPool& p = model.pools[l];
     fmt::print("  {:<8}   {:>6} skeletons {:>8} nodes {:>5} dynamics blocks\n",
                levelName(static_cast<Level>(l)), p.skeleton_count, p.node_total, p.blockCount());
+  }
+  // hair–hair at each level, every section there: the volume's samples, and the pairs' volumes
+  // with the candidate pairs the grid tests and those touching at rest
+  fmt::print(
+      "hair–hair    {} (physics.hair_hair); at each level, every section there:\n",
+      std::array<const char*, 3>{"pairs", "volume", "off"}[static_cast<int>(sc.physics.hair_hair)]);
+  for (int l = 0; l < kLevelCount; ++l) {
+    const Level lv = static_cast<Level>(l);
+    const SkeletonPool& p = model.pools[l];
+    long samples = 0;
+    for (int s = 0; s < p.skeleton_count; ++s) {
+      const Section& sec = model.sections[p.section[s]];
+      const int width =
+          lv == Level::Strip && !p.half_width.empty() ? sec.cluster_end - sec.cluster_begin : 1;
+      samples += static_cast<long>(p.nodeCount(s)) * std::max(width, 1);
+    }
+    const sim::LodMode mode =
+        std::array{sim::LodMode::Strips, sim::LodMode::Clusters, sim::LodMode::Strands}[l];
+    const State at = sim::makeState(model, Controls::fromScene(sc), mode);
+    collide::HairSegments segs;
+    segs.gather(
+        model, at,
+        sc.physics.strand_groups ? collide::StrandVolumes::Groups : collide::StrandVolumes::Each);
+    collide::HairGrid grid;
+    collide::GridStats stats;
+    std::vector<collide::HairContact> contacts;
+    grid.findContacts(segs, 0.0f, contacts, stats);
+    fmt::print(
+        "  {:<8}   volume {:>7} samples; pairs {:>6} volumes, {:>8} candidate pairs, {:>7} "
+        "touching at rest\n",
+        levelName(lv), samples, segs.count, stats.tested, contacts.size());
   }
   std::vector<Vec3> roots = model.pool(Level::Strand).root_position;
   fmt::print("roots        blue noise, minimum spacing {:.2f} mm\n",

@@ -9,6 +9,7 @@
 
 #include "collide/hair_segments.h"
 #include "core/frames.h"
+#include "core/lanes.h"
 
 namespace hairlod::collide {
 
@@ -114,13 +115,24 @@ int HairDensity::gatherSamples(const Model& model, const State* state, int rest_
 
 void HairDensity::splat(int count) {
   // the grid around the samples, an empty layer of vertices beyond them on every side
+  using F8 = ::hairlod::lanes::F8;
+  struct Bounds {
+    float lo[3] = {1e30f, 1e30f, 1e30f}, hi[3] = {-1e30f, -1e30f, -1e30f};
+  };
+  tbb::combinable<Bounds> parts;
+  tbb::parallel_for(tbb::blocked_range<int>(0, count, 8192), [&](const auto& r) {
+    Bounds& b = parts.local();
+    for (int q = r.begin(); q != r.end(); ++q) {
+      const Sample& s = samples_[q];
+      b.lo[0] = std::min(b.lo[0], s.x), b.hi[0] = std::max(b.hi[0], s.x);
+      b.lo[1] = std::min(b.lo[1], s.y), b.hi[1] = std::max(b.hi[1], s.y);
+      b.lo[2] = std::min(b.lo[2], s.z), b.hi[2] = std::max(b.hi[2], s.z);
+    }
+  });
   float lo[3] = {1e30f, 1e30f, 1e30f}, hi[3] = {-1e30f, -1e30f, -1e30f};
-  for (int q = 0; q < count; ++q) {
-    const Sample& s = samples_[q];
-    lo[0] = std::min(lo[0], s.x), hi[0] = std::max(hi[0], s.x);
-    lo[1] = std::min(lo[1], s.y), hi[1] = std::max(hi[1], s.y);
-    lo[2] = std::min(lo[2], s.z), hi[2] = std::max(hi[2], s.z);
-  }
+  parts.combine_each([&](const Bounds& b) {  // (min and max: the same in any order)
+    for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], b.lo[a]), hi[a] = std::max(hi[a], b.hi[a]);
+  });
   if (count == 0) lo[0] = lo[1] = lo[2] = hi[0] = hi[1] = hi[2] = 0.0f;
   float h = h_;
   auto dims = [&](int a) { return static_cast<int>(std::ceil((hi[a] - lo[a]) / h)) + 4; };
@@ -132,9 +144,9 @@ void HairDensity::splat(int count) {
   const float inv_h = 1.0f / h;
   // mass and momentum, each part into its own vertices (fixed parts: any thread count)
   tbb::parallel_for(0, kParts, [&](int part) {
-    std::vector<std::array<float, 5>>& m = mass_[part];
+    std::vector<F8>& m = mass_[part];
     if (m.size() < nv) m.resize(nv);
-    std::fill(m.begin(), m.begin() + std::ptrdiff_t(nv), std::array<float, 5>{});
+    std::fill(m.begin(), m.begin() + std::ptrdiff_t(nv), F8{});
     const int q0 = int(std::int64_t(count) * part / kParts);
     const int q1 = int(std::int64_t(count) * (part + 1) / kParts);
     for (int q = q0; q < q1; ++q) {
@@ -142,14 +154,13 @@ void HairDensity::splat(int count) {
       const Cell c = cellOf(s.x, s.y, s.z, ox_, oy_, oz_, inv_h);
       const float wx[2] = {1.0f - c.fx, c.fx}, wy[2] = {1.0f - c.fy, c.fy},
                   wz[2] = {1.0f - c.fz, c.fz};
+      const F8 what{s.m, s.m * s.vx, s.m * s.vy, s.m * s.vz, s.m * s.rest, 0.0f, 0.0f, 0.0f};
       for (int dk = 0; dk < 2; ++dk)
         for (int dj = 0; dj < 2; ++dj) {
           const std::size_t row = (std::size_t(c.k + dk) * ny_ + (c.j + dj)) * nx_ + c.i;
-          for (int di = 0; di < 2; ++di) {
-            const float w = s.m * wx[di] * wy[dj] * wz[dk];
-            std::array<float, 5>& a = m[row + di];
-            a[0] += w, a[1] += w * s.vx, a[2] += w * s.vy, a[3] += w * s.vz, a[4] += w * s.rest;
-          }
+          const float w = wy[dj] * wz[dk];
+          m[row] += (w * wx[0]) * what;
+          m[row + 1] += (w * wx[1]) * what;
         }
     }
   });
@@ -158,9 +169,8 @@ void HairDensity::splat(int count) {
   const float inv_vol = inv_h * inv_h * inv_h;
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nv, 4096), [&](const auto& r) {
     for (std::size_t v = r.begin(); v != r.end(); ++v) {
-      std::array<float, 5> sum = mass_[0][v];
-      for (int part = 1; part < kParts; ++part)
-        for (int f = 0; f < 5; ++f) sum[f] += mass_[part][v][f];
+      F8 sum = mass_[0][v];
+      for (int part = 1; part < kParts; ++part) sum += mass_[part][v];
       const float inv_m = sum[0] > 0.0f ? 1.0f / sum[0] : 0.0f;
       grid_[v] = {sum[0] * inv_vol, sum[1] * inv_m, sum[2] * inv_m, sum[3] * inv_m};
       grid_rest_[v] = sum[4] * inv_m;
@@ -330,65 +340,87 @@ DensityStats HairDensity::resolve(const Model& model, State& state, const Densit
           }
         }
       });
-  // each sample takes the grid's change of velocity where it is, and friction
-  if (static_cast<int>(delta_.size()) < count) delta_.resize(static_cast<std::size_t>(count));
+  // per vertex, what a sample reads: ρ, the projected velocity and its change
+  if (final_.size() < nv) final_.resize(nv);
+  // (and in the last lane, the target of the cell whose lower corner it is, negative where
+  // that cell is packed: a sample reads it from its cell's first corner)
+  tbb::parallel_for(0, nz_, [&](int k) {
+    for (int j = 0; j < ny_; ++j)
+      for (int i = 0; i < nx_; ++i) {
+        const std::size_t v = vertex(i, j, k);
+        const std::array<float, 4>& g = grid_[v];
+        const std::array<float, 4>& b = start_[v];
+        float target = 0.0f;
+        if (i < nx_ - 1 && j < ny_ - 1 && k < nz_ - 1) {
+          const std::size_t c = cellIndex(i, j, k);
+          target = cell_rho_[c] > cell_target_[c] ? -cell_target_[c] : cell_target_[c];
+        }
+        final_[v] = ::hairlod::lanes::F8{g[0],        g[1],        g[2],        g[3],
+                                         g[1] - b[1], g[2] - b[2], g[3] - b[3], target};
+      }
+  });
+  // each node (but the root, which follows the head) takes the mean over its samples of the
+  // grid's change of velocity where they are, and friction
   struct Acc {
     int packed = 0, pushes = 0, capped = 0;
     float max_push = 0.0f;
   };
   tbb::combinable<Acc> acc;
   const float inv_h = 1.0f / h;
-  tbb::parallel_for(tbb::blocked_range<int>(0, count, 1024), [&](const auto& r) {
-    Acc& a = acc.local();
-    for (int q = r.begin(); q != r.end(); ++q) {
-      const Sample& s = samples_[q];
-      float now[4], before[4];
-      read(grid_, s, now);
-      read(start_, s, before);
-      const Cell c = cellOf(s.x, s.y, s.z, ox_, oy_, oz_, inv_h);
-      const std::size_t cell = cellIndex(c.i, c.j, c.k);
-      const float packed = cell_target_[cell];
-      if (cell_rho_[cell] > packed) a.packed += 1;
-      Vec3 du(now[1] - before[1], now[2] - before[2], now[3] - before[3]);
-      Vec3 dx = du * P.dt;
-      const float l = dx.norm();
-      if (l > P.max_push) {  // (the velocity keeps its whole change)
-        dx *= P.max_push / l;
-        a.capped += 1;
-      }
-      if (l > kMoved) {
-        a.pushes += 1;
-        a.max_push = std::max(a.max_push, std::min(l, P.max_push));
-      }
-      const Vec3 v = Vec3(s.vx, s.vy, s.vz) + du;
-      const Vec3 around(now[1], now[2], now[3]);
-      const Vec3 dv = du + (P.friction * std::min(now[0] / packed, 1.0f)) * (around - v);
-      delta_[q] = {dx.x(), dx.y(), dx.z(), dv.x(), dv.y(), dv.z()};
-    }
-  });
-  acc.combine_each([&](const Acc& a) {
-    out.packed += a.packed, out.pushes += a.pushes, out.capped += a.capped;
-    out.max_push = std::max(out.max_push, a.max_push);
-  });
-  // each node (but the root, which follows the head) takes the mean of its samples' moves
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, runs_.size(), 64), [&](const auto& range) {
+    Acc& a = acc.local();
     for (std::size_t r = range.begin(); r != range.end(); ++r) {
       const Run& run = runs_[r];
       const SkeletonPool& pool = model.pools[run.level];
       NodeState& ns = state.nodes[run.level];
       const int o = pool.node_offset[run.skeleton];
       const float inv = 1.0f / float(run.width);
-      for (int i = 1; i < run.nodes; ++i) {
-        float sum[6] = {0, 0, 0, 0, 0, 0};
+      for (int i = 0; i < run.nodes; ++i) {
+        Vec3 sum_dx = Vec3::Zero(), sum_dv = Vec3::Zero();
         for (int k = 0; k < run.width; ++k) {
-          const std::array<float, 6>& d = delta_[run.first + i * run.width + k];
-          for (int e = 0; e < 6; ++e) sum[e] += d[e];
+          const Sample& s = samples_[run.first + i * run.width + k];
+          const Cell c = cellOf(s.x, s.y, s.z, ox_, oy_, oz_, inv_h);
+          const float wx[2] = {1.0f - c.fx, c.fx}, wy[2] = {1.0f - c.fy, c.fy},
+                      wz[2] = {1.0f - c.fz, c.fz};
+          ::hairlod::lanes::F8 f{};
+          for (int dk = 0; dk < 2; ++dk)
+            for (int dj = 0; dj < 2; ++dj) {
+              const std::size_t row = vertex(c.i, c.j + dj, c.k + dk);
+              const float w = wy[dj] * wz[dk];
+              f += (w * wx[0]) * final_[row] + (w * wx[1]) * final_[row + 1];
+            }
+          const float target = final_[vertex(c.i, c.j, c.k)][7];
+          const float packed = std::abs(target);
+          if (target < 0.0f) a.packed += 1;
+          if (i == 0) continue;  // (a root splats, and follows the head)
+          const Vec3 du(f[4], f[5], f[6]);
+          Vec3 dx = du * P.dt;
+          const float l = dx.norm();
+          if (l > P.max_push) {  // (the velocity keeps its whole change)
+            dx *= P.max_push / l;
+            a.capped += 1;
+          }
+          if (l > kMoved) {
+            a.pushes += 1;
+            a.max_push = std::max(a.max_push, std::min(l, P.max_push));
+          }
+          const Vec3 v = Vec3(s.vx, s.vy, s.vz) + du;
+          const Vec3 around(f[1], f[2], f[3]);
+          sum_dx += dx;
+          sum_dv += du + (P.friction * std::min(f[0] / packed, 1.0f)) * (around - v);
         }
+        if (i == 0) continue;
         const int node = o + i;
-        ns.px[node] += inv * sum[0], ns.py[node] += inv * sum[1], ns.pz[node] += inv * sum[2];
-        ns.vx[node] += inv * sum[3], ns.vy[node] += inv * sum[4], ns.vz[node] += inv * sum[5];
+        ns.px[node] += inv * sum_dx.x(), ns.py[node] += inv * sum_dx.y(),
+            ns.pz[node] += inv * sum_dx.z();
+        ns.vx[node] += inv * sum_dv.x(), ns.vy[node] += inv * sum_dv.y(),
+            ns.vz[node] += inv * sum_dv.z();
       }
     }
+  });
+  acc.combine_each([&](const Acc& a) {
+    out.packed += a.packed, out.pushes += a.pushes, out.capped += a.capped;
+    out.max_push = std::max(out.max_push, a.max_push);
   });
   return out;
 }

@@ -35,6 +35,7 @@
 #include <vector>
 
 #include "collide/distance_field.h"
+#include "core/lanes.h"
 #include "core/model.h"
 #include "core/state.h"
 
@@ -111,7 +112,7 @@ class HairDensity {
   float ox_ = 0, oy_ = 0, oz_ = 0;
   int nx_ = 0, ny_ = 0, nz_ = 0;
   static constexpr int kParts = 4;
-  std::array<std::vector<std::array<float, 5>>, kParts> mass_;  // per part: m, m·v, m·ρ_r
+  std::array<std::vector<::hairlod::lanes::F8>, kParts> mass_;  // per part: m, m·v, m·ρ_r
   std::vector<std::array<float, 4>> grid_;   // per vertex: ρ, u (this frame's, then projected)
   std::vector<float> grid_rest_;             // per vertex: ρ_r
   std::vector<std::array<float, 4>> start_;  // per vertex: ρ, u before the projection
@@ -123,7 +124,7 @@ class HairDensity {
   std::array<std::vector<int>, kLevelCount> rest_first_;
   std::array<std::vector<float>, kLevelCount> rest_;
   std::array<std::vector<std::array<int, 3>>, 8> packed_;  // the packed cells, by colour
-  std::vector<std::array<float, 6>> delta_;  // per sample: its move and velocity change
+  std::vector<::hairlod::lanes::F8> final_;  // per vertex: ρ, u projected, its change, 0
 };
 
 }  // namespace hairlod::collide
