@@ -2,10 +2,12 @@
 // Collision detection and response for every active level (paper §5), once per frame
 // after the dynamics:
 //
-//  1. Hair–hair: the active segments' swept-sphere volumes (HairSegments) go into the
-//     uniform grid (HairGrid); every overlapping pair is moved apart by its overlap,
-//     shared by mass (a cluster weighs its strands, a strip its section's), and their
-//     approaching velocity is damped. Hair that overlapped at rest (neighbouring roots, a
+//  1. Hair–hair, as a volume (hair_hair Volume, the default: HairDensity, the hair's density
+//     on a grid whose velocity is kept from packing the hair) or by pairs: the active
+//     segments' swept-sphere volumes (HairSegments) go into the uniform grid (HairGrid);
+//     every overlapping pair is moved apart by its overlap beyond a tolerance, shared by mass
+//     (a cluster weighs its strands, a strip its section's), its approaching velocity is taken
+//     off and Coulomb friction slows it along the contact. Hair that overlapped at rest (neighbouring roots, a
 //     strip's side-by-side clusters) may overlap as much as it did at rest: only the
 //     overlap beyond the rest overlap is pushed out, so the rest shape is not fought.
 //     The response is computed where the grid finds the contacts (HairGrid::ContactSink),
@@ -35,9 +37,9 @@
 //     skeletons at once in lanes (those near a surface one by one).
 //  3. max_penetration: every node of every active skeleton against the true meshes, after
 //     the response (nodes skipped in 2 are provably outside by their clearance; with fields,
-//     each node is measured by a point query unless it moved less than the clearance its
-//     last measurement found or the field's exact vertex values show it outside:
-//     DistanceField::clearance).
+//     and only with `measure`, each node is measured by a point query unless it moved less
+//     than the clearance its last measurement found or the field's exact vertex values show
+//     it outside: DistanceField::clearance).
 #include <array>
 #include <cstdint>
 #include <vector>
@@ -62,6 +64,9 @@ struct CollisionParams {
   float tolerance = 0.0005f;   // m, overlap beyond the rest overlap that is not pushed out
   float hair_friction = 0.1f;  // pairs: Coulomb friction between hair volumes
   float dt = 1.0f / 30.0f;     // s, the frame (a push's speed, for friction)
+  // with the fields, measure each node against the true meshes (CollisionStats::
+  // max_penetration; step() leaves that to its drawn measure, sim::DrawnPenetration)
+  bool measure = true;
   StrandVolumes strands_as = StrandVolumes::Groups;
   // hair–hair by pairs of volumes (the grid, the response below) or as a density
   // (HairDensity, with `density`)

@@ -265,6 +265,9 @@ DensityStats HairDensity::resolve(const Model& model, State& state, const Densit
   std::copy(grid_.begin(), grid_.begin() + std::ptrdiff_t(nv), start_.begin());
   const float h = h_frame_, grow = 1.0f + P.tolerance;
   const float relax = P.stiffness / std::max(P.dt, 1e-6f);
+  // the spreading is a position correction by another name: at most max_push a frame across
+  // a cell (stopping the packing is not limited)
+  const float spread = P.max_push / (h * std::max(P.dt, 1e-6f));
   int packed_cells = 0;
   float max_packing = 0.0f;
   for (std::size_t c = 0; c < nc; ++c) {
@@ -328,7 +331,7 @@ DensityStats HairDensity::resolve(const Model& model, State& state, const Densit
             free += solid_[corner[c]] == 2 ? 0 : 1;
           }
           div *= 0.25f / h;
-          const float wanted = relax * (rho / packed - 1.0f);
+          const float wanted = std::min(relax * (rho / packed - 1.0f), spread);
           if (div >= wanted || free == 0) continue;
           const float kappa = (wanted - div) * 4.0f * h / (3.0f * float(free));
           for (int c = 0; c < 8; ++c) {

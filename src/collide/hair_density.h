@@ -11,9 +11,9 @@
 //    density in the rest shape, splatted with its mass: roots crowd at the scalp, a strip's
 //    clusters overlap, and that packing is the style's, not a collision);
 //  - in packed cells the velocity may not converge faster than the packing relaxes:
-//        ∇·u ≥ s_c = stiffness · (ρ_c / ρ_t − 1) / dt
+//        ∇·u ≥ s_c = min(stiffness · (ρ_c / ρ_t − 1) / dt, max_push / (h · dt))
 //    (unilateral: expanding hair is left alone, and packed hair is spread by `stiffness` of its
-//    excess a frame). Vertices inside a solid (the head, the body) take no correction, so
+//    excess a frame, no faster than max_push a frame across a cell). Vertices inside a solid (the head, the body) take no correction, so
 //    hair packed against the head spreads away from it. The divergence of a cell is (1/4h) Σ over
 //    its corners of s·u (s the corner's ±1 signs), so moving each corner by κ s with κ = (s_c −
 //    ∇·u) h / 6 meets the constraint; `kIterations` Gauss–Seidel sweeps over the packed cells in

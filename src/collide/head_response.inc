@@ -573,7 +573,7 @@ void measureFieldNode(int node, const Vec3& q, const Collider* cols, int ncol, u
 // Segment `seg`'s tip q moved out of the fields (see collision.h), then measured.
 void fieldSegment(const SkeletonSegment& seg, Vec3& q, SurfaceContact& sc, SkeletonResult& res,
                   const Collider* cols, int ncol,
-                  std::array<CollisionScratch::Clearance, 2>& cache) {
+                  std::array<CollisionScratch::Clearance, 2>& cache, bool measure) {
   const Vec3& p = seg.p;
   const float len = seg.length, reach = seg.reach;
   bool clear = false;  // the last round found the tip clear of every field
@@ -633,7 +633,7 @@ void fieldSegment(const SkeletonSegment& seg, Vec3& q, SurfaceContact& sc, Skele
             return g.squaredNorm() > 1e-12f ? Vec3(cols[c].R * g.normalized()) : Vec3(Vec3::Zero());
           });
   }
-  measureFieldNode(seg.node, q, cols, ncol, 0, cache, res);
+  if (measure) measureFieldNode(seg.node, q, cols, ncol, 0, cache, res);
 }
 
 // The field collision of the segment ending at `node` (the index-th of its skeleton), one by
@@ -644,7 +644,7 @@ void fieldNode(const SkeletonPool& pool, NodeState& ns, int node, int index, con
   walkNode(
       pool, ns, node, index, P,
       [&](const SkeletonSegment& seg, Vec3& q, SurfaceContact& sc, SkeletonResult& r) {
-        fieldSegment(seg, q, sc, r, cols, ncol, cache);
+        fieldSegment(seg, q, sc, r, cols, ncol, cache, P.measure);
       },
       res);
 }
@@ -753,7 +753,7 @@ SkeletonResult fieldsForSkeletons(const SkeletonPool& pool, NodeState& ns, const
       }
       ns.px[k] = rx[q], ns.py[k] = ry[q], ns.pz[k] = rz[q];
       ns.vx[k] = nvx[q], ns.vy[k] = nvy[q], ns.vz[k] = nvz[q];
-      if (measured[q] != (1u << ncol) - 1)
+      if (P.measure && measured[q] != (1u << ncol) - 1)
         measureFieldNode(k, Vec3(rx[q], ry[q], rz[q]), cols, ncol, measured[q], cache, res);
     }
   }
@@ -811,7 +811,7 @@ SkeletonResult fieldsForStrip(const SkeletonPool& pool, NodeState& ns, int s, co
       if (!moved) break;
     }
     q = p + len * (q - p).normalized();
-    measureFieldNode(seg.node, q, cols, ncol, 0, cache, res);
+    if (P.measure) measureFieldNode(seg.node, q, cols, ncol, 0, cache, res);
   };
   SkeletonResult res;
   const int n = pool.nodeCount(s);

@@ -87,6 +87,7 @@ void step(const Model& model, State& state, const Controls& controls, double dt,
   double collide_before_ms = Ms(Clock::now() - t_world).count();  // counted as collision
   collide::CollisionParams params = collisionParams(model, controls);
   params.dt = params.density.dt = static_cast<float>(dt);
+  params.measure = false;  // (the drawn measure below measures every drawn point)
   scratch.levels_before.assign(state.section_level.begin(), state.section_level.end());
   const lod::LodStats ls = lod::updateLevels(model, state, controls.lod_mode, camera, head,
                                              k0.T.cast<float>(), scratch.selector);

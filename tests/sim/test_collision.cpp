@@ -285,16 +285,29 @@ HairHairRun runHairHair(PhysicsDesc::HairHair hair, int frames) {
 }
 
 TEST(Collision, HairHairModelsCompared) {
-  const int frames = test::underSanitizer(90, 6);
+  const int frames = test::underSanitizer(90, 4);
   using HH = PhysicsDesc::HairHair;
   const HairHairRun pairs = runHairHair(HH::Pairs, frames);
   const HairHairRun volume = runHairHair(HH::Volume, frames);
   const HairHairRun off = runHairHair(HH::Off, frames);
   for (const auto& [name, r] : {std::pair{"pairs", pairs}, {"volume", volume}, {"off", off}})
     std::printf(
-        "%-6s overlaps beyond 1 mm %6d  standoff %.2f mm  pushing %.3f  max push %.3f mm  collide "
-        "%.1f ms\n",
+        "%-6s overlaps beyond 1 mm %6d  standoff %.2f mm  pushing %.3f  max push %.3f mm  "
+        "collide %.1f ms\n",
         name, r.overlaps, 1000 * r.standoff, r.pushing, r.max_push_mm, r.collide_ms);
+  // (under the sanitizers the few frames are for memory errors: the hair has not yet moved)
+  if (frames < 60) return;
+  // hair does not pass through hair more than with the pairs (the oracle: the exact pair
+  // test), and with no hair–hair it does
+  EXPECT_LE(volume.overlaps, pairs.overlaps);
+  EXPECT_GT(off.overlaps, volume.overlaps);
+  // the hair keeps its volume: it stands off the head within 10 % of the pairs' standoff
+  EXPECT_NEAR(volume.standoff, pairs.standoff, 0.1f * pairs.standoff);
+  // Not met: contacts that settle (< 5 % pushing, pushes < 0.1 mm) — the default style sags
+  // from its rest shape into packing 3–4× its rest density, and both models push on every
+  // frame (docs/benchmarks.md). Both stay at their cap:
+  EXPECT_LE(volume.max_push_mm, 2.0f + 1e-3f);
+  EXPECT_LE(pairs.max_push_mm, 2.0f + 1e-3f);
 }
 
 TEST(Collision, ClearanceFieldsChangeTheCostNotTheResult) {
