@@ -7,13 +7,13 @@
 //     segments' swept-sphere volumes (HairSegments) go into the uniform grid (HairGrid);
 //     every overlapping pair is moved apart by its overlap beyond a tolerance, shared by mass
 //     (a cluster weighs its strands, a strip its section's), its approaching velocity is taken
-//     off and Coulomb friction slows it along the contact. Hair that overlapped at rest (neighbouring roots, a
-//     strip's side-by-side clusters) may overlap as much as it did at rest: only the
-//     overlap beyond the rest overlap is pushed out, so the rest shape is not fought.
-//     The response is computed where the grid finds the contacts (HairGrid::ContactSink),
-//     eight at a time. Corrections are summed per node and averaged (Jacobi): the pushing
-//     contacts in two fixed halves, each in order, then half by half per node, so the result
-//     does not depend on threads.
+//     off and Coulomb friction slows it along the contact. Hair that overlapped at rest
+//     (neighbouring roots, a strip's side-by-side clusters) may overlap as much as it did at rest:
+//     only the overlap beyond the rest overlap is pushed out, so the rest shape is not fought. The
+//     response is computed where the grid finds the contacts (HairGrid::ContactSink), eight at a
+//     time. Corrections are summed per node and averaged (Jacobi): the pushing contacts in two
+//     fixed halves, each in order, then half by half per node, so the result does not depend on
+//     threads.
 //  2. Head and body, per skeleton from the root outward: each segment's volume is queried
 //     against the meshes' hierarchies (MeshBvh) in their own frames; a segment that comes
 //     nearer than its radius plus `offset` is turned about its (already final) parent node
@@ -182,8 +182,9 @@ struct CollisionScratch {
   // hair–hair corrections, summed per node before they are applied: one slot per level,
   // and a last one for strand groups (by cluster node; the strands take their group's)
   static constexpr int kSlots = kLevelCount + 1;
-  // per node: the sums of position corrections (lanes 0–2), of velocity corrections (3–5)
-  // and of their weights (6)
+  // per node: the sums of position corrections (lanes 0–2), of velocity corrections (3–5),
+  // of the contacts (6: the velocity changes' weight) and of the pushing contacts (7: the
+  // pushes' weight, so a contact within the tolerance does not dilute the pushes)
   typedef float NodeSum __attribute__((vector_size(32)));
   // the contacts are summed in kSumParts fixed parts (the first and second half), each in
   // order into its own sums, then part by part per node: in parallel, and the same for any

@@ -12,12 +12,13 @@
 //    clusters overlap, and that packing is the style's, not a collision);
 //  - in packed cells the velocity may not converge faster than the packing relaxes:
 //        ∇·u ≥ s_c = min(stiffness · (ρ_c / ρ_t − 1) / dt, max_push / (h · dt))
-//    (unilateral: expanding hair is left alone, and packed hair is spread by `stiffness` of its
-//    excess a frame, no faster than max_push a frame across a cell). Vertices inside a solid (the head, the body) take no correction, so
-//    hair packed against the head spreads away from it. The divergence of a cell is (1/4h) Σ over
-//    its corners of s·u (s the corner's ±1 signs), so moving each corner by κ s with κ = (s_c −
-//    ∇·u) h / 6 meets the constraint; `kIterations` Gauss–Seidel sweeps over the packed cells in
-//    eight colours (cells of one colour share no corner: independent of order and threads);
+//    (unilateral: expanding hair is left alone; packed hair is spread by `stiffness` of its
+//    excess a frame, no faster than max_push a frame across a cell). The divergence of a cell
+//    is (1/4h) Σ over its corners of s·u (s the corner's ±1 signs), so moving each of its n
+//    free corners by κ s, κ = (s_c − ∇·u) · 4h / (3n), meets the constraint; corners inside a
+//    solid (the head, the body) are not free, so hair packed against the head spreads away
+//    from it. `kIterations` Gauss–Seidel sweeps go over the packed cells in eight colours
+//    (cells of one colour share no corner: independent of order and threads);
 //  - each node takes the change of the grid's velocity where it is (FLIP), as a velocity and as
 //    the position that velocity would have made this frame (Δx = Δu·dt, at most max_push), so
 //    position and velocity agree; and friction draws it toward the grid's velocity by
@@ -74,9 +75,6 @@ class HairDensity {
  public:
   /// One frame's hair–hair response for every simulated skeleton of `state`.
   DensityStats resolve(const Model& model, State& state, const DensityParams& params);
-  /// ρ_t (strands per m³) of the model last prepared, and the cell (m).
-  float targetDensity() const { return target_; }
-  float cell() const { return h_; }
 
   static constexpr int kIterations = 8;
 
@@ -124,7 +122,8 @@ class HairDensity {
   std::array<std::vector<int>, kLevelCount> rest_first_;
   std::array<std::vector<float>, kLevelCount> rest_;
   std::array<std::vector<std::array<int, 3>>, 8> packed_;  // the packed cells, by colour
-  std::vector<::hairlod::lanes::F8> final_;  // per vertex: ρ, u projected, its change, 0
+  std::vector<::hairlod::lanes::F8> final_;  // per vertex: ρ, u projected, its change, and
+                                             //   its cell's ρ_t (negative: packed)
 };
 
 }  // namespace hairlod::collide

@@ -212,7 +212,7 @@ void addCorrection(const PairResponse& pr, int e,
                                          share * pr.dv[1],
                                          share * pr.dv[2],
                                          1.0f,
-                                         0.0f};
+                                         pr.push > 0.0f ? 1.0f : 0.0f};
   const float t = pr.at[e];
   const float f[2] = {v.root ? 0.0f : 1.0f - t, t};  // a root's start follows the head
   for (int k = 0; k < 2; ++k) {
@@ -283,7 +283,7 @@ void hairHair(const Model& model, const CollisionWorld& world, State& state,
       const int last = std::min(end, w.chunk_first[k + 1]);
       for (; j < last; ++j) {
         const PairResponse& pr = rs[j - w.chunk_first[k]];
-        capped[h] += pr.push >= P.max_push ? 1 : 0;
+        capped[h] += pr.push > 0.0f && pr.push >= P.max_push ? 1 : 0;
         pushed[h] += pr.push > 0.0f ? 1 : 0;
         largest[h] = std::max(largest[h], pr.push);
         addCorrection(pr, 0, w.targets, w.parts[h]);
@@ -316,9 +316,10 @@ void hairHair(const Model& model, const CollisionWorld& world, State& state,
       for (std::size_t k = r.begin(); k != r.end(); ++k) {
         const int node = touched[k];
         CollisionScratch::NodeSum& sum = sum0.sums[li][node];
-        const float inv = 1.0f / sum[6];
-        ns.setPosition(node, ns.position(node) + inv * Vec3(sum[0], sum[1], sum[2]));
-        ns.setVelocity(node, ns.velocity(node) + inv * Vec3(sum[3], sum[4], sum[5]));
+        // the pushes' mean (over the contacts that push) and the velocity changes' (over all)
+        if (sum[7] > 0.0f)
+          ns.setPosition(node, ns.position(node) + (1.0f / sum[7]) * Vec3(sum[0], sum[1], sum[2]));
+        ns.setVelocity(node, ns.velocity(node) + (1.0f / sum[6]) * Vec3(sum[3], sum[4], sum[5]));
         sum = CollisionScratch::NodeSum{};
       }
     });
@@ -336,8 +337,9 @@ void hairHair(const Model& model, const CollisionWorld& world, State& state,
         CollisionScratch::NodeSum& sum = group_sums[node];
         if (sum[6] == 0.0f) continue;
         const int i = node - clusters.node_offset[c];
-        const float inv = 1.0f / sum[6];
-        const Vec3 dx = inv * Vec3(sum[0], sum[1], sum[2]), dv = inv * Vec3(sum[3], sum[4], sum[5]);
+        const Vec3 dx = sum[7] > 0.0f ? Vec3((1.0f / sum[7]) * Vec3(sum[0], sum[1], sum[2]))
+                                      : Vec3(Vec3::Zero());
+        const Vec3 dv = (1.0f / sum[6]) * Vec3(sum[3], sum[4], sum[5]);
         for (int m = clusters.child_begin[c]; m < clusters.child_begin[c + 1]; ++m) {
           const int j = strands.node_offset[m] + i;
           sn.setPosition(j, sn.position(j) + dx);
