@@ -74,16 +74,29 @@ struct Totals {
 
 enum class Parts { Both, HeadOnly, HairOnly };
 
+// The scene's hair at `mode` after 20 frames of settling (what every benchmark times from).
+struct Settled {
+  Controls controls;
+  State state;
+  sim::Stepper stepper;
+  double dt;
+  Settled(const Model& m, LodMode mode)
+      : controls(Controls::fromScene(m.scene)), dt(1.0 / m.scene.physics.fps) {
+    controls.lod_mode = mode;
+    state = sim::makeState(m, controls, mode);
+    for (int f = 0; f < 20; ++f) sim::step(m, state, controls, dt, stepper);
+  }
+};
+
 void runCollide(benchmark::State& bs, const Model& m, LodMode mode, int threads,
                 collide::StrandVolumes as, Totals* totals = nullptr, Parts parts = Parts::Both) {
   tbb::global_control g(tbb::global_control::max_allowed_parallelism,
                         static_cast<std::size_t>(threads));
-  Controls controls = Controls::fromScene(m.scene);
-  controls.lod_mode = mode;
-  State state = sim::makeState(m, controls, mode);
-  sim::Stepper stepper;
-  const double dt = 1.0 / m.scene.physics.fps;
-  for (int f = 0; f < 20; ++f) sim::step(m, state, controls, dt, stepper);
+  Settled run(m, mode);
+  Controls& controls = run.controls;
+  State& state = run.state;
+  sim::Stepper& stepper = run.stepper;
+  const double dt = run.dt;
   Totals t;
   collide::CollisionParams params = sim::collisionParams(m, controls);
   params.strands_as = as;
@@ -205,12 +218,11 @@ void BM_Frame(benchmark::State& bs) {
   const Model& m = model(8045);
   const LodMode mode =
       std::array{LodMode::Strips, LodMode::Clusters, LodMode::Strands}[bs.range(0)];
-  Controls controls = Controls::fromScene(m.scene);
-  controls.lod_mode = mode;
-  State state = sim::makeState(m, controls, mode);
-  sim::Stepper stepper;
-  const double dt = 1.0 / m.scene.physics.fps;
-  for (int f = 0; f < 20; ++f) sim::step(m, state, controls, dt, stepper);
+  Settled run(m, mode);
+  Controls& controls = run.controls;
+  State& state = run.state;
+  sim::Stepper& stepper = run.stepper;
+  const double dt = run.dt;
   double dyn = 0, col = 0, frames = 0;
   for (auto _ : bs) {
     sim::step(m, state, controls, dt, stepper);

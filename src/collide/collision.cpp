@@ -126,14 +126,12 @@ CollisionStats resolveSkeletons(const Model& model, const CollisionWorld& world,
 CollisionStats collide(const Model& model, const CollisionWorld& world, State& state,
                        const RigidMotion& head, const CollisionParams& P, CollisionScratch& w) {
   CollisionStats out;
+  Collider cols[2];
+  const int ncol = P.head ? colliders(world, head, cols) : 0;
   if (P.hair && P.hair_hair == CollisionParams::HairHair::Volume) {
     DensityParams dp = P.density;
     dp.max_push = P.max_push;
-    if (P.head) {
-      Collider cols[2];
-      const int ncol = colliders(world, head, cols);
-      for (int c = 0; c < ncol; ++c) dp.solids[c] = {cols[c].field, cols[c].R, cols[c].T};
-    }
+    for (int c = 0; c < ncol; ++c) dp.solids[c] = {cols[c].field, cols[c].R, cols[c].T};
     const DensityStats ds = w.density.resolve(model, state, dp);
     out.hair_volumes = ds.samples;
     out.hair_contacts = ds.packed;
@@ -146,8 +144,6 @@ CollisionStats collide(const Model& model, const CollisionWorld& world, State& s
     out.segments = out.hair_volumes = w.segments.count;
     hairHair(model, world, state, P, w, out);
   }
-  Collider cols[2];
-  const int ncol = P.head ? colliders(world, head, cols) : 0;
   if (ncol == 0) return out;
   prepareClearances(model, world, w);
   for (int li = 0; li < kLevelCount; ++li) {

@@ -85,21 +85,14 @@ int HairDensity::gatherSamples(const Model& model, const State* state, int rest_
                                      : float(sec.strand_end - sec.strand_begin) / float(run.width);
         nodeFrames(position, n, rootFrame(pool, s, R), frames);
       } else {
-        mass[0] = lv == Level::Strip     ? float(std::max(sec.strand_end - sec.strand_begin, 1))
-                  : lv == Level::Cluster ? float(pool.weight(s))
-                                         : 1.0f;
+        mass[0] = strandsOf(model, lv, s);
       }
       const float* rest = nullptr;
       if (state != nullptr) rest = rest_[run.level].data() + rest_first_[run.level][s];
       for (int i = 0; i < n; ++i) {
         const Vec3 p = position(i);
         const Vec3 v = ns != nullptr ? ns->velocity(o + i) : Vec3::Zero();
-        Vec3 w = Vec3::Zero();
-        if (run.width > 1) {
-          const Frame& f = frames[i];
-          w = f.toWorld(stripCoreHalfWidth(pool, o + i));
-          w -= w.dot(f.z) * f.z;
-        }
+        const Vec3 w = run.width > 1 ? stripCoreWidth(pool, o + i, frames[i]) : Vec3(Vec3::Zero());
         for (int k = 0; k < run.width; ++k) {
           const float t = run.width > 1 ? -1.0f + 2.0f * float(k) / float(run.width - 1) : 0.0f;
           const Vec3 x = p + t * w;
@@ -260,7 +253,6 @@ DensityStats HairDensity::resolve(const Model& model, State& state, const Densit
   if (count == 0 || target_ <= 0.0f) return out;
   splat(count);
   const std::size_t nv = std::size_t(nx_) * ny_ * nz_;
-  const std::size_t nc = std::size_t(nx_ - 1) * (ny_ - 1) * (nz_ - 1);
   if (start_.size() < nv) start_.resize(nv);
   std::copy(grid_.begin(), grid_.begin() + std::ptrdiff_t(nv), start_.begin());
   const float h = h_frame_, grow = 1.0f + P.tolerance;
@@ -268,51 +260,46 @@ DensityStats HairDensity::resolve(const Model& model, State& state, const Densit
   // the spreading is a position correction by another name: at most max_push a frame across
   // a cell (stopping the packing is not limited)
   const float spread = P.max_push / (h * std::max(P.dt, 1e-6f));
-  int packed_cells = 0;
-  float max_packing = 0.0f;
-  for (std::size_t c = 0; c < nc; ++c) {
-    float& t = cell_target_[c];
-    t = grow * std::max(target_, t);
-    if (cell_rho_[c] > t) {
-      packed_cells += 1;
-      max_packing = std::max(max_packing, cell_rho_[c] / t);
-    }
-  }
-  // the vertices of packed cells inside a solid
-  if (solid_.size() < nv) solid_.resize(nv);
-  std::fill(solid_.begin(), solid_.begin() + std::ptrdiff_t(nv), std::uint8_t{0});
-  if (packed_cells > 0)
-    tbb::parallel_for(0, nz_ - 1, [&](int k) {
-      for (int j = 0; j < ny_ - 1; ++j)
-        for (int i = 0; i < nx_ - 1; ++i) {
-          if (cell_rho_[cellIndex(i, j, k)] <= cell_target_[cellIndex(i, j, k)]) continue;
-          for (int c = 0; c < 8; ++c) {
-            const int a = i + (c & 1), b = j + ((c >> 1) & 1), e = k + (c >> 2);
-            std::uint8_t& flag = solid_[vertex(a, b, e)];
-            if (flag != 0) continue;  // (a race writes the same value)
-            const Vec3 x(ox_ + h * float(a), oy_ + h * float(b), oz_ + h * float(e));
-            bool inside = false;
-            for (const DensitySolid& sd : P.solids) {
-              if (sd.field == nullptr || sd.field->empty()) continue;
-              Vec3 g;
-              inside = inside || sd.field->sample(sd.R.transpose() * (x - sd.T), g) < 0.0f;
-            }
-            flag = inside ? 2 : 1;
-          }
-        }
-    });
-  out.packed_cells = packed_cells;
-  out.max_packing = max_packing;
-  // the projection: packed cells may converge no faster than their packing relaxes. Gauss–
-  // Seidel over the packed cells in eight colours (the parity of i, j, k: cells of one colour
-  // share no corner, so each colour's cells are corrected in parallel, in any order, exactly):
-  // each meets its constraint through its free corners, κ = (wanted − ∇·u) · 4h / (3 n_free)
+  // each cell's target, and the packed cells in eight colours (the parity of i, j, k: cells of
+  // one colour share no corner)
   for (auto& list : packed_) list.clear();
   for (int k = 0; k < nz_ - 1; ++k)
     for (int j = 0; j < ny_ - 1; ++j)
-      for (int i = 0; i < nx_ - 1; ++i)
-        if (cell_rho_[cellIndex(i, j, k)] > cell_target_[cellIndex(i, j, k)])
+      for (int i = 0; i < nx_ - 1; ++i) {
+        const std::size_t c = cellIndex(i, j, k);
+        float& t = cell_target_[c];
+        t = grow * std::max(target_, t);
+        if (cell_rho_[c] > t)
           packed_[(i & 1) | ((j & 1) << 1) | ((k & 1) << 2)].push_back({i, j, k});
+      }
+  int packed_cells = 0;
+  for (const auto& list : packed_) packed_cells += static_cast<int>(list.size());
+  // the corners of packed cells inside a solid (a colour at a time: no corner written twice at
+  // once)
+  if (solid_.size() < nv) solid_.resize(nv);
+  std::fill(solid_.begin(), solid_.begin() + std::ptrdiff_t(nv), std::uint8_t{0});
+  for (const std::vector<std::array<int, 3>>& list : packed_)
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, list.size(), 256), [&](const auto& r) {
+      for (std::size_t q = r.begin(); q != r.end(); ++q)
+        for (int c = 0; c < 8; ++c) {
+          const int a = list[q][0] + (c & 1), b = list[q][1] + ((c >> 1) & 1),
+                    e = list[q][2] + (c >> 2);
+          std::uint8_t& flag = solid_[vertex(a, b, e)];
+          if (flag != 0) continue;
+          const Vec3 x(ox_ + h * float(a), oy_ + h * float(b), oz_ + h * float(e));
+          bool inside = false;
+          for (const DensitySolid& sd : P.solids) {
+            if (sd.field == nullptr || sd.field->empty()) continue;
+            Vec3 g;
+            inside = inside || sd.field->sample(sd.R.transpose() * (x - sd.T), g) < 0.0f;
+          }
+          flag = inside ? 2 : 1;
+        }
+    });
+  // the projection: packed cells may converge no faster than their packing relaxes. Gauss–
+  // Seidel over the packed cells colour by colour (each colour's cells corrected in parallel,
+  // in any order, exactly): each meets its constraint through its free corners,
+  // κ = (wanted − ∇·u) · 4h / (3 n_free)
   for (int it = 0; it < kIterations && packed_cells > 0; ++it)
     for (const std::vector<std::array<int, 3>>& list : packed_)
       tbb::parallel_for(tbb::blocked_range<std::size_t>(0, list.size(), 256), [&](const auto& r) {

@@ -62,13 +62,11 @@ struct DensityParams {
 };
 
 struct DensityStats {
-  int samples = 0;           // splatted points (hair_volumes)
-  int packed = 0;            // samples in packed cells (hair_contacts)
-  int pushes = 0;            // samples moved by the constraint (more than 1 µm; hair_pushes)
-  int capped = 0;            // of those, moves cut to max_push
-  float max_push = 0.0f;     // m, the largest move
-  int packed_cells = 0;      // cells over the target density
-  float max_packing = 0.0f;  // the largest ρ_c / ρ_t
+  int samples = 0;        // splatted points (hair_volumes)
+  int packed = 0;         // samples in packed cells (hair_contacts)
+  int pushes = 0;         // samples moved by the constraint (more than 1 µm; hair_pushes)
+  int capped = 0;         // of those, moves cut to max_push
+  float max_push = 0.0f;  // m, the largest move
 };
 
 class HairDensity {

@@ -193,6 +193,19 @@ void respond(const CollisionParams& P, const HairContact* c, int n,
   }
 }
 
+// What the responses and the sums read of each of the scratch's volumes (w.segments).
+void allVolumeRecords(const Model& model, const CollisionWorld& world, CollisionScratch& w) {
+  const HairSegments& segs = w.segments;
+  if (static_cast<int>(w.volumes.size()) < segs.count) {
+    w.volumes.resize(segs.count);
+    w.targets.resize(segs.count);
+  }
+  tbb::parallel_for(tbb::blocked_range<int>(0, segs.count, 1024), [&](const auto& r) {
+    for (int g = r.begin(); g != r.end(); ++g)
+      volumeRecords(model, world, segs, g, w.volumes[g], w.targets[g]);
+  });
+}
+
 // Adds side e (0: the contact's first volume, moved against the normal; 1: its second) of a
 // pushing contact's correction to the sums of the volume's nodes, by its share of the move (the
 // other volume's part of the mass) and where along it the contact is.
@@ -236,15 +249,7 @@ void hairHair(const Model& model, const CollisionWorld& world, State& state,
       part.touched[k].clear();
     }
   }
-  // what the responses and the sums read of each volume
-  if (static_cast<int>(w.volumes.size()) < segs.count) {
-    w.volumes.resize(segs.count);
-    w.targets.resize(segs.count);
-  }
-  tbb::parallel_for(tbb::blocked_range<int>(0, segs.count, 1024), [&](const auto& r) {
-    for (int g = r.begin(); g != r.end(); ++g)
-      volumeRecords(model, world, segs, g, w.volumes[g], w.targets[g]);
-  });
+  allVolumeRecords(model, world, w);
   // each pair's push and damping where the grid finds it, in parallel, kept by grid chunk
   struct Respond final : HairGrid::ContactSink {
     const CollisionParams& P;
@@ -361,14 +366,7 @@ HairOverlaps measureHairOverlaps(const Model& model, const CollisionWorld& world
   P.max_push = std::numeric_limits<float>::infinity();
   HairSegments& segs = w.segments;
   segs.gather(model, state, P.strands_as);
-  if (static_cast<int>(w.volumes.size()) < segs.count) {
-    w.volumes.resize(segs.count);
-    w.targets.resize(segs.count);
-  }
-  tbb::parallel_for(tbb::blocked_range<int>(0, segs.count, 1024), [&](const auto& r) {
-    for (int g = r.begin(); g != r.end(); ++g)
-      volumeRecords(model, world, segs, g, w.volumes[g], w.targets[g]);
-  });
+  allVolumeRecords(model, world, w);
   struct Count final : HairGrid::ContactSink {
     const CollisionParams& P;
     CollisionScratch& w;

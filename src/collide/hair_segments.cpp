@@ -105,10 +105,7 @@ void HairSegments::gather(const Model& model, const State& state, StrandVolumes 
       const SkeletonPool& pool = volumePool(model, run.group != 0, run.level);
       const NodeState& ns = state.nodes[run.level];
       const int s = run.skeleton, o = pool.node_offset[s], n = pool.nodeCount(s);
-      const Section& sec = model.sections[pool.section[s]];
-      float weight = lv == Level::Strip     ? float(std::max(sec.strand_end - sec.strand_begin, 1))
-                     : lv == Level::Cluster ? float(pool.weight(s))
-                                            : 1.0f;
+      float weight = strandsOf(model, lv, s);
       if (run.group) {
         // the group's volume: around the mean of its strands' nodes, as thick as its cluster
         const int c0 = pool.child_begin[s], c1 = pool.child_begin[s + 1];
@@ -133,9 +130,7 @@ void HairSegments::gather(const Model& model, const State& state, StrandVolumes 
         Vec3 w = Vec3::Zero();
         if (strip) {
           // the half width at the segment's tip, in the frame of the segment (z along it)
-          const Frame& f = frames[i + 1];
-          w = f.toWorld(stripCoreHalfWidth(pool, o + i + 1));
-          w -= w.dot(f.z) * f.z;
+          w = stripCoreWidth(pool, o + i + 1, frames[i + 1]);
         }
         const float rad = std::max(pool.radius[o + i], pool.radius[o + i + 1]);
         setVolume(g, a, b, w, rad);

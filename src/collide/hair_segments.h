@@ -21,10 +21,12 @@
 // cluster's worth of strands is one volume, so hair that is denser does not test more pairs per
 // strand) and make a section collide alike at strands and at clusters; every strand segment still
 // has its own volume against the head and body.
+#include <algorithm>
 #include <cstdint>
 #include <vector>
 
 #include "collide/ssv.h"
+#include "core/frames.h"
 #include "core/model.h"
 #include "core/state.h"
 
@@ -94,6 +96,26 @@ inline Vec3 stripCoreHalfWidth(const SkeletonPool& strips, int node) {
   const Vec3 h = strips.half_width[node];
   const float l = h.norm(), r = strips.radius[node];
   return l > r ? Vec3(h * ((l - r) / l)) : Vec3(Vec3::Zero());
+}
+
+/// A strip's core half width at its node `node` in the world: carried by the node's frame f,
+/// less its part along the segment (f.z). (collision.cpp's unit writes the same out: g++
+/// contracts that unit's arithmetic differently through a call, and its results would move by
+/// rounding.)
+inline Vec3 stripCoreWidth(const SkeletonPool& strips, int node, const Frame& f) {
+  Vec3 w = f.toWorld(stripCoreHalfWidth(strips, node));
+  w -= w.dot(f.z) * f.z;
+  return w;
+}
+
+/// How many strands skeleton s of `level` stands for (its mass in strands): a strip its
+/// section's, a cluster its own, a strand one.
+inline float strandsOf(const Model& model, Level level, int s) {
+  const SkeletonPool& pool = model.pool(level);
+  if (level == Level::Cluster) return float(pool.weight(s));
+  if (level == Level::Strand) return 1.0f;
+  const Section& sec = model.sections[pool.section[s]];
+  return float(std::max(sec.strand_end - sec.strand_begin, 1));
 }
 
 /// The rectangle-swept sphere of a strip segment a → b, ±w across it (w ⊥ b − a).

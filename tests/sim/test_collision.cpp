@@ -420,6 +420,26 @@ float excessOverlap(const Model& m, const State& s, collide::StrandVolumes as) {
   return sum;
 }
 
+// 400 strands shaken in a 5 m/s wind at `mode` for a second with hair–hair off: hair that
+// crossed other hair freely.
+struct CrossedHair {
+  Model model;
+  State state;
+};
+
+CrossedHair crossFreely(LodMode mode) {
+  SceneDesc sc = shakingScene(400, 16);
+  sc.wind.speed = 5.0f;
+  CrossedHair out{style::buildModel(sc), {}};
+  Controls c = Controls::fromScene(sc);
+  c.lod_mode = mode;
+  c.hair_collision = false;
+  out.state = sim::makeState(out.model, c, mode);
+  sim::Stepper st;
+  for (int f = 0; f < 30; ++f) sim::step(out.model, out.state, c, 1.0 / 30, st);
+  return out;
+}
+
 TEST(Collision, HairHairResponseReducesOverlap) {
   // strips, clusters, strands as groups and strands one by one: a collision pass (head off)
   // leaves less overlap beyond the rest overlap than it found
@@ -427,15 +447,9 @@ TEST(Collision, HairHairResponseReducesOverlap) {
                                  std::pair{LodMode::Clusters, collide::StrandVolumes::Groups},
                                  std::pair{LodMode::Strands, collide::StrandVolumes::Groups},
                                  std::pair{LodMode::Strands, collide::StrandVolumes::Each}}) {
-    SceneDesc sc = shakingScene(400, 16);
-    sc.wind.speed = 5.0f;
-    const Model m = style::buildModel(sc);
-    Controls c = Controls::fromScene(sc);
-    c.lod_mode = mode;
-    c.hair_collision = false;  // let the hair cross freely first
-    State s = sim::makeState(m, c, mode);
-    sim::Stepper st;
-    for (int f = 0; f < 30; ++f) sim::step(m, s, c, 1.0 / 30, st);
+    const CrossedHair x = crossFreely(mode);
+    const Model& m = x.model;
+    State s = x.state;
     const float before = excessOverlap(m, s, as);
     collide::CollisionParams p;
     p.head = false;
@@ -460,16 +474,10 @@ TEST(Collision, HairAsAVolumeStopsPackingAndKeepsHairApart) {
   // packed hair's grid velocity is made to stop converging, and the pairs that pass through
   // each other (by the exact pair test) are fewer after it than before
   for (const LodMode mode : {LodMode::Strips, LodMode::Clusters, LodMode::Strands}) {
-    SceneDesc sc = shakingScene(400, 16);
-    sc.wind.speed = 5.0f;
-    const Model m = style::buildModel(sc);
-    Controls c = Controls::fromScene(sc);
-    c.lod_mode = mode;
-    c.hair_collision = false;  // let the hair cross freely first
-    State s = sim::makeState(m, c, mode);
-    sim::Stepper st;
-    for (int f = 0; f < 30; ++f) sim::step(m, s, c, 1.0 / 30, st);
-    collide::CollisionParams p = sim::collisionParams(m, Controls::fromScene(sc));
+    const CrossedHair x = crossFreely(mode);
+    const Model& m = x.model;
+    State s = x.state;
+    collide::CollisionParams p = sim::collisionParams(m, Controls::fromScene(m.scene));
     p.head = false;
     ASSERT_EQ(p.hair_hair, collide::CollisionParams::HairHair::Volume);
     collide::CollisionWorld world;
