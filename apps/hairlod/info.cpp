@@ -11,6 +11,7 @@
 #include "collide/hair_segments.h"
 #include "common.h"
 #include "core/controls.h"
+#include "sim/dynamics.h"
 #include "sim/step.h"
 #include "style/sample_elimination.h"
 
@@ -81,11 +82,13 @@ void runInfo(const std::string& scene_path) {
   for (const NodeState& n : state.nodes) state_bytes += 6 * n.px.size() * sizeof(float);
   fmt::print("memory       model {:.1f} MiB, state {:.1f} MiB\n", model.memoryBytes() / 1048576.0,
              state_bytes / 1048576.0);
+  const int steps = sim::stableSubsteps(model, 1.0 / sc.physics.fps);
   fmt::print(
-      "physics      {} RK4 sub-steps per frame at {} fps; node mass {} kg; k_phi {} k_theta {} "
-      "N·m/rad\n",
-      sc.physics.substeps, sc.physics.fps, sc.physics.node_mass, sc.physics.k_phi,
-      sc.physics.k_theta);
+      "physics      {} {} sub-steps per frame at {} fps ({} asked); {} kg/m of hair; k_phi {} "
+      "k_theta {} k_root {} N·m/rad²\n",
+      steps, sc.physics.integrator == PhysicsDesc::Integrator::Implicit ? "implicit" : "RK4",
+      sc.physics.fps, sc.physics.substeps, sc.physics.hair_linear_density, sc.physics.k_phi,
+      sc.physics.k_theta, sc.physics.k_root);
   const Controls controls = Controls::fromScene(sc);
   const State start = sim::makeState(model, controls);
   fmt::print(

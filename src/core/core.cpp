@@ -94,11 +94,12 @@ std::size_t Model::memoryBytes() const {
           p.block_lanes.size()) *
          sizeof(int);
     b += (p.root_position.size() + p.root_normal.size() + p.root_tangent.size() +
-          p.rest_direction.size() + p.rest_position.size() + p.parent_offset.size() +
+          p.rest_direction.size() + p.rest_target.size() + p.rest_position.size() +
+          p.parent_offset.size() +
           p.child_mean_offset.size() + p.half_width.size()) *
          sizeof(Vec3);
     b += p.child_begin.size() * sizeof(int);
-    b += (p.segment_length.size() + p.radius.size()) * sizeof(float);
+    b += (p.segment_length.size() + p.radius.size() + p.node_mass.size()) * sizeof(float);
   }
   b += sections.size() * sizeof(Section) + strand_color_jitter.size() * sizeof(float);
   b += hybrid_offset.size() * sizeof(Vec2) + hybrid_color_jitter.size() * sizeof(float);

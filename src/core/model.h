@@ -21,6 +21,8 @@ constexpr int kMaxNodes = 64;
 /// Parallel transport of a frame axis from direction z to d divides by 1 + z·d; it is
 /// clamped here (a bend of about 160°) so that a hair folded back on itself stays finite.
 constexpr float kTransportMinDen = 0.05f;
+/// Floats per node and lane in SkeletonPool::block_consts.
+constexpr int kBlockConsts = 8;
 
 /// Every skeleton of one level of detail, structure-of-arrays.
 /// A skeleton's nodes are node_offset[s] .. node_offset[s+1]-1; node 0 is the root.
@@ -37,6 +39,12 @@ struct SkeletonPool {
   std::vector<Vec3> rest_direction;   // (nnode) unit rest direction of segment i in the frame
                                       //   of segment i-1 (x: carried normal, y: d×x, z: d);
                                       //   for i = 0 the root frame (tangent, n×t, normal)
+  std::vector<Vec3> rest_target;      // (nnode) the springs' rest target of joint i in the same
+                                      //   frame (core/rod_energy.h): rest_direction, or where the
+                                      //   styled shape hangs still under gravity (sag-free); not
+                                      //   unit in general. Empty: rest_direction
+  std::vector<float> node_mass;       // (nnode) kg: hair_linear_density × half of each segment
+                                      //   at the node
   std::vector<Vec3> rest_position;    // (nnode) rest shape, head frame
   std::vector<float> radius;          // (nnode) thickness radius at each node, m
   float min_segment_length = 0.0f;    // shortest segment (sets the stable time step)
@@ -53,8 +61,9 @@ struct SkeletonPool {
   std::vector<int> block_skeleton;       // (nblock*kLanes) skeleton per lane; pad lanes repeat
   std::vector<int> block_lanes;          // (nblock) live lanes in each block
   std::vector<int> block_consts_offset;  // (nblock) first float of each block in block_consts
-  std::vector<float> block_consts;       // per block, node-major: [node][rx, ry, rz, length][lane]
-                                         //   (kLanes lanes), the rest shape as the kernel reads it
+  std::vector<float> block_consts;       // per block, node-major: [node][ρx, ρy, ρz, length, qx,
+                                         //   qy, qz, mass][lane] (kLanes lanes; ρ the rest target,
+                                         //   q the azimuthal direction): what the kernel reads
 
   int nodeCount(int s) const { return node_offset[s + 1] - node_offset[s]; }
   /// How many strands skeleton s stands for in its parent's mean: a cluster its strands,

@@ -65,15 +65,22 @@ struct WindDesc {
 };
 
 struct PhysicsDesc {
-  Vec3 gravity{0.0f, -9.81f, 0.0f};  // m/s^2
-  float node_mass = 2.0e-4f;         // kg per skeleton node (the same at every level)
-  float k_phi = 1.2e-4f;             // N·m/rad, angular spring on the bend φ
-  float k_theta = 1.2e-4f;           // N·m/rad, angular spring on the azimuth θ (as arc)
-  float k_root = 4.0e-4f;            // N·m/rad, spring holding the first segment to the scalp
-  float bend_damping = 0.0f;         // N·m·s/rad, damping of relative segment rotation (0: off)
-  float air_drag = 5.0e-4f;          // N·s/m per node, drag toward the wind velocity (air damping)
-  float friction = 0.3f;             // Coulomb friction against the head and body
-  float collision_offset = 0.002f;   // m, hair keeps this far outside the head and body surfaces
+  Vec3 gravity{0.0f, -9.81f, 0.0f};     // m/s^2
+  float hair_linear_density = 7.5e-3f;  // kg per metre of skeleton (the same at every level): a
+                                        //   node weighs the hair half a segment each side of it
+  float k_phi = 1.2e-4f;      // N·m/rad², angular spring on the bend φ (core/rod_energy.h)
+  float k_theta = 1.2e-4f;    // N·m/rad², angular spring on the azimuth θ (as arc)
+  float k_root = 4.0e-4f;     // N·m/rad², spring holding the first segment to the scalp
+  float bend_damping = 0.0f;  // N·m·s/rad², damping of the joints' rates of turn (0: off),
+                              //   always taken implicitly
+  // how the skeletons are stepped: the paper's classic RK4 (explicit: sub-steps are added
+  // where stiff springs need them) or a linearly implicit Euler step with the springs'
+  // stiffness in a banded solve per skeleton (stable at the scene's sub-steps however stiff)
+  enum class Integrator : std::uint8_t { Rk4, Implicit };
+  Integrator integrator = Integrator::Rk4;
+  float air_drag = 5.0e-4f;         // N·s/m per node, drag toward the wind velocity (air damping)
+  float friction = 0.3f;            // Coulomb friction against the head and body
+  float collision_offset = 0.002f;  // m, hair keeps this far outside the head and body surfaces
   // what hair collides with: the meshes themselves (exact, the hierarchy's queries), their
   // signed distance fields sampled on a grid (fast, approximate; collide/distance_field.h), or
   // (auto) the fields for strands and clusters and the meshes for strips, whose wide edges the

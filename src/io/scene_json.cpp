@@ -546,11 +546,18 @@ void readHair(Obj o, HairDesc& h) {
 
 void readPhysics(Obj o, PhysicsDesc& p) {
   o.vec3("gravity", p.gravity, {-100, 100, "m/s^2"});
-  o.number("node_mass", p.node_mass, {1e-9, 1, "kg"});
-  o.number("k_phi", p.k_phi, {0, 10, "N m/rad"});
-  o.number("k_theta", p.k_theta, {0, 10, "N m/rad"});
-  o.number("k_root", p.k_root, {0, 10, "N m/rad"});
-  o.number("bend_damping", p.bend_damping, {0, 1, "N m s/rad"});
+  if (o.get("node_mass") != nullptr)
+    o.fail("node_mass",
+           "replaced by physics.hair_linear_density (kg per metre of hair, about node_mass / "
+           "segment length), so that hair weighs the same whatever its node count");
+  o.number("hair_linear_density", p.hair_linear_density, {1e-9, 10, "kg/m"});
+  o.number("k_phi", p.k_phi, {0, 10, "N m/rad^2"});
+  o.number("k_theta", p.k_theta, {0, 10, "N m/rad^2"});
+  o.number("k_root", p.k_root, {0, 10, "N m/rad^2"});
+  o.number("bend_damping", p.bend_damping, {0, 1, "N m s/rad^2"});
+  int integrator = static_cast<int>(p.integrator);
+  if (o.choice("integrator", integrator, {"rk4", "implicit"}))
+    p.integrator = static_cast<PhysicsDesc::Integrator>(integrator);
   o.number("air_drag", p.air_drag, {0, 1, "N s/m"});
   o.number("friction", p.friction, {0, 2});
   o.number("collision_offset", p.collision_offset, {0, 0.05, kM});
@@ -846,11 +853,12 @@ Json hairJson(const HairDesc& h) {
 Json physicsJson(const PhysicsDesc& p) {
   Json j = Json::object();
   j["gravity"] = vec3Json(p.gravity);
-  j["node_mass"] = floatJson(p.node_mass);
+  j["hair_linear_density"] = floatJson(p.hair_linear_density);
   j["k_phi"] = floatJson(p.k_phi);
   j["k_theta"] = floatJson(p.k_theta);
   j["k_root"] = floatJson(p.k_root);
   j["bend_damping"] = floatJson(p.bend_damping);
+  j["integrator"] = std::array<const char*, 2>{"rk4", "implicit"}[static_cast<int>(p.integrator)];
   j["air_drag"] = floatJson(p.air_drag);
   j["friction"] = floatJson(p.friction);
   j["collision_offset"] = floatJson(p.collision_offset);

@@ -805,7 +805,7 @@ void captureVelocities(const Model& model, const State& state, Selector& sel) {
 }
 
 void measureForces(const Model& model, State& state, double dt, Selector& sel) {
-  const float m_over_dt = static_cast<float>(model.scene.physics.node_mass / dt);
+  const float inv_dt = static_cast<float>(1.0 / dt);
   for (int s = 0; s < static_cast<int>(model.sections.size()); ++s) {
     SectionLod& L = state.section_lod[s];
     // a peak that decays by a tenth per frame, so a brief gust does not flip the level
@@ -819,13 +819,13 @@ void measureForces(const Model& model, State& state, double dt, Selector& sel) {
     const NodeState& ns = state.level(cur);
     const int o = pool.node_offset[representative(model.sections[s], cur)];
     const float* v = &sel.velocity_before[3 * static_cast<std::size_t>(sel.node_base[s])];
-    float f2 = 0.0f;
+    float f = 0.0f;
     for (int i = 1; i < model.sections[s].node_count; ++i) {  // the root is driven, not pushed
       const float dx = ns.vx[o + i] - v[3 * i], dy = ns.vy[o + i] - v[3 * i + 1],
                   dz = ns.vz[o + i] - v[3 * i + 2];
-      f2 = std::max(f2, dx * dx + dy * dy + dz * dz);
+      f = std::max(f, pool.node_mass[o + i] * std::sqrt(dx * dx + dy * dy + dz * dz));
     }
-    L.force = std::max(L.force, m_over_dt * std::sqrt(f2));
+    L.force = std::max(L.force, inv_dt * f);
     sel.measures[s].force = L.force;
   }
 }

@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <cstring>
 
+#include "core/rod_energy.h"
 #include "sim/dynamics_kernel.h"
 
 namespace hairlod::sim {
@@ -38,18 +39,51 @@ const char* dynamicsKernelName() {
   return name;
 }
 
+double springEnergy(const Model& model, Level level, int s, const NodeState& nodes,
+                    const Mat3& rotation, Vec3d* force) {
+  using D3 = rod::V3<double>;
+  const SkeletonPool& pool = model.pool(level);
+  const PhysicsDesc& ph = model.scene.physics;
+  const int o = pool.node_offset[s], n = pool.nodeCount(s);
+  auto d3 = [](const Vec3& v) { return D3{v.x(), v.y(), v.z()}; };
+  D3 x[kMaxNodes], f[kMaxNodes];
+  for (int i = 0; i < n; ++i) {
+    x[i] = d3(nodes.position(o + i));
+    f[i] = D3{0, 0, 0};
+  }
+  const std::vector<Vec3>& target =
+      pool.rest_target.empty() ? pool.rest_direction : pool.rest_target;
+  const double e = rod::springGradient<double>(
+      n, x, d3(rotation * pool.root_tangent[s]), d3(rotation * pool.root_normal[s]),
+      [&](int i) {
+        rod::Joint<double> j;
+        j.rest = d3(target[o + i]);
+        j.aniso = d3(rod::azimuthDirection(pool.rest_direction[o + i], i == 0));
+        j.k = i == 0 ? ph.k_root : ph.k_phi;
+        return j;
+      },
+      double(ph.k_theta) - ph.k_phi, f);
+  if (force)
+    for (int i = 0; i < n; ++i) force[i] += Vec3d(f[i].x, f[i].y, f[i].z);
+  return e;
+}
+
 int stableSubsteps(const Model& model, double frame_dt) {
   const PhysicsDesc& ph = model.scene.physics;
   // the root joint has no parent segment to share its reaction with: about half the
   // frequency factor of an inner joint for the same stiffness
+  int n = std::max(1, ph.substeps);
+  if (ph.integrator == PhysicsDesc::Integrator::Implicit) return std::min(n, 256);
   const double k = std::max({double(ph.k_phi), double(ph.k_theta), 0.25 * ph.k_root});
   float lmin = 0.0f;
   for (const SkeletonPool& p : model.pools)
     if (p.min_segment_length > 0 && (lmin == 0 || p.min_segment_length < lmin))
       lmin = p.min_segment_length;
-  int n = std::max(1, ph.substeps);
   if (k > 0 && lmin > 0) {
-    const double h = 0.45 * lmin * std::sqrt(ph.node_mass / k);
+    // a node between two segments of lmin weighs λ·lmin (a tip half that: its mode is
+    // about as fast as the inner ones', having one spring fewer)
+    const double m = double(ph.hair_linear_density) * lmin;
+    const double h = 0.45 * lmin * std::sqrt(m / k);
     n = std::max(n, static_cast<int>(std::ceil(frame_dt / h - 1e-9)));
   }
   return std::min(n, 256);

@@ -55,6 +55,12 @@ struct DynamicsStats {
 /// two halves (DynamicsStats::refined).
 int stableSubsteps(const Model& model, double frame_dt);
 
+/// The angular springs' energy (J) of skeleton s of `level` at the positions of `nodes`
+/// (core/rod_energy.h), the head turned by `rotation`; with `force` non-null (n entries)
+/// the spring forces −∂E/∂x are added there. In double precision, for tests and reports.
+double springEnergy(const Model& model, Level level, int s, const NodeState& nodes,
+                    const Mat3& rotation, Vec3d* force = nullptr);
+
 /// Integrates, over one frame, every skeleton of `level` whose section is at that level
 /// (section_level[s] == level). Blocks of kLanes skeletons run in parallel with oneTBB;
 /// the result does not depend on the number of threads.

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstring>
 
+#include "core/rod_energy.h"
 #include "sim/dynamics_kernel.h"
 #include "sim/simd.h"
 
@@ -17,34 +18,8 @@ namespace {
 
 using V = FloatV;
 
-// kW 3-vectors
-struct V3 {
-  V x, y, z;
-};
-inline V3 operator+(const V3& a, const V3& b) {
-  return {a.x + b.x, a.y + b.y, a.z + b.z};
-}
-inline V3 operator-(const V3& a, const V3& b) {
-  return {a.x - b.x, a.y - b.y, a.z - b.z};
-}
-inline V3 operator*(const V3& a, V s) {
-  return {a.x * s, a.y * s, a.z * s};
-}
-inline V3 operator*(V s, const V3& a) {
-  return {a.x * s, a.y * s, a.z * s};
-}
-inline V3 operator*(const V3& a, float s) {
-  return {a.x * s, a.y * s, a.z * s};
-}
-inline V dot(const V3& a, const V3& b) {
-  return a.x * b.x + a.y * b.y + a.z * b.z;
-}
-inline V3 cross(const V3& a, const V3& b) {
-  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
-}
-inline V3 select(const IntV& m, const V3& a, const V3& b) {
-  return {m ? a.x : b.x, m ? a.y : b.y, m ? a.z : b.z};
-}
+// kW 3-vectors (core/rod_energy.h)
+using V3 = rod::V3<V>;
 // 3x3 matrix (broadcast to all lanes) times per-lane vector
 inline V3 mul(const Mat3d& M, const V3& p) {
   auto r = [&](int i) {
@@ -81,19 +56,21 @@ struct BlockConsts {
     std::memcpy(&v, p, sizeof(V));
     return v;
   }
-  // rest direction of segment i in the frame of segment i-1
-  V3 rest(int i) const {
-    const float* p = rest_base + 4 * i * kLanes;
-    return {load(p), load(p + kLanes), load(p + 2 * kLanes)};
-  }
+  const float* at(int i, int comp) const { return rest_base + (kBlockConsts * i + comp) * kLanes; }
+  // rest target of joint i in its frame (core/rod_energy.h)
+  V3 rest(int i) const { return {load(at(i, 0)), load(at(i, 1)), load(at(i, 2))}; }
   // rest length of segment i
-  V len(int i) const { return load(rest_base + (4 * i + 3) * kLanes); }
+  V len(int i) const { return load(at(i, 3)); }
+  // azimuthal direction of joint i in its frame
+  V3 aniso(int i) const { return {load(at(i, 4)), load(at(i, 5)), load(at(i, 6))}; }
+  // mass of node i
+  V mass(int i) const { return load(at(i, 7)); }
 };
 
 // Parameters shared by every block.
 struct Params {
-  float mass, inv_mass, k_phi, k_theta, k_root, damping, drag;
-  float aniso_s0_sq;  // below sin²φ = this, the θ spring blends into the φ spring
+  float k_phi, k_theta, k_root, damping, drag;
+  bool implicit;  // linearly implicit Euler instead of RK4
   Vec3 gravity;
 };
 
@@ -134,24 +111,25 @@ struct Scratch {
   V L[kMaxNodes];   // current segment lengths
   V invL[kMaxNodes];
   V3 f[kMaxNodes];                               // applied (non-constraint) forces
+  V3 g[kMaxNodes];                               // ∂E/∂a of each joint
   V3 wind[kMaxNodes];                            // air velocity at each node, held over the frame
+  V inv_mass[kMaxNodes];                         // 1/m per node (0 at the root: prescribed)
   V cp[kMaxNodes], rp[kMaxNodes], T[kMaxNodes];  // tridiagonal solve
-  V tension_rate;                                // max |T_j| / L_j seen, N/m
+  rod::Frames<V> fr;                             // the joints' frames
+  V tension_rate;                                // max |T_j| / (L_j m), 1/s²
 };
 
-// Accelerations of nodes 1..n-1 for positions x and velocities v (root prescribed by r).
-// Writes acc[1..n-1]; acc[0] = root acceleration.
 // Accelerations of nodes 1..n-1 for positions x and velocities v (the root prescribed by
 // r), handed to sink(i, a) in node order once each is known.
-template <bool kAniso, bool kDamp, class Sink>
+template <bool kAniso, class Sink>
 void accelerations(const Params& P, const BlockConsts& c, const Nodes& x, const Nodes& v,
                    const Root& r, Scratch& s, Sink&& sink) {
   const int n = c.n;
   const int ns = n - 1;  // segments
 
   // segment directions; gravity and air drag toward the wind
-  const V3 g{splat(P.gravity.x() * P.mass), splat(P.gravity.y() * P.mass),
-             splat(P.gravity.z() * P.mass)};
+  const V3 g{splat(P.gravity.x()), splat(P.gravity.y()), splat(P.gravity.z())};
+  s.f[0] = {splat(0), splat(0), splat(0)};
   for (int i = 0; i < ns; ++i) {
     const V3 e = x.a[i + 1] - x.a[i];
     const V e2 = vmax(dot(e, e), splat(1e-18f));
@@ -160,96 +138,59 @@ void accelerations(const Params& P, const BlockConsts& c, const Nodes& x, const 
     s.d[i] = e * inv;
     s.L[i] = L;
     s.invL[i] = inv;
-    s.f[i + 1] = g + (s.wind[i + 1] - v.a[i + 1]) * splat(P.drag);
+    s.f[i + 1] = g * c.mass(i + 1) + (s.wind[i + 1] - v.a[i + 1]) * splat(P.drag);
   }
 
-  // angular springs: the rest direction of segment i lives in the frame of segment i-1,
-  // carried from the root frame by parallel transport along the current shape
-  V3 u = r.t;  // carried frame axis x
-  V3 z = r.n;  // direction of the parent segment (the scalp normal for i = 0)
-  V3 omega_prev = r.omega;
-  for (int i = 0; i < ns; ++i) {
-    const V3 y = cross(z, u);
-    const V3 ri = c.rest(i);
-    const V3 rest = u * ri.x + y * ri.y + z * ri.z;
-    const V3& d = s.d[i];
-    const V zd = dot(z, d);                  // cosine of the bend from the parent
-    const V3 err = rest - d * dot(rest, d);  // ⊥ d, |err| = sin(angle to rest)
-    const float k = i == 0 ? P.k_root : P.k_phi;
-    V3 F;
+  // angular springs: −∂E/∂x of the joints' energy (core/rod_energy.h), the frames carried
+  // from the root frame by parallel transport along the current shape
+  const V w = splat(kAniso ? P.k_theta - P.k_phi : 0.0f);
+  rod::walkFrames(ns, s.d, r.t, r.n, s.fr, [&](int i, const V3& a) {
+    rod::Joint<V> j;
+    j.rest = c.rest(i);
+    j.k = splat(i == 0 ? P.k_root : P.k_phi);
     if constexpr (kAniso) {
-      // split the error into bend (away from the parent, φ) and azimuth (θ) parts
-      const V3 q = d * zd - z;
-      const V q2 = dot(q, q);
-      const V alpha = i == 0 ? splat(0) : vmin(splat(1), q2 * (1.0f / P.aniso_s0_sq));
-      const V3 qh = q * (1.0f / vsqrt(vmax(q2, splat(1e-20f))));
-      const V3 er = qh * dot(err, qh);
-      const V3 ea = err - er;
-      const V kth = alpha * P.k_theta + (1.0f - alpha) * k;
-      F = (er * k + ea * kth) * s.invL[i];
+      j.aniso = c.aniso(i);
+      s.g[i] = rod::jointGradient(a, j, w);
     } else {
-      F = err * (k * s.invL[i]);
+      s.g[i] = (a - j.rest) * j.k;
     }
-    if constexpr (kDamp) {
-      // damp the rotation of segment i relative to its parent
-      const V3 dv = v.a[i + 1] - v.a[i];
-      const V3 dv_perp = dv - d * dot(dv, d);
-      const V3 rigid = cross(omega_prev, d) * s.L[i];
-      F = F - (dv_perp - rigid) * (P.damping * s.invL[i] * s.invL[i]);
-      omega_prev = cross(d, dv) * s.invL[i];
-    }
-    // the spring turns segment i: +F at its tip, -F at its base, and the reaction G
-    // turns the parent segment the other way (no net torque)
-    s.f[i + 1] = s.f[i + 1] + F;
-    if (i > 0) {
-      // G = (d × F) × z · L_i / L_{i-1} = (F (d·z) − d (F·z)) · L_i / L_{i-1}
-      const V3 G = (F * zd - d * dot(F, z)) * (s.L[i] * s.invL[i - 1]);
-      s.f[i - 1] = s.f[i - 1] + G;
-      s.f[i] = s.f[i] - (F + G);
-    }
-    // carry the frame axis onto segment i (exact while the bend is below ~160°; beyond it
-    // the clamp and the re-orthonormalisation keep the axis a unit vector ⊥ d)
-    const V cosb = 1.0f + zd;
-    const V den = vmax(cosb, splat(kTransportMinDen));
-    u = u - (z + d) * (dot(u, d) * vrcp(den));
-    if (anyTrue(cosb < kTransportMinDen)) {
-      u = u - d * dot(u, d);
-      u = u * (1.0f / vsqrt(vmax(dot(u, u), splat(1e-20f))));
-    }
-    z = d;
-  }
+  });
+  rod::backPropagate(ns, s.d, s.invL, s.fr, s.g, s.f);
 
-  // tensions T_j that keep every segment's length:
-  //   b_j T_j − c_j T_{j+1} − c_{j−1} T_{j−1} = m|ė_j|²/L_j + d_j·f_{j+1} − d_j·f_j
-  // with b_0 = 1 (the root does not move with the tension), b_j = 2 otherwise,
-  // c_j = d_j·d_{j+1}; solved by the Thomas algorithm (the matrix is SPD)
-  V cprev = splat(0);
+  // tensions T_j that keep every segment's length (μ_i = 1/m_i, μ_0 = 0: the root is
+  // prescribed):
+  //   (μ_j + μ_{j+1}) T_j − c_j μ_{j+1} T_{j+1} − c_{j−1} μ_j T_{j−1}
+  //     = |ė_j|²/L_j + μ_{j+1} d_j·f_{j+1} − μ_j d_j·f_j − [j = 0] d_0·a_root
+  // with c_j = d_j·d_{j+1}; symmetric and diagonally dominant, solved by the Thomas algorithm
   for (int j = 0; j < ns; ++j) {
+    const V mu0 = s.inv_mass[j], mu1 = s.inv_mass[j + 1];
     const V3 de = v.a[j + 1] - v.a[j];
-    V rhs = dot(de, de) * s.invL[j] * P.mass + dot(s.d[j], s.f[j + 1]);
-    const V cj = j + 1 < ns ? dot(s.d[j], s.d[j + 1]) : splat(0);
+    V rhs = dot(de, de) * s.invL[j] + mu1 * dot(s.d[j], s.f[j + 1]);
+    rhs = j == 0 ? rhs - dot(s.d[0], r.acc) : rhs - mu0 * dot(s.d[j], s.f[j]);
+    const V b = mu0 + mu1;
+    const V e = j + 1 < ns ? -dot(s.d[j], s.d[j + 1]) * mu1 : splat(0);  // (j, j+1)
     if (j == 0) {
-      rhs = rhs - dot(s.d[0], r.acc) * P.mass;
-      s.cp[0] = cj;  // b_0 = 1
-      s.rp[0] = rhs;
+      const V inv = vrcp(b);
+      s.cp[0] = e * inv;
+      s.rp[0] = rhs * inv;
     } else {
-      rhs = rhs - dot(s.d[j], s.f[j]);
-      const V inv = vrcp(2.0f - cprev * s.cp[j - 1]);
-      s.cp[j] = cj * inv;
-      s.rp[j] = (rhs + cprev * s.rp[j - 1]) * inv;
+      const V eprev = -dot(s.d[j - 1], s.d[j]) * mu0;  // (j, j−1)
+      const V inv = vrcp(b - eprev * s.cp[j - 1]);
+      s.cp[j] = e * inv;
+      s.rp[j] = (rhs - eprev * s.rp[j - 1]) * inv;
     }
-    cprev = cj;
   }
   s.T[ns - 1] = s.rp[ns - 1];
-  for (int j = ns - 2; j >= 0; --j) s.T[j] = s.rp[j] + s.cp[j] * s.T[j + 1];
+  for (int j = ns - 2; j >= 0; --j) s.T[j] = s.rp[j] - s.cp[j] * s.T[j + 1];
   // a tension T on a segment of length L stiffens it like a spring of T / L
-  for (int j = 0; j < ns; ++j) s.tension_rate = vmax(s.tension_rate, vabs(s.T[j]) * s.invL[j]);
+  for (int j = 0; j < ns; ++j)
+    s.tension_rate = vmax(s.tension_rate, vabs(s.T[j]) * s.invL[j] * s.inv_mass[j + 1]);
 
   // accelerations
   for (int i = 1; i < n; ++i) {
     V3 F = s.f[i] - s.d[i - 1] * s.T[i - 1];
     if (i < ns) F = F + s.d[i] * s.T[i];
-    sink(i, F * P.inv_mass);
+    sink(i, F * s.inv_mass[i]);
   }
 }
 
@@ -297,16 +238,181 @@ RestoreMeasure restoreLengths(const BlockConsts& c, Nodes& x, Nodes& v) {
   return m;
 }
 
+// 3×3 matrices, one per lane.
+struct M3 {
+  V m[3][3];
+};
+inline V3 mulM(const M3& A, const V3& p) {
+  return {A.m[0][0] * p.x + A.m[0][1] * p.y + A.m[0][2] * p.z,
+          A.m[1][0] * p.x + A.m[1][1] * p.y + A.m[1][2] * p.z,
+          A.m[2][0] * p.x + A.m[2][1] * p.y + A.m[2][2] * p.z};
+}
+inline V3 mulMT(const M3& A, const V3& p) {
+  return {A.m[0][0] * p.x + A.m[1][0] * p.y + A.m[2][0] * p.z,
+          A.m[0][1] * p.x + A.m[1][1] * p.y + A.m[2][1] * p.z,
+          A.m[0][2] * p.x + A.m[1][2] * p.y + A.m[2][2] * p.z};
+}
+inline V comp(const V3& a, int k) {
+  return k == 0 ? a.x : (k == 1 ? a.y : a.z);
+}
+// [a]× [b]×, the map p ↦ a × (b × p) = b (a·p) − p (a·b)
+inline M3 crossCross(const V3& a, const V3& b) {
+  M3 r;
+  const V ab = dot(a, b);
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) r.m[i][j] = comp(b, i) * comp(a, j) - (i == j ? ab : splat(0));
+  return r;
+}
+
+// The linear system of one implicit step over nodes 1..n−1 (3 unknowns each): symmetric,
+// banded (a joint couples nodes i−1..i+1, so rows 8 apart at most), stored by rows as
+// band[r][k] = A[r][r−k].
+constexpr int kBand = 8;
+struct Band {
+  V band[3 * kMaxNodes][kBand + 1];
+  V rhs[3 * kMaxNodes];
+};
+
 // Scratch of one block's integration, and what the restores of its kept sub-steps measured.
 struct StepScratch {
   Nodes x0, v0, xs, vs, sx, sv;
+  Band sys;
   RestoreMeasure restored{splat(0), splat(0)};
 };
+
+// The linearised joints (docs/ARCHITECTURE.md "Implicit steps"): the change of joint i's
+// local direction for node moves δx is, with its frame turned by its parent segment,
+//   δa_i ≈ F_iᵀ [A_i (δx_{i+1} − δx_i) + B_i (δx_i − δx_{i−1})],
+//   A_i = (I − d_i d_iᵀ)/L_i,  B_i = [d_i]×[d_{i−1}]×/L_{i−1}  (B_0 = 0: the root frame is
+// prescribed). The springs' stiffness is then H̃ = Σ J̃_iᵀ K_i J̃_i (Gauss–Newton: symmetric,
+// positive semi-definite) and the bend damping's C̃ = c Σ J̃_iᵀ J̃_i, acting on the velocity
+// relative to the head's rigid motion (so hair carried rigidly by the head is not damped).
+// Builds A = M + h·(C̃ + drag) + s_k·H̃ and rhs = h·(M·acc + f_damp) − s_k·H̃·v, where
+// acc[i] is the acceleration (zero for the damping step alone) and s_k = h² with the springs
+// (the implicit integrator) or 0 (the RK4 integrator's damping step). Then solves A Δv = rhs
+// into Δv = rhs (Cholesky on the band).
+template <bool kAniso>
+void solveImplicit(const Params& P, const BlockConsts& c, const Nodes& x, const Nodes& v,
+                   const Root& r, const Scratch& s, const V3* acc, float h, bool springs,
+                   Band& sys) {
+  const int n = c.n, ns = n - 1, N = 3 * ns;
+  for (int row = 0; row < N; ++row) {
+    for (int k = 0; k <= kBand; ++k) sys.band[row][k] = splat(0);
+    sys.rhs[row] = splat(0);
+  }
+  // the mass, drag and applied acceleration
+  for (int i = 1; i < n; ++i) {
+    const V m = c.mass(i);
+    const V diag = springs ? m + splat(h * P.drag) : m;
+    const V3 f = acc ? acc[i] * (m * h) : V3{splat(0), splat(0), splat(0)};
+    for (int a = 0; a < 3; ++a) {
+      sys.band[3 * (i - 1) + a][0] = diag;
+      sys.rhs[3 * (i - 1) + a] = comp(f, a);
+    }
+  }
+  const float sk = springs ? h * h : 0.0f;
+  const float hc = h * P.damping;
+  const V w = splat(kAniso ? P.k_theta - P.k_phi : 0.0f);
+  for (int i = 0; i < ns; ++i) {
+    // G[0..2]: the blocks of nodes i−1, i, i+1
+    M3 G[3];
+    const V3& d = s.d[i];
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b < 3; ++b)
+        G[2].m[a][b] = ((a == b ? splat(1) : splat(0)) - comp(d, a) * comp(d, b)) * s.invL[i];
+    if (i > 0) {
+      const M3 B = crossCross(d, s.d[i - 1]);
+      for (int a = 0; a < 3; ++a)
+        for (int b = 0; b < 3; ++b) {
+          const V Bab = B.m[a][b] * s.invL[i - 1];
+          G[1].m[a][b] = Bab - G[2].m[a][b];
+          G[0].m[a][b] = -Bab;
+        }
+    } else {
+      for (int a = 0; a < 3; ++a)
+        for (int b = 0; b < 3; ++b) G[1].m[a][b] = -G[2].m[a][b];
+    }
+    const int first = i == 0 ? 1 : 0;  // node i−1 exists from joint 1 on
+    // S = s_k K_i + h c I with K_i = k I + w q qᵀ (q in world axes)
+    const V k = splat(i == 0 ? P.k_root : P.k_phi);
+    const V alpha = k * sk + splat(hc);
+    V3 qw{splat(0), splat(0), splat(0)};
+    V beta = splat(0);
+    if (kAniso && springs && i > 0) {
+      const V3 q = c.aniso(i);
+      const V3& U = s.fr.U[i];
+      const V3& Z = s.fr.Z[i];
+      qw = U * q.x + cross(Z, U) * q.y + Z * q.z;
+      beta = w * sk;
+    }
+    // the joint's rates: J̃ v for the springs' term, J̃ (v − v_rigid) for the damping
+    V3 rate{splat(0), splat(0), splat(0)}, rel{splat(0), splat(0), splat(0)};
+    for (int b = 0; b < 3; ++b) {
+      const int node = i - 1 + b;
+      if (node < 0) continue;
+      const V3 vr = r.v + cross(r.omega, x.a[node] - r.p);
+      const V3 gv = mulM(G[b], v.a[node]);
+      rate = rate + gv;
+      rel = rel + gv - mulM(G[b], vr);
+    }
+    // rhs −= s_k G_pᵀ K rate + h c G_pᵀ rel
+    const V3 Krate = rate * (k * sk) + qw * (beta * dot(qw, rate));
+    const V3 t = Krate + rel * splat(hc);
+    for (int p = first; p < 3; ++p) {
+      const int np = i - 1 + p;
+      if (np < 1) continue;
+      const V3 gt = mulMT(G[p], t);
+      for (int a = 0; a < 3; ++a)
+        sys.rhs[3 * (np - 1) + a] = sys.rhs[3 * (np - 1) + a] - comp(gt, a);
+      // A += G_pᵀ S G_q for q ≤ p
+      const V3 gpq = mulMT(G[p], qw);
+      for (int q = first; q <= p; ++q) {
+        const int nq = i - 1 + q;
+        if (nq < 1) continue;
+        const V3 gqq = mulMT(G[q], qw);
+        for (int a = 0; a < 3; ++a)
+          for (int b = 0; b < 3; ++b) {
+            const int row = 3 * (np - 1) + a, col = 3 * (nq - 1) + b;
+            if (col > row) continue;
+            V sum = G[p].m[0][a] * G[q].m[0][b] + G[p].m[1][a] * G[q].m[1][b] +
+                    G[p].m[2][a] * G[q].m[2][b];
+            V e = alpha * sum + beta * comp(gpq, a) * comp(gqq, b);
+            sys.band[row][row - col] = sys.band[row][row - col] + e;
+          }
+      }
+    }
+  }
+  // Cholesky on the band, then the two triangular solves
+  for (int row = 0; row < N; ++row) {
+    const int reach = std::min(row, kBand);
+    for (int k = reach; k >= 1; --k) {
+      const int col = row - k;
+      V sum = sys.band[row][k];
+      for (int m = k + 1; m <= reach; ++m) sum = sum - sys.band[row][m] * sys.band[col][m - k];
+      sys.band[row][k] = sum * sys.band[col][0];  // the diagonal is kept inverted
+    }
+    V diag = sys.band[row][0];
+    for (int m = 1; m <= reach; ++m) diag = diag - sys.band[row][m] * sys.band[row][m];
+    sys.band[row][0] = vrsqrt(vmax(diag, splat(1e-30f)));
+  }
+  for (int row = 0; row < N; ++row) {
+    V sum = sys.rhs[row];
+    const int reach = std::min(row, kBand);
+    for (int m = 1; m <= reach; ++m) sum = sum - sys.band[row][m] * sys.rhs[row - m];
+    sys.rhs[row] = sum * sys.band[row][0];
+  }
+  for (int row = N - 1; row >= 0; --row) {
+    V sum = sys.rhs[row];
+    const int reach = std::min(N - 1 - row, kBand);
+    for (int m = 1; m <= reach; ++m) sum = sum - sys.band[row + m][m] * sys.rhs[row + m];
+    sys.rhs[row] = sum * sys.band[row][0];
+  }
+}
 
 // One classic RK4 step of length h from the state (x, v), the root following k0 (start),
 // km (middle) and k1 (end); then lengths restored (returned: what the restore measured).
 // s.tension_rate holds the largest T/L it met.
-template <bool kAniso, bool kDamp>
+template <bool kAniso>
 RestoreMeasure rk4Step(const Params& P, const BlockConsts& c, const HeadKinematics& k0,
                        const HeadKinematics& km, const HeadKinematics& k1, float h, Nodes& x,
                        Nodes& v, Scratch& s, StepScratch& w) {
@@ -329,7 +435,7 @@ RestoreMeasure rk4Step(const Params& P, const BlockConsts& c, const HeadKinemati
     const V ak = splat(stage < 3 ? adv[stage] : 0.0f);
     // accumulate the RK4 sums and form the next stage's state node by node
     // (cv may alias vs: node i's stage velocity is read before it is overwritten)
-    accelerations<kAniso, kDamp>(P, c, *cx, *cv, *roots[stage], s, [&](int i, const V3& a) {
+    accelerations<kAniso>(P, c, *cx, *cv, *roots[stage], s, [&](int i, const V3& a) {
       const V3 vi = cv->a[i];
       if (stage == 0) {
         w.sx.a[i] = vi * wk;
@@ -360,22 +466,71 @@ RestoreMeasure rk4Step(const Params& P, const BlockConsts& c, const HeadKinemati
   return restoreLengths(c, x, v);
 }
 
-// Advances (x, v) over [t, t + h]. A step whose tensions made it unstable for explicit RK4
-// (ω·h > 2.8 with ω = 2·sqrt(max T/L / m), a taut segment being a spring of T/L) is
+// One linearly implicit Euler step of length h (docs/ARCHITECTURE.md "Implicit steps"):
+//   (M + h(C̃ + drag) + h² H̃) Δv = h (M a(x, v) + f_damp) − h² H̃ v,
+//   v ← v + Δv, x ← x + h v, lengths restored,
+// with a(x, v) the exact accelerations (springs, gravity, drag, tensions) at the start.
+template <bool kAniso>
+RestoreMeasure implicitStep(const Params& P, const BlockConsts& c, const HeadKinematics& k0,
+                            const HeadKinematics& k1, float h, Nodes& x, Nodes& v, Scratch& s,
+                            StepScratch& w) {
+  const int n = c.n;
+  const Root r0 = rootAt(c, k0), r1 = rootAt(c, k1);
+  x.a[0] = r0.p;
+  v.a[0] = r0.v;
+  for (int i = 0; i < n; ++i) {
+    w.x0.a[i] = x.a[i];
+    w.v0.a[i] = v.a[i];
+  }
+  accelerations<kAniso>(P, c, x, v, r0, s, [&](int i, const V3& a) { w.sv.a[i] = a; });
+  solveImplicit<kAniso>(P, c, x, v, r0, s, w.sv.a, h, true, w.sys);
+  for (int i = 1; i < n; ++i) {
+    const int r = 3 * (i - 1);
+    v.a[i] = v.a[i] + V3{w.sys.rhs[r], w.sys.rhs[r + 1], w.sys.rhs[r + 2]};
+    x.a[i] = x.a[i] + v.a[i] * h;
+  }
+  x.a[0] = r1.p;
+  v.a[0] = r1.v;
+  return restoreLengths(c, x, v);
+}
+
+// The RK4 integrator's bend damping, a backward Euler step of the damping alone (its
+// rate c/(m L²) is far beyond what an explicit step of h holds): (M + h C̃) Δv = −h C̃ v_rel.
+template <bool kAniso>
+void dampingStep(const Params& P, const BlockConsts& c, const HeadKinematics& k1, float h, Nodes& x,
+                 Nodes& v, Scratch& s, StepScratch& w) {
+  const int n = c.n;
+  const Root r1 = rootAt(c, k1);
+  for (int i = 0; i < n - 1; ++i) {
+    const V3 e = x.a[i + 1] - x.a[i];
+    s.invL[i] = vrsqrt(vmax(dot(e, e), splat(1e-18f)));
+    s.d[i] = e * s.invL[i];
+  }
+  solveImplicit<kAniso>(P, c, x, v, r1, s, nullptr, h, false, w.sys);
+  for (int i = 1; i < n; ++i) {
+    const int r = 3 * (i - 1);
+    v.a[i] = v.a[i] + V3{w.sys.rhs[r], w.sys.rhs[r + 1], w.sys.rhs[r + 2]};
+  }
+}
+
+// Advances (x, v) over [t, t + h]. A step whose tensions made it unstable for an explicit
+// step (ω·h > 2.8 with ω = 2·sqrt(max T/(L m)), a taut segment being a spring of T/L) is
 // undone and taken as two half steps, down to h / 2^kMaxRefine; the head kinematics of
 // the finer steps are computed on the fly. The restores of the steps kept are measured
 // into w.restored (an undone step's are not: its state is thrown away).
-template <bool kAniso, bool kDamp>
+template <bool kAniso>
 void advance(const Params& P, const BlockConsts& c, const FrameInputs& in, double t, double h,
              const HeadKinematics& k0, const HeadKinematics& km, const HeadKinematics& k1,
              int depth, Nodes& x, Nodes& v, Scratch& s, StepScratch& w, int& refined) {
   const int n = c.n;
   s.tension_rate = splat(0);
-  const RestoreMeasure m =
-      rk4Step<kAniso, kDamp>(P, c, k0, km, k1, static_cast<float>(h), x, v, s, w);
-  const float limit = static_cast<float>(P.mass * (2.8 / (2.0 * h)) * (2.8 / (2.0 * h)));
+  const float hf = static_cast<float>(h);
+  const RestoreMeasure m = P.implicit ? implicitStep<kAniso>(P, c, k0, k1, hf, x, v, s, w)
+                                      : rk4Step<kAniso>(P, c, k0, km, k1, hf, x, v, s, w);
+  const float limit = static_cast<float>((2.8 / (2.0 * h)) * (2.8 / (2.0 * h)));
   const bool unstable = anyTrue(s.tension_rate > limit);
   if (!unstable || depth >= kMaxRefine) {
+    if (!P.implicit && P.damping > 0) dampingStep<kAniso>(P, c, k1, hf, x, v, s, w);
     w.restored.length_error = vmax(w.restored.length_error, m.length_error);
     w.restored.move_sq = vmax(w.restored.move_sq, m.move_sq);
     return;
@@ -385,24 +540,25 @@ void advance(const Params& P, const BlockConsts& c, const FrameInputs& in, doubl
   for (int i = 0; i < n; ++i) x.a[i] = w.x0.a[i], v.a[i] = w.v0.a[i];
   const HeadKinematics kq1 = headKinematics(*in.motion, t + 0.25 * h);
   const HeadKinematics kq3 = headKinematics(*in.motion, t + 0.75 * h);
-  advance<kAniso, kDamp>(P, c, in, t, 0.5 * h, k0, kq1, km, depth + 1, x, v, s, w, refined);
-  advance<kAniso, kDamp>(P, c, in, t + 0.5 * h, 0.5 * h, km, kq3, k1, depth + 1, x, v, s, w,
-                         refined);
+  advance<kAniso>(P, c, in, t, 0.5 * h, k0, kq1, km, depth + 1, x, v, s, w, refined);
+  advance<kAniso>(P, c, in, t + 0.5 * h, 0.5 * h, km, kq3, k1, depth + 1, x, v, s, w, refined);
 }
 
-template <bool kAniso, bool kDamp>
+template <bool kAniso>
 BlockResult integrateBlock(const Params& P, const BlockConsts& c, const FrameInputs& in, Nodes& x,
-                           Nodes& v, Scratch& s) {
+                           Nodes& v, Scratch& s, StepScratch& w) {
   BlockResult res;
-  StepScratch w;
+  w.restored = {splat(0), splat(0)};
   const int n = c.n;
   int refined = 0;
   // air velocity at the nodes: gusts vary over metres and seconds, so the field is
   // sampled once per frame, at the frame's midpoint and the nodes' start positions
   for (int i = 0; i < n; ++i) s.wind[i] = windAt(in.wind, x.a[i]);
+  s.inv_mass[0] = splat(0);
+  for (int i = 1; i < n; ++i) s.inv_mass[i] = vrcp(c.mass(i));
   for (int step = 0; step < in.substeps; ++step) {
-    advance<kAniso, kDamp>(P, c, in, in.t0 + step * in.dt, in.dt, in.head[2 * step],
-                           in.head[2 * step + 1], in.head[2 * step + 2], 0, x, v, s, w, refined);
+    advance<kAniso>(P, c, in, in.t0 + step * in.dt, in.dt, in.head[2 * step], in.head[2 * step + 1],
+                    in.head[2 * step + 2], 0, x, v, s, w, refined);
   }
   res.refined = refined;
 
@@ -419,14 +575,12 @@ BlockResult integrateBlock(const Params& P, const BlockConsts& c, const FrameInp
 Params makeParams(const Model& m, const FrameInputs& in) {
   const PhysicsDesc& ph = m.scene.physics;
   Params P{};
-  P.mass = ph.node_mass;
-  P.inv_mass = 1.0f / ph.node_mass;
   P.k_phi = ph.k_phi;
   P.k_theta = ph.k_theta;
   P.k_root = ph.k_root;
   P.damping = ph.bend_damping;
   P.drag = ph.air_drag;
-  P.aniso_s0_sq = 0.1f * 0.1f;
+  P.implicit = ph.integrator == PhysicsDesc::Integrator::Implicit;
   P.gravity = in.gravity;
   return P;
 }
@@ -439,11 +593,11 @@ DynamicsStats integrateBlocks(const Model& model, State& state, Level level, con
   NodeState& ns = state.level(level);
   const Params P = makeParams(model, in);
   const bool aniso = P.k_phi != P.k_theta;
-  const bool damp = P.damping > 0;
   DynamicsStats out;
   BlockConsts c;
   Nodes x, v;
   Scratch scratch;
+  StepScratch work;
   // the sections simulated at this level (without a mask: those at the level)
   const std::vector<std::uint8_t>& mask = state.simulated[levelIndex(level)];
   const bool use_mask = !mask.empty();
@@ -483,15 +637,8 @@ DynamicsStats integrateBlocks(const Model& model, State& state, Level level, con
         c.root_n.x[l] = rn.x(), c.root_n.y[l] = rn.y(), c.root_n.z[l] = rn.z();
         c.root_t.x[l] = rt.x(), c.root_t.y[l] = rt.y(), c.root_t.z[l] = rt.z();
       }
-      BlockResult r;
-      if (aniso && damp)
-        r = integrateBlock<true, true>(P, c, in, x, v, scratch);
-      else if (aniso)
-        r = integrateBlock<true, false>(P, c, in, x, v, scratch);
-      else if (damp)
-        r = integrateBlock<false, true>(P, c, in, x, v, scratch);
-      else
-        r = integrateBlock<false, false>(P, c, in, x, v, scratch);
+      const BlockResult r = aniso ? integrateBlock<true>(P, c, in, x, v, scratch, work)
+                                  : integrateBlock<false>(P, c, in, x, v, scratch, work);
       // scatter the active lanes and take their statistics
       for (int l = 0; l < kW; ++l) {
         if (!active[l]) continue;

@@ -6,6 +6,7 @@
 #include <random>
 
 #include "core/error.h"
+#include "core/rod_energy.h"
 #include "style/grouping.h"
 #include "style/head.h"
 #include "style/lod_layout.h"
@@ -89,7 +90,23 @@ float polylineLength(const Vec3* p, int n) {
 
 }  // namespace
 
+void setMasses(SkeletonPool& pool, float linear_density) {
+  pool.node_mass.assign(static_cast<std::size_t>(pool.node_total), 0.0f);
+  for (int s = 0; s < pool.skeleton_count; ++s) {
+    const int o = pool.node_offset[s], n = pool.nodeCount(s);
+    for (int i = 0; i < n; ++i) {
+      const float before = i > 0 ? pool.segment_length[o + i - 1] : 0.0f;
+      const float after = i + 1 < n ? pool.segment_length[o + i] : 0.0f;
+      pool.node_mass[o + i] = linear_density * 0.5f * (before + after);
+    }
+  }
+}
+
 void buildBlocks(SkeletonPool& pool) {
+  if (pool.node_mass.size() != static_cast<std::size_t>(pool.node_total))
+    throw std::logic_error("buildBlocks: setMasses first");
+  const std::vector<Vec3>& target =
+      pool.rest_target.empty() ? pool.rest_direction : pool.rest_target;
   std::vector<int> order(static_cast<std::size_t>(pool.skeleton_count));
   std::iota(order.begin(), order.end(), 0);
   std::stable_sort(order.begin(), order.end(),
@@ -112,15 +129,23 @@ void buildBlocks(SkeletonPool& pool) {
     for (int l = 0; l < kLanes; ++l)
       pool.block_skeleton.push_back(order[i + std::min<std::size_t>(l, j - i - 1)]);
     pool.block_lanes.push_back(static_cast<int>(j - i));
-    // the block's rest directions and lengths, laid out as the dynamics kernel loads them
+    // the block's joints, lengths and masses, laid out as the dynamics kernel loads them
     pool.block_consts_offset.push_back(static_cast<int>(pool.block_consts.size()));
     const int* lanes = &pool.block_skeleton[pool.block_skeleton.size() - kLanes];
     for (int node = 0; node < n; ++node)
-      for (int comp = 0; comp < 4; ++comp)
+      for (int comp = 0; comp < kBlockConsts; ++comp)
         for (int l = 0; l < kLanes; ++l) {
           const int k = pool.node_offset[lanes[l]] + node;
-          pool.block_consts.push_back(comp < 3 ? pool.rest_direction[k][comp]
-                                               : pool.segment_length[k]);
+          float value = 0.0f;
+          if (comp < 3)
+            value = target[k][comp];
+          else if (comp == 3)
+            value = pool.segment_length[k];
+          else if (comp < 7)
+            value = rod::azimuthDirection(pool.rest_direction[k], node == 0)[comp - 4];
+          else
+            value = pool.node_mass[k];
+          pool.block_consts.push_back(value);
         }
     i = j;
   }
@@ -304,7 +329,10 @@ Model buildModel(const SceneDesc& scene, const TriangleMesh* head_obj, const Hai
   }
   for (Section& S : model.sections)
     S.root_height = yhi > ylo ? (strips.root_position[S.strip].y() - ylo) / (yhi - ylo) : 1.0f;
-  for (SkeletonPool* p : {&strips, &clusters, &strands}) buildBlocks(*p);
+  for (SkeletonPool* p : {&strips, &clusters, &strands}) {
+    setMasses(*p, scene.physics.hair_linear_density);
+    buildBlocks(*p);
+  }
   buildLodLayout(model, scene.seed);
   return model;
 }

@@ -20,7 +20,13 @@ namespace hairlod::style {
 Model buildModel(const SceneDesc& scene, const TriangleMesh* head_obj = nullptr,
                  const HairCurves* rest_curves = nullptr, const TriangleMesh* body_obj = nullptr);
 
-/// Groups a pool's skeletons into dynamics blocks of kLanes with equal node counts.
+/// The pool's node masses from its segment lengths: linear_density (kg/m) × half of each
+/// segment at a node.
+void setMasses(SkeletonPool& pool, float linear_density);
+
+/// Groups a pool's skeletons into dynamics blocks of kLanes with equal node counts, with
+/// their joints' constants (rest_target, or rest_direction where that is empty), lengths
+/// and masses (setMasses first).
 void buildBlocks(SkeletonPool& pool);
 
 }  // namespace hairlod::style

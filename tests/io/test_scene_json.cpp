@@ -69,7 +69,7 @@ void expectSameScene(const SceneDesc& a, const SceneDesc& b) {
   for (int i = 0; i < 3; ++i) EXPECT_EQ(a.hair.color[i], b.hair.color[i]);
   // physics
   EXPECT_EQ(a.physics.gravity, b.physics.gravity);
-  EXPECT_EQ(a.physics.node_mass, b.physics.node_mass);
+  EXPECT_EQ(a.physics.hair_linear_density, b.physics.hair_linear_density);
   EXPECT_EQ(a.physics.k_phi, b.physics.k_phi);
   EXPECT_EQ(a.physics.k_theta, b.physics.k_theta);
   EXPECT_EQ(a.physics.k_root, b.physics.k_root);
@@ -257,7 +257,7 @@ SceneDesc nonDefaultScene() {
   s.hair.color[1] = 0.8f;
   s.hair.color[2] = 0.1f;
   s.physics.gravity = Vec3(0.5f, -9.0f, 0.25f);
-  s.physics.node_mass = 3.0e-4f;
+  s.physics.hair_linear_density = 3.0e-3f;
   s.physics.k_phi = 2.0e-4f;
   s.physics.k_theta = 3.0e-4f;
   s.physics.k_root = 5.0e-4f;
@@ -443,13 +443,13 @@ TEST(SceneJson, ParsesStyle) {
 }
 
 TEST(SceneJson, ParsesPhysics) {
-  const SceneDesc s = parseScene(R"({"physics": {"gravity": [0, -1.62, 0], "node_mass": 1e-4,
+  const SceneDesc s = parseScene(R"({"physics": {"gravity": [0, -1.62, 0], "hair_linear_density": 1e-4,
       "k_phi": 1e-3, "k_theta": 2e-3, "k_root": 3e-3, "bend_damping": 1e-6, "air_drag": 1e-3,
       "friction": 0.5, "collision_offset": 0.001, "substeps": 10, "fps": 24}})",
                                  "a.json");
   const PhysicsDesc& p = s.physics;
   EXPECT_EQ(p.gravity, Vec3(0, -1.62f, 0));
-  EXPECT_EQ(p.node_mass, 1e-4f);
+  EXPECT_EQ(p.hair_linear_density, 1e-4f);
   EXPECT_EQ(p.k_phi, 1e-3f);
   EXPECT_EQ(p.k_theta, 2e-3f);
   EXPECT_EQ(p.k_root, 3e-3f);

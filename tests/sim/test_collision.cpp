@@ -107,10 +107,10 @@ TEST(Collision, EveryLevelStaysOutOfTheHead) {
       // their roll is carried from the root (parallel transport), not free: shaken hard, a
       // strip rolled across the head's curve has its drawn edge up to 12 mm inside on a frame,
       // which turning its segments cannot take out (the exact mesh: 1 frame of 40; by the
-      // distance field, six samples a segment, 31 frames, up to 13 mm). Bounded so as not to
-      // grow.
+      // distance field, six samples a segment, 38 frames, up to 9.4 mm, since the springs
+      // are an energy and nodes weigh their hair; 31 before). Bounded so as not to grow.
       const bool field = surface == PhysicsDesc::CollisionSurface::Field;
-      EXPECT_LE(deep_frames, field ? 36 : 4);
+      EXPECT_LE(deep_frames, field ? 39 : 4);
       EXPECT_LE(worst, field ? 20.0f : 15.0f);
       EXPECT_LE(collide::maxPenetration(m, world, s, headMotion(s)), 0.5e-3f);
       EXPECT_GT(contacts, 0);

@@ -54,6 +54,7 @@ Model handModel(int nodes, float length, const Vec3& root, const Vec3& normal, i
       p.node_offset.push_back(p.node_total);
       p.skeleton_count++;
     }
+    p.node_mass.assign(static_cast<std::size_t>(p.node_total), 2e-4f);
     style::buildBlocks(p);
   }
   for (int s = 0; s < count; ++s) {
@@ -66,6 +67,14 @@ Model handModel(int nodes, float length, const Vec3& root, const Vec3& normal, i
   }
   m.strand_color_jitter.assign(count, 1.0f);
   return m;
+}
+
+// every node of every pool weighs `mass` (the hand-made models' analytic setups)
+void setNodeMass(Model& m, float mass) {
+  for (SkeletonPool& p : m.pools) {
+    p.node_mass.assign(static_cast<std::size_t>(p.node_total), mass);
+    style::buildBlocks(p);
+  }
 }
 
 Controls quietControls() {
@@ -121,7 +130,7 @@ TEST(Dynamics, SpringOscillatorFrequencyMatchesAnalytic) {
   const float l = 0.05f;
   Model m = handModel(2, l, Vec3::Zero(), Vec3::UnitX());
   m.scene.physics.k_root = 1e-3f;
-  m.scene.physics.node_mass = 2e-3f;
+  setNodeMass(m, 2e-3f);
   m.scene.physics.substeps = 4;
   Controls c = quietControls();
   c.gravity_enabled = false;
@@ -239,7 +248,7 @@ TEST(Dynamics, StraightStrandHangingFromFixedRootSettlesAlongGravity) {
   Model m = handModel(10, l, Vec3::Zero(), Vec3::UnitX());
   m.scene.physics.k_root = 0;
   m.scene.physics.air_drag = 1e-3f;
-  m.scene.physics.node_mass = 2e-4f;
+  setNodeMass(m, 2e-4f);
   m.scene.physics.k_phi = m.scene.physics.k_theta = 2e-5f;
   const Controls c = quietControls();
   State s = sim::makeState(m, c, sim::LodMode::Strands);
@@ -259,7 +268,7 @@ std::vector<double> chainAfterHalfSecond(int substeps) {
   m.scene.physics.substeps = substeps;
   m.scene.physics.k_root = 2e-4f;
   m.scene.physics.k_phi = m.scene.physics.k_theta = 5e-5f;
-  m.scene.physics.node_mass = 1e-3f;
+  setNodeMass(m, 1e-3f);
   const Controls c = quietControls();
   State s = sim::makeState(m, c, sim::LodMode::Strands);
   run(m, s, c, 15);
@@ -297,7 +306,7 @@ LengthMeasure chainLengthMeasure(int substeps, int frames) {
   m.scene.physics.substeps = substeps;
   m.scene.physics.k_root = 2e-4f;
   m.scene.physics.k_phi = m.scene.physics.k_theta = 5e-5f;
-  m.scene.physics.node_mass = 1e-3f;
+  setNodeMass(m, 1e-3f);
   const Controls c = quietControls();
   State s = sim::makeState(m, c, sim::LodMode::Strands);
   sim::Stepper st;

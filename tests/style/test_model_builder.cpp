@@ -542,6 +542,7 @@ TEST(BuildBlocks, GroupsByNodeCount) {
   for (int s = 0; s < p.skeleton_count; ++s) p.segment_length[p.node_offset[s + 1] - 1] = 0.0f;
   p.rest_direction.assign(static_cast<std::size_t>(p.node_total), Vec3::UnitZ());
   p.segment_length[p.node_offset[7] + 1] = 0.004f;
+  setMasses(p, 0.01f);
   buildBlocks(p);
   EXPECT_EQ(p.min_segment_length, 0.004f);
   // blocks in order of node count: {3}, {4 ×16}, {4 ×16}, {4 ×8}, {5 ×3}, {8 ×2}

@@ -1,0 +1,239 @@
+#pragma once
+// The skeleton's angular springs as an energy (paper §4.1, docs/ARCHITECTURE.md "Angular
+// springs from an energy"), written once for every number type that needs it: float and
+// double (the model builder's sag-free solve, `hairlod info`, tests) and the dynamics
+// kernel's lanes (lanes::Floats<W>, one skeleton per lane).
+//
+// A skeleton of n nodes has ns = n − 1 segments with unit directions d_i. Joint i holds
+// segment i against the frame F_i = (U_i, Y_i = Z_i × U_i, Z_i) it leaves from: the root
+// frame (combing tangent, n × t, scalp normal) turned by the head for i = 0, else the frame
+// of segment i − 1 carried from the root by parallel transport (Z_i = d_{i−1}). Its local
+// direction a_i = F_iᵀ d_i is (sin φ cos θ, sin φ sin θ, cos φ) in the paper's angles, and
+//
+//   E_i = ½ k_i |a_i − ρ_i|² + ½ w ((a_i − ρ_i)·q_i)²
+//
+// with ρ_i the rest target (the styled local direction, or the sag-free one), k_i = k_root
+// at the root and k_φ elsewhere, q_i = (r_y, −r_x, 0) / max(|r_xy|, s0) the azimuthal
+// direction of the styled rest direction r_i (zero at the root) and w = k_θ − k_φ: a bend
+// error costs k_φ, an azimuthal error k_θ (as arc), and a straight rest direction has no
+// azimuth. E = Σ E_i depends on the positions alone (the transport is a function of them),
+// so the spring forces −∂E/∂x are exact, conservative, sum to zero over the nodes and
+// vanish at the rest shape, which is a minimum (E ≥ 0 = E(rest)). The gradient is taken by
+// reverse-mode differentiation through the transport, O(n) per skeleton (springGradient).
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/lanes.h"
+#include "core/model.h"
+
+namespace hairlod::rod {
+
+/// A 3-vector of any number type T (float, double or lanes).
+template <class T>
+struct V3 {
+  T x, y, z;
+};
+template <class T>
+inline V3<T> operator+(const V3<T>& a, const V3<T>& b) {
+  return {a.x + b.x, a.y + b.y, a.z + b.z};
+}
+template <class T>
+inline V3<T> operator-(const V3<T>& a, const V3<T>& b) {
+  return {a.x - b.x, a.y - b.y, a.z - b.z};
+}
+template <class T>
+inline V3<T> operator-(const V3<T>& a) {
+  return {-a.x, -a.y, -a.z};
+}
+template <class T, class S>
+inline V3<T> operator*(const V3<T>& a, S s) {
+  return {a.x * s, a.y * s, a.z * s};
+}
+template <class T, class S>
+inline V3<T> operator*(S s, const V3<T>& a) {
+  return {a.x * s, a.y * s, a.z * s};
+}
+template <class T>
+inline T dot(const V3<T>& a, const V3<T>& b) {
+  return a.x * b.x + a.y * b.y + a.z * b.z;
+}
+template <class T>
+inline V3<T> cross(const V3<T>& a, const V3<T>& b) {
+  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
+}
+
+// the few functions the transport needs, for each number type
+inline float rmax(float a, float b) {
+  return std::max(a, b);
+}
+inline double rmax(double a, double b) {
+  return std::max(a, b);
+}
+template <lanes::FloatLanes L>
+inline L rmax(L a, L b) {
+  return lanes::vmax(a, b);
+}
+inline float rrsqrt(float a) {
+  return 1.0f / std::sqrt(a);
+}
+inline double rrsqrt(double a) {
+  return 1.0 / std::sqrt(a);
+}
+template <lanes::FloatLanes L>
+inline L rrsqrt(L a) {
+  return lanes::vrsqrt(a);
+}
+/// 1 where x > 0, else 0.
+inline float rpositive(float x) {
+  return x > 0 ? 1.0f : 0.0f;
+}
+inline double rpositive(double x) {
+  return x > 0 ? 1.0 : 0.0;
+}
+template <lanes::FloatLanes L>
+inline L rpositive(L x) {
+  return x > 0.0f ? L{} + 1.0f : L{};
+}
+inline bool rany(bool b) {
+  return b;
+}
+template <lanes::IntLanes I>
+inline bool rany(I m) {
+  for (int l = 0; l < lanes::kWidth<I>; ++l)
+    if (m[l]) return true;
+  return false;
+}
+
+/// The azimuthal direction q of a styled rest direction r (docs above); zero at the root.
+inline Vec3 azimuthDirection(const Vec3& r, bool root) {
+  constexpr float kS0 = 0.1f;  // below sin φ0 = 0.1 the azimuth fades out
+  if (root) return Vec3::Zero();
+  const float s = std::sqrt(r.x() * r.x() + r.y() * r.y());
+  return Vec3(r.y(), -r.x(), 0.0f) / std::max(s, kS0);
+}
+
+/// Carries the frame axis u (⊥ z) from direction z onto d; cosb = 1 + z·d before the
+/// clamp. Exact while the bend is below about 160°; beyond it the clamp and the
+/// re-orthonormalisation keep u a unit vector ⊥ d.
+template <class T>
+inline V3<T> transport(const V3<T>& u, const V3<T>& z, const V3<T>& d, T cosb) {
+  const T den = rmax(cosb, T{} + kTransportMinDen);
+  V3<T> v = u - (z + d) * (dot(u, d) / den);
+  if (rany(cosb < kTransportMinDen)) {
+    v = v - d * dot(v, d);
+    v = v * rrsqrt(rmax(dot(v, v), T{} + 1e-20f));
+  }
+  return v;
+}
+
+/// Per-joint constants: rest target ρ, azimuthal direction q (both in the joint's frame),
+/// stiffness k; w = k_θ − k_φ is shared.
+template <class T>
+struct Joint {
+  V3<T> rest, aniso;
+  T k;
+};
+
+/// ∂E_i/∂a for a local direction a.
+template <class T>
+inline V3<T> jointGradient(const V3<T>& a, const Joint<T>& j, T w) {
+  const V3<T> e = a - j.rest;
+  return e * j.k + j.aniso * (w * dot(e, j.aniso));
+}
+template <class T>
+inline T jointEnergy(const V3<T>& a, const Joint<T>& j, T w) {
+  const V3<T> e = a - j.rest;
+  const T eq = dot(e, j.aniso);
+  return 0.5f * (j.k * dot(e, e) + w * eq * eq);
+}
+
+/// Frames met on the way out (per joint i: U_i, Z_i, 1 + Z_i·d_i), kept for the way back.
+template <class T, int N = kMaxNodes>
+struct Frames {
+  V3<T> U[N], Z[N];
+  T cosb[N];
+};
+
+/// Walks the frames from the root frame (u0, z0) along the unit directions d[0..ns), storing
+/// them in fr and handing each joint's local direction to visit(i, a).
+template <class T, class Visit, int N>
+inline void walkFrames(int ns, const V3<T>* d, V3<T> u, V3<T> z, Frames<T, N>& fr, Visit&& visit) {
+  for (int i = 0; i < ns; ++i) {
+    const V3<T> y = cross(z, u);
+    const V3<T>& di = d[i];
+    const T zd = dot(z, di);
+    fr.U[i] = u;
+    fr.Z[i] = z;
+    fr.cosb[i] = 1.0f + zd;
+    visit(i, V3<T>{dot(u, di), dot(y, di), zd});
+    u = transport(u, z, di, fr.cosb[i]);
+    z = di;
+  }
+}
+
+/// The way back: given g[i] = ∂E/∂a_i for every joint (walkFrames' order), accumulates
+/// −∂E/∂x into force[0..ns] (node i+1 gets −ē_i, node i +ē_i). invL[i] = 1/|e_i|.
+template <class T, int N>
+inline void backPropagate(int ns, const V3<T>* d, const T* invL, const Frames<T, N>& fr,
+                          const V3<T>* g, V3<T>* force) {
+  V3<T> Ub{T{}, T{}, T{}}, Zb{T{}, T{}, T{}};  // adjoints of the frame leaving joint i
+  for (int i = ns - 1; i >= 0; --i) {
+    const V3<T>& di = d[i];
+    const V3<T>& U = fr.U[i];
+    const V3<T>& Z = fr.Z[i];
+    // the frame leaving joint i: Z_{i+1} = d_i, U_{i+1} = U − (Z + d)·α/c, α = U·d
+    V3<T> db = Zb;
+    const T c = rmax(fr.cosb[i], T{} + kTransportMinDen);
+    const T inv_c = 1.0f / c;
+    const T alpha = dot(U, di);
+    const V3<T> s = Z + di;
+    const T sigma = dot(Ub, s);
+    V3<T> Ua = Ub - di * (sigma * inv_c);
+    V3<T> Za = Ub * (-alpha * inv_c);
+    db = db - U * (sigma * inv_c) + Za;
+    // ∂c/∂(Z·d) is 0 where the clamp acts
+    const T dc = sigma * alpha * inv_c * inv_c * rpositive(fr.cosb[i] - kTransportMinDen);
+    db = db + Z * dc;
+    Za = Za + di * dc;
+    // the joint's energy: a = (U·d, Y·d, Z·d), Y = Z × U
+    const V3<T>& gi = g[i];
+    const V3<T> Y = cross(Z, U);
+    const V3<T> Yb = di * gi.y;
+    db = db + U * gi.x + Y * gi.y + Z * gi.z;
+    Ua = Ua + di * gi.x + cross(Yb, Z);
+    Za = Za + di * gi.z + cross(U, Yb);
+    // d = e/|e|
+    const V3<T> eb = (db - di * dot(di, db)) * invL[i];
+    force[i + 1] = force[i + 1] - eb;
+    force[i] = force[i] + eb;
+    Ub = Ua;
+    Zb = Za;
+  }
+}
+
+/// The springs' energy of one skeleton and its forces −∂E/∂x added to force[0..n): the
+/// positions x[0..n), the root frame (u0, z0), joint(i) the constants of joint i.
+template <class T, class JointFn>
+inline T springGradient(int n, const V3<T>* x, const V3<T>& u0, const V3<T>& z0, JointFn joint, T w,
+                        V3<T>* force) {
+  const int ns = n - 1;
+  V3<T> d[kMaxNodes], g[kMaxNodes];
+  T invL[kMaxNodes];
+  for (int i = 0; i < ns; ++i) {
+    const V3<T> e = x[i + 1] - x[i];
+    invL[i] = rrsqrt(rmax(dot(e, e), T{} + 1e-18f));
+    d[i] = e * invL[i];
+  }
+  Frames<T> fr;
+  T energy{};
+  walkFrames(ns, d, u0, z0, fr, [&](int i, const V3<T>& a) {
+    const Joint<T> j = joint(i);
+    energy = energy + jointEnergy(a, j, w);
+    g[i] = jointGradient(a, j, w);
+  });
+  backPropagate(ns, d, invL, fr, g, force);
+  return energy;
+}
+
+}  // namespace hairlod::rod

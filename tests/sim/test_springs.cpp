@@ -1,0 +1,246 @@
+// The angular springs as an energy (core/rod_energy.h): forces that are its exact gradient,
+// rest shapes that hold, energy kept without damping, damping and stiff hair that stay
+// stable at the scene's step.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include "core/hair_curves.h"
+#include "core/rod_energy.h"
+#include "sanitizer.h"
+#include "sim/dynamics.h"
+#include "sim/step.h"
+#include "style/model_builder.h"
+
+namespace hairlod {
+namespace {
+
+Controls stillControls(const SceneDesc& sc) {
+  Controls c = Controls::fromScene(sc);
+  c.wind_enabled = false;
+  c.gravity_enabled = false;
+  c.head_collision = false;
+  c.hair_collision = false;
+  c.motion = MotionDesc{};
+  return c;
+}
+
+SceneDesc smallScene(StyleKind kind) {
+  SceneDesc sc;
+  sc.simulation.lod = "strands";
+  sc.hair.strands = 120;
+  sc.hair.strips = 8;
+  sc.hair.style.kind = kind;
+  sc.physics.air_drag = 0;
+  return sc;
+}
+
+// the largest distance any strand node moved from `start`
+double maxMove(const NodeState& start, const NodeState& end) {
+  double moved = 0;
+  for (int i = 0; i < static_cast<int>(end.px.size()); ++i)
+    moved = std::max<double>(moved, (end.position(i) - start.position(i)).norm());
+  return moved;
+}
+
+TEST(Springs, ForcesAreTheExactGradientOfTheEnergy) {
+  // a curly strand bent off its rest shape, k_θ ≠ k_φ so that the azimuthal term counts:
+  // the forces springEnergy reports against central differences of the energy itself
+  SceneDesc sc = smallScene(StyleKind::Curly);
+  sc.physics.k_theta = 3 * sc.physics.k_phi;
+  const Model m = style::buildModel(sc);
+  const SkeletonPool& p = m.pool(Level::Strand);
+  State s = sim::makeState(m, stillControls(sc), sim::LodMode::Strands);
+  NodeState& ns = s.level(Level::Strand);
+  std::mt19937 rng(3);
+  std::normal_distribution<float> g(0.0f, 0.004f);
+  const int k = 5, o = p.node_offset[k], n = p.nodeCount(k);
+  for (int i = 1; i < n; ++i)
+    ns.setPosition(o + i, ns.position(o + i) + Vec3(g(rng), g(rng), g(rng)));
+  std::vector<Vec3d> f(n, Vec3d::Zero());
+  const Mat3 R = Mat3::Identity();
+  const double e0 = sim::springEnergy(m, Level::Strand, k, ns, R, f.data());
+  ASSERT_GT(e0, 1e-7) << "the bend must store energy";
+  // float positions: a step of 0.05 mm keeps the rounding of E (1e-7 relative) well under
+  // the differences; double inside springEnergy
+  const float h = 5e-5f;
+  double worst = 0, scale = 0;
+  Vec3d sum = Vec3d::Zero();
+  for (int i = 0; i < n; ++i) {
+    sum += f[i];
+    scale = std::max(scale, f[i].norm());
+    for (int a = 0; a < 3; ++a) {
+      const Vec3 x = ns.position(o + i);
+      Vec3 xp = x, xm = x;
+      xp[a] += h;
+      xm[a] -= h;
+      ns.setPosition(o + i, xp);
+      const double ep = sim::springEnergy(m, Level::Strand, k, ns, R);
+      ns.setPosition(o + i, xm);
+      const double em = sim::springEnergy(m, Level::Strand, k, ns, R);
+      ns.setPosition(o + i, x);
+      const double fd = -(ep - em) / (double(xp[a]) - double(xm[a]));
+      worst = std::max(worst, std::abs(fd - f[i][a]));
+    }
+  }
+  EXPECT_LT(worst, 1e-3 * scale) << "largest force " << scale << " N";
+  // E depends on differences of positions only: no net force (the root takes its share)
+  EXPECT_LT(sum.norm(), 1e-9 * n + 1e-6 * scale);
+}
+
+// Curly hair with every outside force and every damping off, each strand turned 0.3 rad
+// about its root and let go: the largest relative gain and loss of kinetic + spring energy
+// over `frames` frames at `substeps` RK4 steps a frame, and the largest spring energy met.
+struct Drift {
+  double gain = 0, loss = 0, spring_max = 0, e0 = 0;
+};
+Drift energyDrift(int substeps, int frames) {
+  SceneDesc sc = smallScene(StyleKind::Curly);
+  sc.physics.k_theta = 2 * sc.physics.k_phi;
+  sc.physics.substeps = substeps;
+  const Model m = style::buildModel(sc);
+  const Controls c = stillControls(sc);
+  State s = sim::makeState(m, c, sim::LodMode::Strands);
+  const SkeletonPool& p = m.pool(Level::Strand);
+  NodeState& ns = s.level(Level::Strand);
+  for (int k = 0; k < p.skeleton_count; ++k) {
+    const int o = p.node_offset[k];
+    const Vec3 axis = Vec3(std::sin(1.7f * k), std::cos(1.3f * k), 0.5f).normalized();
+    const Eigen::AngleAxisf R(0.3f, axis);
+    for (int i = o + 1; i < p.node_offset[k + 1]; ++i)
+      ns.setPosition(i, ns.position(o) + R * (ns.position(i) - ns.position(o)));
+  }
+  auto energy = [&](double* spring) {
+    double e = 0, es = 0;
+    for (int k = 0; k < p.skeleton_count; ++k) {
+      es += sim::springEnergy(m, Level::Strand, k, ns, Mat3::Identity());
+      for (int i = p.node_offset[k] + 1; i < p.node_offset[k + 1]; ++i)
+        e += 0.5 * p.node_mass[i] * ns.velocity(i).squaredNorm();
+    }
+    if (spring) *spring = es;
+    return e + es;
+  };
+  Drift d;
+  d.e0 = energy(nullptr);
+  sim::Stepper st;
+  for (int f = 0; f < frames; ++f) {
+    sim::step(m, s, c, 1.0 / 30, st);
+    EXPECT_EQ(s.stats.resets, 0);
+    EXPECT_EQ(s.stats.substeps, substeps);
+    double es = 0;
+    const double e = energy(&es);
+    d.gain = std::max(d.gain, (e - d.e0) / d.e0);
+    d.loss = std::max(d.loss, (d.e0 - e) / d.e0);
+    d.spring_max = std::max(d.spring_max, es);
+  }
+  return d;
+}
+
+TEST(Springs, UndampedForceFreeHairKeepsItsEnergyFor10Seconds) {
+  // conservative forces: the energy is kept to within what the integrator loses, which
+  // vanishes as the step shrinks. At the default 4 sub-steps (26 are taken: the stable
+  // minimum) RK4 damps the stiffest modes and loses 76 % of the energy in 10 s; measured at
+  // 52 and 104 sub-steps: 17.9 % and 0.64 % lost, nothing gained
+  const int frames = test::underSanitizer(300);
+  const Drift fine = energyDrift(104, frames);
+  EXPECT_GT(fine.spring_max, 0.2 * fine.e0) << "the motion must load the springs";
+  EXPECT_LT(fine.gain, 1e-3);
+  EXPECT_LT(fine.loss, 0.01);
+  if (frames < 300) return;
+  const Drift coarse = energyDrift(52, frames);
+  EXPECT_LT(coarse.gain, 1e-3);
+  EXPECT_GT(coarse.loss, 10 * fine.loss) << "the loss must be the integrator's";
+}
+
+// rest curves for a .hair model: `count` curves of `points` points rooted on the default
+// head's collision ellipsoid, leaving it along its normal
+enum class CurveKind { TightHelix, RandomSmooth };
+HairCurves restCurves(CurveKind kind, int count, int points) {
+  const Model head = style::buildModel([] {
+    SceneDesc sc;
+    sc.hair.strands = 30;
+    sc.hair.strips = 3;
+    return sc;
+  }());
+  const Vec3 c = head.head.ellipsoid_center, r = head.head.ellipsoid_radii;
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  HairCurves hc;
+  hc.point_offset.push_back(0);
+  std::vector<Vec3> pts(points);
+  for (int k = 0; k < count; ++k) {
+    const float az = 6.2831853f * k / count, el = 0.3f + 0.9f * (k % 5) / 5.0f;
+    const Vec3 dir(std::cos(el) * std::cos(az), std::sin(el), std::cos(el) * std::sin(az));
+    const Vec3 root = c + dir.cwiseProduct(r);
+    const Vec3 nrm = dir.cwiseQuotient(r).normalized();
+    const Vec3 t1 = nrm.unitOrthogonal(), t2 = nrm.cross(t1);
+    if (kind == CurveKind::TightHelix) {
+      // radius 5 mm, pitch 1 cm, 4 turns; the axis along the normal, starting at the root
+      const float R = 0.005f, pitch = 0.01f, turns = 4.0f;
+      for (int i = 0; i < points; ++i) {
+        const float t = turns * 6.2831853f * i / (points - 1);
+        pts[i] = root + t1 * (R * (std::cos(t) - 1.0f)) + t2 * (R * std::sin(t)) +
+                 nrm * (pitch * t / 6.2831853f);
+      }
+    } else {
+      // a direction that turns smoothly and at random, 1 cm a step
+      Vec3 d = (nrm + 0.5f * t1 * u(rng)).normalized();
+      Vec3 turn(u(rng), u(rng), u(rng));
+      pts[0] = root;
+      for (int i = 1; i < points; ++i) {
+        turn = (0.8f * turn + 0.2f * Vec3(u(rng), u(rng), u(rng))).eval();
+        d = (d + 0.35f * turn).normalized();
+        pts[i] = pts[i - 1] + 0.01f * d;
+      }
+    }
+    hc.addCurve(pts.data(), points);
+  }
+  return hc;
+}
+
+struct RestCase {
+  const char* name;
+  StyleKind kind;
+  int curves;  // 0: generated; else 1 + CurveKind
+};
+
+class RestShapes : public ::testing::TestWithParam<RestCase> {};
+
+TEST_P(RestShapes, HoldWithin0Point1MmFor10Seconds) {
+  const RestCase& rc = GetParam();
+  SceneDesc sc = smallScene(rc.kind);
+  sc.physics.air_drag = 5e-4f;
+  sc.physics.k_theta = 1.5f * sc.physics.k_phi;
+  Model m;
+  if (rc.curves) {
+    const HairCurves hc = restCurves(static_cast<CurveKind>(rc.curves - 1), 48, 40);
+    sc.hair.strands = 48;
+    sc.hair.strips = 4;
+    m = style::buildModel(sc, nullptr, &hc);
+  } else {
+    m = style::buildModel(sc);
+  }
+  const Controls c = stillControls(sc);
+  State s = sim::makeState(m, c, sim::LodMode::Strands);
+  const NodeState start = s.level(Level::Strand);
+  sim::Stepper st;
+  for (int f = 0; f < test::underSanitizer(300); ++f) {
+    sim::step(m, s, c, 1.0 / 30, st);
+    ASSERT_EQ(s.stats.resets, 0) << "frame " << f;
+  }
+  EXPECT_LT(maxMove(start, s.level(Level::Strand)), 1e-4) << rc.name;
+}
+
+INSTANTIATE_TEST_SUITE_P(Styles, RestShapes,
+                         ::testing::Values(RestCase{"straight", StyleKind::Straight, 0},
+                                           RestCase{"wavy", StyleKind::Wavy, 0},
+                                           RestCase{"curly", StyleKind::Curly, 0},
+                                           RestCase{"tight_helix_file", StyleKind::Curly, 1},
+                                           RestCase{"random_smooth_file", StyleKind::Straight, 2}),
+                         [](const auto& p) { return std::string(p.param.name); });
+
+}  // namespace
+}  // namespace hairlod
