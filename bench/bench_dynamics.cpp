@@ -1,5 +1,7 @@
 // Strands-only dynamics of the default head (8045 strands): the cost of one 1/30 s
-// frame at the default sub-steps (4 RK4 steps, length restore). Each frame is a whole
+// frame at the default sub-steps (4 RK4 steps, length restore), and of the curls of
+// scenes/fig1-long-curly-red.json by RK4 and by the implicit step, at the default k_φ and
+// at k_φ = 8e-4. Each frame is a whole
 // sim::step, so the motion is the real simulation's (the collision pass after the dynamics
 // keeps the hair on the head), but the time reported is the step's own dynamics timer
 // (StepStats::dyn_ms: the inputs and the integration). The collision pass is
@@ -25,11 +27,31 @@ const Model& defaultModel() {
   return model;
 }
 
-void runFrames(benchmark::State& bs, Controls controls) {
+// the curls of scenes/fig1-long-curly-red.json (its style, wind and still head);
+// config: bit 0 the implicit integrator, bit 1 k_φ = k_θ = 8e-4
+const Model& curlsModel(int config) {
+  static Model models[4];
+  Model& m = models[config];
+  if (m.strandCount() == 0) {
+    SceneDesc sc;
+    sc.hair.style.kind = StyleKind::Curly;
+    sc.hair.style.length = 0.45f;
+    sc.hair.style.angle_deg = 35;
+    sc.hair.style.period = 0.045f;
+    sc.wind.direction = Vec3(0.4f, 0.1f, -1).normalized();
+    sc.wind.speed = 3.0f;
+    sc.wind.gust_strength = 1.5f;
+    if (config & 1) sc.physics.integrator = PhysicsDesc::Integrator::Implicit;
+    if (config & 2) sc.physics.k_phi = sc.physics.k_theta = 8e-4f;
+    m = style::buildModel(sc);
+  }
+  return m;
+}
+
+void runFrames(benchmark::State& bs, Controls controls, const Model& model) {
   controls.lod_mode = LodMode::Strands;  // every section at strands: the dynamics alone
   tbb::global_control threads(tbb::global_control::max_allowed_parallelism,
                               static_cast<std::size_t>(bs.range(0)));
-  const Model& model = defaultModel();
   State state = sim::makeState(model, controls, sim::LodMode::Strands);
   sim::Stepper stepper;
   const double dt = 1.0 / model.scene.physics.fps;
@@ -60,7 +82,7 @@ void runFrames(benchmark::State& bs, Controls controls) {
 
 // the default scene: wind with gusts, still head
 void BM_DynamicsDefaultHead(benchmark::State& bs) {
-  runFrames(bs, Controls::fromScene(defaultModel().scene));
+  runFrames(bs, Controls::fromScene(defaultModel().scene), defaultModel());
 }
 BENCHMARK(BM_DynamicsDefaultHead)
     ->Arg(1)
@@ -73,9 +95,54 @@ BENCHMARK(BM_DynamicsDefaultHead)
 void BM_DynamicsShakingHead(benchmark::State& bs) {
   Controls c = Controls::fromScene(defaultModel().scene);
   c.motion.kind = MotionKind::Shake;
-  runFrames(bs, c);
+  runFrames(bs, c, defaultModel());
 }
 BENCHMARK(BM_DynamicsShakingHead)
+    ->Arg(2)
+    ->Unit(benchmark::kMillisecond)
+    ->UseManualTime()
+    ->MinTime(0.4);
+
+// the default head stepped by the implicit integrator
+void BM_DynamicsDefaultHeadImplicit(benchmark::State& bs) {
+  static const Model model = [] {
+    SceneDesc sc;
+    sc.physics.integrator = PhysicsDesc::Integrator::Implicit;
+    return style::buildModel(sc);
+  }();
+  runFrames(bs, Controls::fromScene(model.scene), model);
+}
+BENCHMARK(BM_DynamicsDefaultHeadImplicit)
+    ->Arg(2)
+    ->Unit(benchmark::kMillisecond)
+    ->UseManualTime()
+    ->MinTime(0.4);
+
+// curls: RK4 and implicit at the default stiffness, then at k_φ = 8e-4 (2 threads)
+template <int kConfig>
+void BM_DynamicsCurls(benchmark::State& bs) {
+  runFrames(bs, Controls::fromScene(curlsModel(kConfig).scene), curlsModel(kConfig));
+}
+BENCHMARK(BM_DynamicsCurls<0>)
+    ->Name("BM_DynamicsCurls/rk4")
+    ->Arg(2)
+    ->Unit(benchmark::kMillisecond)
+    ->UseManualTime()
+    ->MinTime(0.4);
+BENCHMARK(BM_DynamicsCurls<1>)
+    ->Name("BM_DynamicsCurls/implicit")
+    ->Arg(2)
+    ->Unit(benchmark::kMillisecond)
+    ->UseManualTime()
+    ->MinTime(0.4);
+BENCHMARK(BM_DynamicsCurls<2>)
+    ->Name("BM_DynamicsCurls/rk4_stiff")
+    ->Arg(2)
+    ->Unit(benchmark::kMillisecond)
+    ->UseManualTime()
+    ->MinTime(0.4);
+BENCHMARK(BM_DynamicsCurls<3>)
+    ->Name("BM_DynamicsCurls/implicit_stiff")
     ->Arg(2)
     ->Unit(benchmark::kMillisecond)
     ->UseManualTime()

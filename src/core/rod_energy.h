@@ -212,6 +212,35 @@ inline void backPropagate(int ns, const V3<T>* d, const T* invL, const Frames<T,
   }
 }
 
+/// The forward (tangent) pass: the change δa_i of every joint's local direction for node
+/// moves y[0..ns] (the root frame held), from the frames fr of walkFrames at the same shape.
+/// visit(i, δa_i) in order. With backPropagate of g_i = K_i δa_i this is the Gauss–Newton
+/// product Σ J_iᵀ K_i J_i y, the springs' exact stiffness at the rest shape.
+template <class T, class Visit, int N>
+inline void jointTangents(int ns, const V3<T>* d, const T* invL, const Frames<T, N>& fr,
+                          const V3<T>* y, Visit&& visit) {
+  V3<T> dU{T{}, T{}, T{}}, dZ{T{}, T{}, T{}};
+  for (int i = 0; i < ns; ++i) {
+    const V3<T>& di = d[i];
+    const V3<T>& U = fr.U[i];
+    const V3<T>& Z = fr.Z[i];
+    const V3<T> Y = cross(Z, U);
+    const V3<T> de = y[i + 1] - y[i];
+    const V3<T> dd = (de - di * dot(di, de)) * invL[i];
+    const V3<T> dY = cross(dZ, U) + cross(Z, dU);
+    const T dalpha = dot(dU, di) + dot(U, dd);
+    visit(i, V3<T>{dalpha, dot(dY, di) + dot(Y, dd), dot(dZ, di) + dot(Z, dd)});
+    // the transport's tangent: U' = U − (Z + d) α / c
+    const T c = rmax(fr.cosb[i], T{} + kTransportMinDen);
+    const T inv_c = 1.0f / c;
+    const T alpha = dot(U, di);
+    const V3<T> s = Z + di;
+    const T dc = (dot(dZ, di) + dot(Z, dd)) * rpositive(fr.cosb[i] - kTransportMinDen);
+    dU = dU - (dZ + dd) * (alpha * inv_c) - s * (dalpha * inv_c) + s * (alpha * dc * inv_c * inv_c);
+    dZ = dd;
+  }
+}
+
 /// The springs' energy of one skeleton and its forces −∂E/∂x added to force[0..n): the
 /// positions x[0..n), the root frame (u0, z0), joint(i) the constants of joint i.
 template <class T, class JointFn>

@@ -65,9 +65,9 @@ struct WindDesc {
 };
 
 struct PhysicsDesc {
-  Vec3 gravity{0.0f, -9.81f, 0.0f};     // m/s^2
-  float hair_linear_density = 7.5e-3f;  // kg per metre of skeleton (the same at every level): a
-                                        //   node weighs the hair half a segment each side of it
+  Vec3 gravity{0.0f, -9.81f, 0.0f};   // m/s^2
+  float hair_linear_density = 0.01f;  // kg per metre of skeleton (the same at every level): a
+                                      //   node weighs the hair half a segment each side of it
   float k_phi = 1.2e-4f;      // N·m/rad², angular spring on the bend φ (core/rod_energy.h)
   float k_theta = 1.2e-4f;    // N·m/rad², angular spring on the azimuth θ (as arc)
   float k_root = 4.0e-4f;     // N·m/rad², spring holding the first segment to the scalp

@@ -269,35 +269,121 @@ inline M3 crossCross(const V3& a, const V3& b) {
 // band[r][k] = A[r][r−k].
 constexpr int kBand = 8;
 struct Band {
-  V band[3 * kMaxNodes][kBand + 1];
-  V rhs[3 * kMaxNodes];
+  V band[3 * kMaxNodes][kBand + 1];   // the preconditioner, factored in place
+  V plain[3 * kMaxNodes][kBand + 1];  // M + h(C̃ + drag) + h² (tensions' stiffness)
+  V rhs[3 * kMaxNodes];               // the right side, then the solution
+  V r[3 * kMaxNodes], z[3 * kMaxNodes], p[3 * kMaxNodes], q[3 * kMaxNodes];  // CG
 };
+
+// Cholesky of a symmetric band matrix in place (the diagonal kept inverted).
+void bandFactor(V (*band)[kBand + 1], int N) {
+  for (int row = 0; row < N; ++row) {
+    const int reach = std::min(row, kBand);
+    for (int k = reach; k >= 1; --k) {
+      const int col = row - k;
+      V sum = band[row][k];
+      for (int m = k + 1; m <= reach; ++m) sum = sum - band[row][m] * band[col][m - k];
+      band[row][k] = sum * band[col][0];
+    }
+    V diag = band[row][0];
+    for (int m = 1; m <= reach; ++m) diag = diag - band[row][m] * band[row][m];
+    band[row][0] = vrsqrt(vmax(diag, splat(1e-30f)));
+  }
+}
+// x ← A⁻¹ x with A factored by bandFactor.
+void bandSolve(const V (*band)[kBand + 1], int N, V* x) {
+  for (int row = 0; row < N; ++row) {
+    V sum = x[row];
+    const int reach = std::min(row, kBand);
+    for (int m = 1; m <= reach; ++m) sum = sum - band[row][m] * x[row - m];
+    x[row] = sum * band[row][0];
+  }
+  for (int row = N - 1; row >= 0; --row) {
+    V sum = x[row];
+    const int reach = std::min(N - 1 - row, kBand);
+    for (int m = 1; m <= reach; ++m) sum = sum - band[row + m][m] * x[row + m];
+    x[row] = sum * band[row][0];
+  }
+}
+// out = A y for a symmetric band matrix stored by its lower band.
+void bandMul(const V (*band)[kBand + 1], int N, const V* y, V* out) {
+  for (int row = 0; row < N; ++row) {
+    V sum = band[row][0] * y[row];
+    for (int k = 1; k <= std::min(row, kBand); ++k) sum = sum + band[row][k] * y[row - k];
+    for (int k = 1; k <= std::min(N - 1 - row, kBand); ++k)
+      sum = sum + band[row + k][k] * y[row + k];
+    out[row] = sum;
+  }
+}
+V dotN(const V* a, const V* b, int N) {
+  V sum = splat(0);
+  for (int i = 0; i < N; ++i) sum = sum + a[i] * b[i];
+  return sum;
+}
 
 // Scratch of one block's integration, and what the restores of its kept sub-steps measured.
 struct StepScratch {
-  Nodes x0, v0, xs, vs, sx, sv;
+  Nodes x0, v0, xs, vs, sx, sv, acc;
   Band sys;
   RestoreMeasure restored{splat(0), splat(0)};
 };
 
-// The linearised joints (docs/ARCHITECTURE.md "Implicit steps"): the change of joint i's
-// local direction for node moves δx is, with its frame turned by its parent segment,
+// The springs' Gauss–Newton stiffness times y (N = 3(n−1) values, nodes 1..n−1; the root
+// held): Σ J_iᵀ K_i J_i y with the exact J_i = ∂a_i/∂x (core/rod_energy.h), at the shape
+// whose frames and directions s holds. out may not alias y.
+template <bool kAniso>
+void springStiffnessTimes(const Params& P, const BlockConsts& c, Scratch& s, const V* y, V* out) {
+  const int n = c.n, ns = n - 1;
+  V3 yy[kMaxNodes];
+  yy[0] = {splat(0), splat(0), splat(0)};
+  for (int i = 1; i < n; ++i) yy[i] = {y[3 * (i - 1)], y[3 * (i - 1) + 1], y[3 * (i - 1) + 2]};
+  const V w = splat(kAniso ? P.k_theta - P.k_phi : 0.0f);
+  rod::jointTangents(ns, s.d, s.invL, s.fr, yy, [&](int i, const V3& da) {
+    const V k = splat(i == 0 ? P.k_root : P.k_phi);
+    if constexpr (kAniso) {
+      const V3 q = c.aniso(i);
+      s.g[i] = da * k + q * (w * dot(q, da));
+    } else {
+      s.g[i] = da * k;
+    }
+  });
+  for (int i = 0; i < n; ++i) yy[i] = {splat(0), splat(0), splat(0)};
+  rod::backPropagate(ns, s.d, s.invL, s.fr, s.g, yy);
+  for (int i = 1; i < n; ++i) {
+    out[3 * (i - 1)] = -yy[i].x;
+    out[3 * (i - 1) + 1] = -yy[i].y;
+    out[3 * (i - 1) + 2] = -yy[i].z;
+  }
+}
+
+constexpr float kHoldLength = 1000.0f;  // the lengths' term in the solve, × node mass
+// conjugate-gradient iterations at most: measured on scenes/fig1-long-curly-red.json with
+// k_φ = 8e-4, 3, 6 and 12 iterations give curvatures within 2 % of each other after 20
+// frames (44.9, 45.8, 45.8 1/m) at 35, 51 and 71 ms a frame
+constexpr int kMaxCg = 4;
+constexpr float kCgTolerance = 1e-3f;  // relative, in the preconditioned norm
+
+// The implicit solve (docs/ARCHITECTURE.md "Implicit steps") of
+//   (M + h(C̃ + drag) + h²(H + G_T)) Δv = h(M·acc + f_damp) − h²(H + G_T)(v − v_rigid)
+// into sys.rhs, with acc[i] the nodes' accelerations. H = Σ J_iᵀ K_i J_i is the springs'
+// Gauss–Newton stiffness (exact at the rest shape, positive semi-definite) and G_T the
+// tensions' geometric stiffness. H is dense for bent hair (a joint's frame is carried from
+// the root), so the system is solved by preconditioned conjugate gradients, each product
+// with H taken exactly (springStiffnessTimes, O(n)), the preconditioner the band matrix with
+// H̃ in H's place: H̃ = Σ J̃_iᵀ K_i J̃_i with the joint linearised as if its frame turned with
+// its parent segment,
 //   δa_i ≈ F_iᵀ [A_i (δx_{i+1} − δx_i) + B_i (δx_i − δx_{i−1})],
-//   A_i = (I − d_i d_iᵀ)/L_i,  B_i = [d_i]×[d_{i−1}]×/L_{i−1}  (B_0 = 0: the root frame is
-// prescribed). The springs' stiffness is then H̃ = Σ J̃_iᵀ K_i J̃_i (Gauss–Newton: symmetric,
-// positive semi-definite) and the bend damping's C̃ = c Σ J̃_iᵀ J̃_i, acting on the velocity
-// relative to the head's rigid motion (so hair carried rigidly by the head is not damped).
-// Builds A = M + h·(C̃ + drag) + s_k·H̃ and rhs = h·(M·acc + f_damp) − s_k·H̃·v, where
-// acc[i] is the acceleration (zero for the damping step alone) and s_k = h² with the springs
-// (the implicit integrator) or 0 (the RK4 integrator's damping step). Then solves A Δv = rhs
-// into Δv = rhs (Cholesky on the band).
+//   A_i = (I − d_i d_iᵀ)/L_i,  B_i = [d_i]×[d_{i−1}]×/L_{i−1}  (B_0 = 0),
+// exact for straight hair. The bend damping is C̃ = c Σ J̃_iᵀ J̃_i on the velocity relative
+// to the head's rigid motion (hair carried rigidly by the head is not damped); it is its own
+// definition, so taken exactly by the band. With springs false (acc null: the RK4
+// integrator's damping step) the system is M + hC̃ alone, solved directly.
 template <bool kAniso>
 void solveImplicit(const Params& P, const BlockConsts& c, const Nodes& x, const Nodes& v,
-                   const Root& r, const Scratch& s, const V3* acc, float h, bool springs,
-                   Band& sys) {
+                   const Root& r, Scratch& s, const V3* acc, float h, bool springs, Band& sys) {
   const int n = c.n, ns = n - 1, N = 3 * ns;
   for (int row = 0; row < N; ++row) {
-    for (int k = 0; k <= kBand; ++k) sys.band[row][k] = splat(0);
+    for (int k = 0; k <= kBand; ++k) sys.band[row][k] = sys.plain[row][k] = splat(0);
     sys.rhs[row] = splat(0);
   }
   // the mass, drag and applied acceleration
@@ -306,12 +392,46 @@ void solveImplicit(const Params& P, const BlockConsts& c, const Nodes& x, const 
     const V diag = springs ? m + splat(h * P.drag) : m;
     const V3 f = acc ? acc[i] * (m * h) : V3{splat(0), splat(0), splat(0)};
     for (int a = 0; a < 3; ++a) {
-      sys.band[3 * (i - 1) + a][0] = diag;
+      sys.plain[3 * (i - 1) + a][0] = diag;
       sys.rhs[3 * (i - 1) + a] = comp(f, a);
     }
   }
   const float sk = springs ? h * h : 0.0f;
   const float hc = h * P.damping;
+  if (springs) {
+    // the tensions' geometric stiffness: a segment under tension T > 0 resists turning like
+    // a spring of T/L across it, (T/L)(I − d dᵀ) between its two nodes (positive
+    // semi-definite; a compressed segment adds nothing). And the segments' lengths: the
+    // solve may not ease a bend by stretching a segment (the restore would undo it and the
+    // bend come back), so a stiff term μ d dᵀ (μ = kHoldLength × the node's mass) holds
+    // d·(Δv_{j+1} − Δv_j) near 0, the linearised constraint; v is on the constraint already,
+    // so it adds nothing to the right side
+    for (int j = 0; j < ns; ++j) {
+      const V t = vmax(s.T[j], splat(0)) * s.invL[j] * sk;
+      const V mu =
+          (c.mass(j + 1) + splat(sk * std::max(P.k_phi, P.k_root)) * s.invL[j] * s.invL[j]) *
+          kHoldLength;
+      const V3& d = s.d[j];
+      const V3 dv = v.a[j + 1] - v.a[j];
+      const V3 pdv = (dv - d * dot(d, dv)) * t;
+      for (int a = 0; a < 3; ++a) {
+        sys.rhs[3 * j + a] = sys.rhs[3 * j + a] - comp(pdv, a);
+        if (j > 0) sys.rhs[3 * (j - 1) + a] = sys.rhs[3 * (j - 1) + a] + comp(pdv, a);
+      }
+      // node j+1 (rows 3j..3j+2) and node j (rows 3(j−1)..): +e on both diagonal blocks,
+      // −e between them
+      for (int a = 0; a < 3; ++a)
+        for (int b = 0; b < 3; ++b) {
+          const V dd = comp(d, a) * comp(d, b);
+          const V e = ((a == b ? splat(1) : splat(0)) - dd) * t + dd * mu;
+          if (b <= a) {
+            sys.plain[3 * j + a][a - b] = sys.plain[3 * j + a][a - b] + e;
+            if (j > 0) sys.plain[3 * (j - 1) + a][a - b] = sys.plain[3 * (j - 1) + a][a - b] + e;
+          }
+          if (j > 0) sys.plain[3 * j + a][3 + a - b] = sys.plain[3 * j + a][3 + a - b] - e;
+        }
+    }
+  }
   const V w = splat(kAniso ? P.k_theta - P.k_phi : 0.0f);
   for (int i = 0; i < ns; ++i) {
     // G[0..2]: the blocks of nodes i−1, i, i+1
@@ -333,9 +453,9 @@ void solveImplicit(const Params& P, const BlockConsts& c, const Nodes& x, const 
         for (int b = 0; b < 3; ++b) G[1].m[a][b] = -G[2].m[a][b];
     }
     const int first = i == 0 ? 1 : 0;  // node i−1 exists from joint 1 on
-    // S = s_k K_i + h c I with K_i = k I + w q qᵀ (q in world axes)
+    // preconditioner: s_k K_i with K_i = k I + w q qᵀ (q in world axes); damping: h c I
     const V k = splat(i == 0 ? P.k_root : P.k_phi);
-    const V alpha = k * sk + splat(hc);
+    const V alpha = k * sk;
     V3 qw{splat(0), splat(0), splat(0)};
     V beta = splat(0);
     if (kAniso && springs && i > 0) {
@@ -345,26 +465,21 @@ void solveImplicit(const Params& P, const BlockConsts& c, const Nodes& x, const 
       qw = U * q.x + cross(Z, U) * q.y + Z * q.z;
       beta = w * sk;
     }
-    // the joint's rates: J̃ v for the springs' term, J̃ (v − v_rigid) for the damping
-    V3 rate{splat(0), splat(0), splat(0)}, rel{splat(0), splat(0), splat(0)};
+    // the joint's damped rate J̃ (v − v_rigid)
+    V3 rel{splat(0), splat(0), splat(0)};
     for (int b = 0; b < 3; ++b) {
       const int node = i - 1 + b;
       if (node < 0) continue;
       const V3 vr = r.v + cross(r.omega, x.a[node] - r.p);
-      const V3 gv = mulM(G[b], v.a[node]);
-      rate = rate + gv;
-      rel = rel + gv - mulM(G[b], vr);
+      rel = rel + mulM(G[b], v.a[node] - vr);
     }
-    // rhs −= s_k G_pᵀ K rate + h c G_pᵀ rel
-    const V3 Krate = rate * (k * sk) + qw * (beta * dot(qw, rate));
-    const V3 t = Krate + rel * splat(hc);
+    const V3 t = rel * splat(hc);
     for (int p = first; p < 3; ++p) {
       const int np = i - 1 + p;
       if (np < 1) continue;
       const V3 gt = mulMT(G[p], t);
       for (int a = 0; a < 3; ++a)
         sys.rhs[3 * (np - 1) + a] = sys.rhs[3 * (np - 1) + a] - comp(gt, a);
-      // A += G_pᵀ S G_q for q ≤ p
       const V3 gpq = mulMT(G[p], qw);
       for (int q = first; q <= p; ++q) {
         const int nq = i - 1 + q;
@@ -374,38 +489,61 @@ void solveImplicit(const Params& P, const BlockConsts& c, const Nodes& x, const 
           for (int b = 0; b < 3; ++b) {
             const int row = 3 * (np - 1) + a, col = 3 * (nq - 1) + b;
             if (col > row) continue;
-            V sum = G[p].m[0][a] * G[q].m[0][b] + G[p].m[1][a] * G[q].m[1][b] +
-                    G[p].m[2][a] * G[q].m[2][b];
-            V e = alpha * sum + beta * comp(gpq, a) * comp(gqq, b);
-            sys.band[row][row - col] = sys.band[row][row - col] + e;
+            const V gg = G[p].m[0][a] * G[q].m[0][b] + G[p].m[1][a] * G[q].m[1][b] +
+                         G[p].m[2][a] * G[q].m[2][b];
+            sys.plain[row][row - col] = sys.plain[row][row - col] + gg * splat(hc);
+            if (springs)
+              sys.band[row][row - col] =
+                  sys.band[row][row - col] + alpha * gg + beta * comp(gpq, a) * comp(gqq, b);
           }
       }
     }
   }
-  // Cholesky on the band, then the two triangular solves
+  for (int row = 0; row < N; ++row)
+    for (int k = 0; k <= kBand; ++k) sys.band[row][k] = sys.band[row][k] + sys.plain[row][k];
+  bandFactor(sys.band, N);
+  if (!springs) {
+    bandSolve(sys.band, N, sys.rhs);
+    return;
+  }
+  // the springs' part of the right side: −h² H (v − v_rigid)
+  for (int i = 1; i < n; ++i) {
+    const V3 rel = v.a[i] - (r.v + cross(r.omega, x.a[i] - r.p));
+    for (int a = 0; a < 3; ++a) sys.z[3 * (i - 1) + a] = comp(rel, a);
+  }
+  springStiffnessTimes<kAniso>(P, c, s, sys.z, sys.q);
+  for (int row = 0; row < N; ++row) sys.rhs[row] = sys.rhs[row] - sys.q[row] * sk;
+  // preconditioned conjugate gradients from Δv = 0; a lane stops once its residual is
+  // small, so what a skeleton gets does not depend on the lanes beside it
+  V* b = sys.rhs;
   for (int row = 0; row < N; ++row) {
-    const int reach = std::min(row, kBand);
-    for (int k = reach; k >= 1; --k) {
-      const int col = row - k;
-      V sum = sys.band[row][k];
-      for (int m = k + 1; m <= reach; ++m) sum = sum - sys.band[row][m] * sys.band[col][m - k];
-      sys.band[row][k] = sum * sys.band[col][0];  // the diagonal is kept inverted
+    sys.r[row] = b[row];
+    sys.z[row] = b[row];
+    b[row] = splat(0);  // b now holds the solution
+  }
+  bandSolve(sys.band, N, sys.z);
+  for (int row = 0; row < N; ++row) sys.p[row] = sys.z[row];
+  V rz = dotN(sys.r, sys.z, N);
+  const V stop = rz * (kCgTolerance * kCgTolerance);
+  IntV active = rz > 1e-30f;
+  for (int it = 0; it < kMaxCg && anyTrue(active); ++it) {
+    springStiffnessTimes<kAniso>(P, c, s, sys.p, sys.q);
+    V tmp[3 * kMaxNodes];
+    bandMul(sys.plain, N, sys.p, tmp);
+    for (int row = 0; row < N; ++row) sys.q[row] = tmp[row] + sys.q[row] * sk;
+    const V pq = dotN(sys.p, sys.q, N);
+    const V step = active & (pq > 0.0f) ? rz / vmax(pq, splat(1e-30f)) : splat(0);
+    for (int row = 0; row < N; ++row) {
+      b[row] = b[row] + step * sys.p[row];
+      sys.r[row] = sys.r[row] - step * sys.q[row];
+      sys.z[row] = sys.r[row];
     }
-    V diag = sys.band[row][0];
-    for (int m = 1; m <= reach; ++m) diag = diag - sys.band[row][m] * sys.band[row][m];
-    sys.band[row][0] = vrsqrt(vmax(diag, splat(1e-30f)));
-  }
-  for (int row = 0; row < N; ++row) {
-    V sum = sys.rhs[row];
-    const int reach = std::min(row, kBand);
-    for (int m = 1; m <= reach; ++m) sum = sum - sys.band[row][m] * sys.rhs[row - m];
-    sys.rhs[row] = sum * sys.band[row][0];
-  }
-  for (int row = N - 1; row >= 0; --row) {
-    V sum = sys.rhs[row];
-    const int reach = std::min(N - 1 - row, kBand);
-    for (int m = 1; m <= reach; ++m) sum = sum - sys.band[row + m][m] * sys.rhs[row + m];
-    sys.rhs[row] = sum * sys.band[row][0];
+    bandSolve(sys.band, N, sys.z);
+    const V rz_new = dotN(sys.r, sys.z, N);
+    active &= rz_new > stop;
+    const V beta_cg = rz_new / vmax(rz, splat(1e-30f));
+    for (int row = 0; row < N; ++row) sys.p[row] = sys.z[row] + beta_cg * sys.p[row];
+    rz = rz_new;
   }
 }
 
@@ -433,9 +571,12 @@ RestoreMeasure rk4Step(const Params& P, const BlockConsts& c, const HeadKinemati
   for (int stage = 0; stage < 4; ++stage) {
     const V wk = splat(wt[stage]);
     const V ak = splat(stage < 3 ? adv[stage] : 0.0f);
+    accelerations<kAniso>(P, c, *cx, *cv, *roots[stage], s,
+                          [&](int i, const V3& a) { w.acc.a[i] = a; });
     // accumulate the RK4 sums and form the next stage's state node by node
     // (cv may alias vs: node i's stage velocity is read before it is overwritten)
-    accelerations<kAniso>(P, c, *cx, *cv, *roots[stage], s, [&](int i, const V3& a) {
+    for (int i = 1; i < n; ++i) {
+      const V3& a = w.acc.a[i];
       const V3 vi = cv->a[i];
       if (stage == 0) {
         w.sx.a[i] = vi * wk;
@@ -448,7 +589,7 @@ RestoreMeasure rk4Step(const Params& P, const BlockConsts& c, const HeadKinemati
         w.xs.a[i] = w.x0.a[i] + vi * ak;
         w.vs.a[i] = w.v0.a[i] + a * ak;
       }
-    });
+    }
     if (stage < 3) {
       const Root& next = *roots[stage + 1];
       w.xs.a[0] = next.p;
@@ -494,8 +635,10 @@ RestoreMeasure implicitStep(const Params& P, const BlockConsts& c, const HeadKin
   return restoreLengths(c, x, v);
 }
 
-// The RK4 integrator's bend damping, a backward Euler step of the damping alone (its
-// rate c/(m L²) is far beyond what an explicit step of h holds): (M + h C̃) Δv = −h C̃ v_rel.
+// The RK4 integrator's bend damping: a backward Euler step of the damping alone after each
+// RK4 step (its rate c/(m L²) is far beyond what an explicit step of h holds),
+// (M + h C̃) Δv = −h C̃ v_rel: stable however large c, the joints' relative turning taken
+// off at the end of every sub-step (within the RK4 stages the hair moves undamped).
 template <bool kAniso>
 void dampingStep(const Params& P, const BlockConsts& c, const HeadKinematics& k1, float h, Nodes& x,
                  Nodes& v, Scratch& s, StepScratch& w) {
@@ -527,8 +670,9 @@ void advance(const Params& P, const BlockConsts& c, const FrameInputs& in, doubl
   const float hf = static_cast<float>(h);
   const RestoreMeasure m = P.implicit ? implicitStep<kAniso>(P, c, k0, k1, hf, x, v, s, w)
                                       : rk4Step<kAniso>(P, c, k0, km, k1, hf, x, v, s, w);
+  // (the implicit step takes the tensions' stiffness into its solve: no halving)
   const float limit = static_cast<float>((2.8 / (2.0 * h)) * (2.8 / (2.0 * h)));
-  const bool unstable = anyTrue(s.tension_rate > limit);
+  const bool unstable = !P.implicit && anyTrue(s.tension_rate > limit);
   if (!unstable || depth >= kMaxRefine) {
     if (!P.implicit && P.damping > 0) dampingStep<kAniso>(P, c, k1, hf, x, v, s, w);
     w.restored.length_error = vmax(w.restored.length_error, m.length_error);

@@ -123,30 +123,58 @@ double periodOf(const std::vector<double>& y, double dt) {
   return (crossings.back() - crossings.front()) / static_cast<double>(crossings.size() - 1);
 }
 
-TEST(Dynamics, SpringOscillatorFrequencyMatchesAnalytic) {
-  // one segment of length l, root fixed, mass m at the tip, no gravity: a bend δ of the
-  // segment from its rest direction gives a tangential force k·sin δ / l, and the tip moves
-  // on the circle of radius l:  m·l·δ'' = −k·δ / l  ⇒  ω² = k / (m·l²)
+// One segment of length l, root fixed, mass m at the tip, no gravity: a bend δ of the
+// segment from its rest direction gives a tangential force k·sin δ / l, and the tip moves
+// on the circle of radius l:  m·l·δ'' = −k·δ / l  ⇒  ω² = k / (m·l²). Bent 0.02 rad and
+// let go for 10 s: the angular frequency measured and expected, and the amplitude over
+// the last second against the first.
+struct Oscillation {
+  double omega = 0, exact = 0, kept = 0;
+};
+Oscillation springOscillator(PhysicsDesc::Integrator integrator, int substeps) {
   const float l = 0.05f;
   Model m = handModel(2, l, Vec3::Zero(), Vec3::UnitX());
   m.scene.physics.k_root = 1e-3f;
   setNodeMass(m, 2e-3f);
-  m.scene.physics.substeps = 4;
+  m.scene.physics.substeps = substeps;
+  m.scene.physics.integrator = integrator;
   Controls c = quietControls();
   c.gravity_enabled = false;
   State s = sim::makeState(m, c, sim::LodMode::Strands);
   bendAtRoot(m, s, 0, Vec3::UnitZ(), 0.02f);
-  const double omega = std::sqrt(1e-3 / (2e-3 * l * l));
+  Oscillation o;
+  o.exact = std::sqrt(1e-3 / (2e-3 * l * l));
   std::vector<double> y;
   const double dt = 1.0 / m.scene.physics.fps;
   sim::Stepper st;
+  double first = 0, last = 0;
   for (int f = 0; f < 300; ++f) {
     sim::step(m, s, c, dt, st);
     y.push_back(s.level(Level::Strand).py[1]);
+    if (f < 30) first = std::max(first, std::abs(y.back()));
+    if (f >= 270) last = std::max(last, std::abs(y.back()));
   }
   const double period = periodOf(y, dt);
-  ASSERT_GT(period, 0);
-  EXPECT_NEAR(2 * kPi / period, omega, 0.02 * omega);
+  o.omega = period > 0 ? 2 * kPi / period : 0;
+  o.kept = last / first;
+  return o;
+}
+
+TEST(Dynamics, SpringOscillatorFrequencyMatchesAnalytic) {
+  const Oscillation o = springOscillator(PhysicsDesc::Integrator::Rk4, 4);
+  ASSERT_GT(o.omega, 0);
+  EXPECT_NEAR(o.omega, o.exact, 0.02 * o.exact);
+  EXPECT_GT(o.kept, 0.98) << "RK4 keeps the amplitude of a resolved oscillation";
+}
+
+TEST(Dynamics, ImplicitStepOscillatesNearTheAnalyticFrequencyAndDampsIt) {
+  // the linearly implicit Euler step is first order and damps: how much, side by side with
+  // RK4 above (ω h = 0.074 at 4 sub-steps)
+  const Oscillation o = springOscillator(PhysicsDesc::Integrator::Implicit, 4);
+  std::printf("implicit, 4 sub-steps: omega %.3f (exact %.3f), amplitude kept after 10 s %.3f\n",
+              o.omega, o.exact, o.kept);
+  ASSERT_GT(o.omega, 0);
+  EXPECT_NEAR(o.omega, o.exact, 0.02 * o.exact);
 }
 
 TEST(Dynamics, GravityPendulumFrequencyMatchesAnalytic) {

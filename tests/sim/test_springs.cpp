@@ -205,6 +205,9 @@ struct RestCase {
   const char* name;
   StyleKind kind;
   int curves;  // 0: generated; else 1 + CurveKind
+  PhysicsDesc::Integrator integrator = PhysicsDesc::Integrator::Rk4;
+  float k_phi = 0;    // 0: the default
+  bool fig1 = false;  // scenes/fig1-long-curly-red.json's curls
 };
 
 class RestShapes : public ::testing::TestWithParam<RestCase> {};
@@ -213,7 +216,14 @@ TEST_P(RestShapes, HoldWithin0Point1MmFor10Seconds) {
   const RestCase& rc = GetParam();
   SceneDesc sc = smallScene(rc.kind);
   sc.physics.air_drag = 5e-4f;
+  if (rc.k_phi > 0) sc.physics.k_phi = rc.k_phi;
+  if (rc.fig1) {
+    sc.hair.style.length = 0.45f;
+    sc.hair.style.angle_deg = 35;
+    sc.hair.style.period = 0.045f;
+  }
   sc.physics.k_theta = 1.5f * sc.physics.k_phi;
+  sc.physics.integrator = rc.integrator;
   Model m;
   if (rc.curves) {
     const HairCurves hc = restCurves(static_cast<CurveKind>(rc.curves - 1), 48, 40);
@@ -234,13 +244,121 @@ TEST_P(RestShapes, HoldWithin0Point1MmFor10Seconds) {
   EXPECT_LT(maxMove(start, s.level(Level::Strand)), 1e-4) << rc.name;
 }
 
-INSTANTIATE_TEST_SUITE_P(Styles, RestShapes,
-                         ::testing::Values(RestCase{"straight", StyleKind::Straight, 0},
-                                           RestCase{"wavy", StyleKind::Wavy, 0},
-                                           RestCase{"curly", StyleKind::Curly, 0},
-                                           RestCase{"tight_helix_file", StyleKind::Curly, 1},
-                                           RestCase{"random_smooth_file", StyleKind::Straight, 2}),
-                         [](const auto& p) { return std::string(p.param.name); });
+INSTANTIATE_TEST_SUITE_P(
+    Styles, RestShapes,
+    ::testing::Values(RestCase{"straight", StyleKind::Straight, 0},
+                      RestCase{"wavy", StyleKind::Wavy, 0}, RestCase{"curly", StyleKind::Curly, 0},
+                      RestCase{"tight_helix_file", StyleKind::Curly, 1},
+                      RestCase{"random_smooth_file", StyleKind::Straight, 2},
+                      RestCase{"curly_implicit", StyleKind::Curly, 0,
+                               PhysicsDesc::Integrator::Implicit},
+                      RestCase{"tight_helix_file_implicit", StyleKind::Curly, 1,
+                               PhysicsDesc::Integrator::Implicit},
+                      RestCase{"random_smooth_file_implicit", StyleKind::Straight, 2,
+                               PhysicsDesc::Integrator::Implicit},
+                      RestCase{"stiff_curly_implicit", StyleKind::Curly, 0,
+                               PhysicsDesc::Integrator::Implicit, 8e-4f},
+                      RestCase{"stiff_tight_helix_file_implicit", StyleKind::Curly, 1,
+                               PhysicsDesc::Integrator::Implicit, 8e-4f},
+                      RestCase{"fig1_stiff_implicit", StyleKind::Curly, 0,
+                               PhysicsDesc::Integrator::Implicit, 8e-4f, true}),
+    [](const auto& p) { return std::string(p.param.name); });
+
+}  // namespace
+}  // namespace hairlod
+
+namespace hairlod {
+namespace {
+
+// The largest distance of a strand node from its rest position carried by the head.
+double maxFromRest(const Model& m, const State& s) {
+  const SkeletonPool& p = m.pool(Level::Strand);
+  const NodeState& ns = s.level(Level::Strand);
+  double worst = 0;
+  for (int i = 0; i < p.node_total; ++i) {
+    const Vec3 rest = s.head_rotation * p.rest_position[i] + s.head_translation;
+    worst = std::max<double>(worst, (ns.position(i) - rest).norm());
+  }
+  return worst;
+}
+
+class BendDamping : public ::testing::TestWithParam<PhysicsDesc::Integrator> {};
+
+TEST_P(BendDamping, IsStableAcrossItsRange) {
+  // the default style under strong wind with the head shaking, bend_damping from 0 to its
+  // documented top (1 N·m·s/rad²): no skeleton breaks down, no sub-step is added
+  for (const float c : {0.0f, 1e-5f, 1e-4f, 1e-3f, 1e-2f, 1.0f}) {
+    SceneDesc sc;
+    sc.simulation.lod = "strands";
+    sc.hair.strands = 300;
+    sc.hair.strips = 20;
+    sc.wind.speed = 4.0f;
+    sc.motion.kind = MotionKind::Shake;
+    sc.motion.amplitude_deg = 30;
+    sc.physics.bend_damping = c;
+    sc.physics.integrator = GetParam();
+    const Model m = style::buildModel(sc);
+    const Controls ctl = Controls::fromScene(sc);
+    State s = sim::makeState(m, ctl, sim::LodMode::Strands);
+    sim::Stepper st;
+    const int asked = sim::stableSubsteps(m, 1.0 / 30);
+    for (int f = 0; f < test::underSanitizer(45); ++f) {
+      sim::step(m, s, ctl, 1.0 / 30, st);
+      ASSERT_EQ(s.stats.resets, 0) << "bend_damping " << c << " frame " << f;
+      ASSERT_EQ(s.stats.substeps, asked);
+    }
+    EXPECT_LT(maxFromRest(m, s), 0.5) << "bend_damping " << c;
+  }
+}
+
+TEST_P(BendDamping, DampsBendingButNotTheHeadsRigidMotion) {
+  // no gravity, no wind, the head shaking 30°: the hair's inertia bends it against the
+  // head. The damping acts on the joints' rates relative to the head's motion, so strong
+  // damping makes the hair follow the head as one body (near its rest shape in the head's
+  // frame), where a drag on its absolute speed would hold it back
+  auto deviation = [&](float c) {
+    SceneDesc sc;
+    sc.simulation.lod = "strands";
+    sc.hair.strands = 120;
+    sc.hair.strips = 8;
+    sc.motion.kind = MotionKind::Shake;
+    sc.motion.amplitude_deg = 30;
+    sc.physics.air_drag = 0;
+    sc.physics.bend_damping = c;
+    sc.physics.integrator = GetParam();
+    const Model m = style::buildModel(sc);
+    Controls ctl = Controls::fromScene(sc);
+    ctl.gravity_enabled = ctl.wind_enabled = ctl.head_collision = ctl.hair_collision = false;
+    State s = sim::makeState(m, ctl, sim::LodMode::Strands);
+    sim::Stepper st;
+    double worst = 0;
+    for (int f = 0; f < 60; ++f) {
+      sim::step(m, s, ctl, 1.0 / 30, st);
+      worst = std::max(worst, maxFromRest(m, s));
+    }
+    return worst;
+  };
+  const double free = deviation(0), mid = deviation(1e-2f), strong = deviation(1.0f);
+  std::printf(
+      "largest node distance from the head-carried rest shape: %.1f mm undamped, "
+      "%.1f mm at 1e-2, %.2f mm at 1\n",
+      free * 1e3, mid * 1e3, strong * 1e3);
+  EXPECT_GT(free, 0.01) << "the shaking must bend the hair";
+  EXPECT_LT(mid, free);
+  // the implicit step takes the damping with the springs: at 1 the hair keeps within 1 % of
+  // its undamped excursion (measured 7.8 of 769 mm). RK4 takes it as a step of its own
+  // after each sub-step, and within the sub-step the hair moves undamped: it keeps the hair
+  // within 40 % (measured 123 of 309 mm)
+  EXPECT_LT(strong, (GetParam() == PhysicsDesc::Integrator::Implicit ? 0.02 : 0.5) * free);
+}
+
+INSTANTIATE_TEST_SUITE_P(Integrators, BendDamping,
+                         ::testing::Values(PhysicsDesc::Integrator::Rk4,
+                                           PhysicsDesc::Integrator::Implicit),
+                         [](const auto& p) {
+                           return std::string(p.param == PhysicsDesc::Integrator::Rk4 ? "rk4"
+                                                                                      : "implicit");
+                         });
 
 }  // namespace
 }  // namespace hairlod
