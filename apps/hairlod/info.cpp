@@ -89,6 +89,20 @@ void runInfo(const std::string& scene_path) {
       steps, sc.physics.integrator == PhysicsDesc::Integrator::Implicit ? "implicit" : "RK4",
       sc.physics.fps, sc.physics.substeps, sc.physics.hair_linear_density, sc.physics.k_phi,
       sc.physics.k_theta, sc.physics.k_root);
+  if (sc.physics.sag_free) {
+    fmt::print("sag-free     rest targets solved to hang still (physics.sag_free; limit {}):\n",
+               sc.physics.sag_free_limit);
+    for (int li = kLevelCount - 1; li >= 0; --li) {
+      const Model::SagFree& f = model.sag_free[li];
+      fmt::print(
+          "  {:<8}   target moved {:.3f} mean, {:.3f} at most; {} of {} joints at the limit "
+          "(the head holds the rest)\n",
+          levelName(static_cast<Level>(li)), f.mean_target_change, f.max_target_change, f.capped,
+          f.joints);
+    }
+  } else {
+    fmt::print("sag-free     off: the styled shape is the springs' rest and sags under gravity\n");
+  }
   const Controls controls = Controls::fromScene(sc);
   const State start = sim::makeState(model, controls);
   fmt::print(

@@ -39,15 +39,19 @@ struct SkeletonPool {
   std::vector<Vec3> rest_direction;   // (nnode) unit rest direction of segment i in the frame
                                       //   of segment i-1 (x: carried normal, y: d×x, z: d);
                                       //   for i = 0 the root frame (tangent, n×t, normal)
-  std::vector<Vec3> rest_target;      // (nnode) the springs' rest target of joint i in the same
-                                      //   frame (core/rod_energy.h): rest_direction, or where the
-                                      //   styled shape hangs still under gravity (sag-free); not
-                                      //   unit in general. Empty: rest_direction
-  std::vector<float> node_mass;       // (nnode) kg: hair_linear_density × half of each segment
-                                      //   at the node
-  std::vector<Vec3> rest_position;    // (nnode) rest shape, head frame
-  std::vector<float> radius;          // (nnode) thickness radius at each node, m
-  float min_segment_length = 0.0f;    // shortest segment (sets the stable time step)
+  std::vector<Vec3> rest_target;    // (nnode) the springs' rest bend κ̄ of joint i, (κx, κy, 0)
+                                    //   in the same frame (core/rod_energy.h): rest_direction's,
+                                    //   or where the styled shape hangs still under gravity
+                                    //   (sag-free). Empty: rest_direction's
+  std::vector<float> node_mass;     // (nnode) kg: hair_linear_density × half of each segment
+                                    //   at the node
+  std::vector<Vec3> rest_position;  // (nnode) rest shape, head frame
+  std::vector<float> radius;        // (nnode) thickness radius at each node, m
+  float min_segment_length = 0.0f;  // shortest segment (sets the stable time step)
+  float max_bend_stiffening = 1.0f;  // largest (2/(1 + a_z))² of a rest direction: a joint bent
+                                     //   by φ is stiffer by 1/cos⁴(φ/2) (core/rod_energy.h);
+                                     //   the root joint's counted apart
+  float max_root_stiffening = 1.0f;  // the same over the root joints
   // level of detail (frames: core/frames.h, on the rest shape with the unturned root frame)
   std::vector<int> child_begin;         // (nskel+1) strips, clusters: children are skeletons
                                         //   [child_begin[s], child_begin[s+1]) one level finer
@@ -61,9 +65,9 @@ struct SkeletonPool {
   std::vector<int> block_skeleton;       // (nblock*kLanes) skeleton per lane; pad lanes repeat
   std::vector<int> block_lanes;          // (nblock) live lanes in each block
   std::vector<int> block_consts_offset;  // (nblock) first float of each block in block_consts
-  std::vector<float> block_consts;       // per block, node-major: [node][ρx, ρy, ρz, length, qx,
-                                         //   qy, qz, mass][lane] (kLanes lanes; ρ the rest target,
-                                         //   q the azimuthal direction): what the kernel reads
+  std::vector<float> block_consts;  // per block, node-major: [node][κ̄x, κ̄y, 0, length, qx,
+                                    //   qy, 0, mass][lane] (kLanes lanes; κ̄ the rest bend, q
+                                    //   the azimuthal direction): what the kernel reads
 
   int nodeCount(int s) const { return node_offset[s + 1] - node_offset[s]; }
   /// How many strands skeleton s stands for in its parent's mean: a cluster its strands,
@@ -118,6 +122,15 @@ struct Model {
   int hybrid = 1;
   std::vector<Vec2> hybrid_offset;         // (nstrand·hybrid)
   std::vector<float> hybrid_color_jitter;  // (nstrand·hybrid) brightness factor
+
+  // what sag-free styling did at each level (physics.sag_free; style/sag_free.h)
+  struct SagFree {
+    int capped = 0;  // joints that could not hold all their share
+    int joints = 0;
+    float max_target_change = 0;  // largest |ρ − r| of a joint
+    float mean_target_change = 0;
+  };
+  std::array<SagFree, kLevelCount> sag_free{};
 
   const SkeletonPool& pool(Level l) const { return pools[levelIndex(l)]; }
   int strandCount() const { return pools[levelIndex(Level::Strand)].skeleton_count; }

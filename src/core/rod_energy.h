@@ -9,17 +9,26 @@
 // frame (combing tangent, n × t, scalp normal) turned by the head for i = 0, else the frame
 // of segment i − 1 carried from the root by parallel transport (Z_i = d_{i−1}). Its local
 // direction a_i = F_iᵀ d_i is (sin φ cos θ, sin φ sin θ, cos φ) in the paper's angles, and
+// its bend vector
 //
-//   E_i = ½ k_i |a_i − ρ_i|² + ½ w ((a_i − ρ_i)·q_i)²
+//   κ_i = 2 (−a_y, a_x) / (1 + a_z)   (length 2 tan(φ/2), pointing along the bend's axis)
 //
-// with ρ_i the rest target (the styled local direction, or the sag-free one), k_i = k_root
-// at the root and k_φ elsewhere, q_i = (r_y, −r_x, 0) / max(|r_xy|, s0) the azimuthal
-// direction of the styled rest direction r_i (zero at the root) and w = k_θ − k_φ: a bend
-// error costs k_φ, an azimuthal error k_θ (as arc), and a straight rest direction has no
-// azimuth. E = Σ E_i depends on the positions alone (the transport is a function of them),
-// so the spring forces −∂E/∂x are exact, conservative, sum to zero over the nodes and
-// vanish at the rest shape, which is a minimum (E ≥ 0 = E(rest)). The gradient is taken by
-// reverse-mode differentiation through the transport, O(n) per skeleton (springGradient).
+// is the discrete curvature binormal of discrete elastic rods (Bergou et al. 2008) in the
+// joint's frame: a map of the sphere of directions onto the plane that is conformal (its
+// derivative is 2/(1 + a_z) times a rotation) and unbounded, so a joint can hold any torque
+// and its stiffness does not change with the rest it is given. The joint's energy is
+//
+//   E_i = ½ k_i |κ_i − κ̄_i|² + ½ w ((κ_i − κ̄_i)·q_i)²
+//
+// with κ̄_i the rest bend (the styled direction's, or the sag-free one), k_i = k_root at the
+// root and k_φ elsewhere, q_i = (r_x, r_y) / max(|r_xy|, s0) the azimuthal direction in the
+// bend plane of the styled rest direction r_i (zero at the root) and w = k_θ − k_φ: a change
+// of the bend costs k_φ, a turn of its azimuth k_θ (as arc), and a straight rest direction has
+// no azimuth. E = Σ E_i depends on the positions alone (the transport is a function of them),
+// so the spring forces −∂E/∂x are exact, conservative, sum to zero over the nodes and vanish
+// at the rest shape, a minimum (E ≥ 0 = E(rest)). The gradient is taken by reverse-mode
+// differentiation through the transport, O(n) per skeleton (springGradient). A fold beyond
+// about 160° (1 + a_z < 0.05) is clamped, like the transport.
 
 #include <algorithm>
 #include <cmath>
@@ -105,12 +114,48 @@ inline bool rany(I m) {
   return false;
 }
 
-/// The azimuthal direction q of a styled rest direction r (docs above); zero at the root.
+/// The azimuthal direction q of a styled rest direction r in the bend plane (docs above);
+/// zero at the root.
 inline Vec3 azimuthDirection(const Vec3& r, bool root) {
   constexpr float kS0 = 0.1f;  // below sin φ0 = 0.1 the azimuth fades out
   if (root) return Vec3::Zero();
   const float s = std::sqrt(r.x() * r.x() + r.y() * r.y());
-  return Vec3(r.y(), -r.x(), 0.0f) / std::max(s, kS0);
+  return Vec3(r.x(), r.y(), 0.0f) / std::max(s, kS0);
+}
+
+/// 2 / (1 + a_z), clamped like the transport, and whether the clamp is off (1) or on (0).
+template <class T>
+inline T bendScale(const V3<T>& a, T* unclamped = nullptr) {
+  const T den = 1.0f + a.z;
+  if (unclamped) *unclamped = rpositive(den - kTransportMinDen);
+  return 2.0f / rmax(den, T{} + kTransportMinDen);
+}
+/// The bend vector κ of a local direction a, (κx, κy, 0).
+template <class T>
+inline V3<T> bendOf(const V3<T>& a) {
+  const T inv = bendScale(a);
+  return {-a.y * inv, a.x * inv, T{}};
+}
+inline Vec3 bendOf(const Vec3& a) {
+  const V3<float> k = bendOf(V3<float>{a.x(), a.y(), a.z()});
+  return {k.x, k.y, 0.0f};
+}
+/// δκ = (∂κ/∂a) δa at a.
+template <class T>
+inline V3<T> bendTangent(const V3<T>& a, const V3<T>& da) {
+  T pos;
+  const T inv = bendScale(a, &pos);
+  const T kx = -a.y * inv, ky = a.x * inv;
+  const T dz = da.z * inv * 0.5f * pos;
+  return {-da.y * inv - kx * dz, da.x * inv - ky * dz, T{}};
+}
+/// (∂κ/∂a)ᵀ g_κ at a.
+template <class T>
+inline V3<T> bendAdjoint(const V3<T>& a, const V3<T>& gk) {
+  T pos;
+  const T inv = bendScale(a, &pos);
+  const T kx = -a.y * inv, ky = a.x * inv;
+  return {gk.y * inv, -gk.x * inv, -(gk.x * kx + gk.y * ky) * inv * 0.5f * pos};
 }
 
 /// Carries the frame axis u (⊥ z) from direction z onto d; cosb = 1 + z·d before the
@@ -127,25 +172,34 @@ inline V3<T> transport(const V3<T>& u, const V3<T>& z, const V3<T>& d, T cosb) {
   return v;
 }
 
-/// Per-joint constants: rest target ρ, azimuthal direction q (both in the joint's frame),
-/// stiffness k; w = k_θ − k_φ is shared.
+/// Per-joint constants: rest bend κ̄ and azimuthal direction q (in the joint's frame, z
+/// components 0), stiffness k; w = k_θ − k_φ is shared.
 template <class T>
 struct Joint {
   V3<T> rest, aniso;
   T k;
 };
 
+/// K g for the joint's stiffness K = k I + w q qᵀ (bend space).
+template <class T>
+inline V3<T> jointStiffness(const Joint<T>& j, T w, const V3<T>& e) {
+  return e * j.k + j.aniso * (w * dot(e, j.aniso));
+}
 /// ∂E_i/∂a for a local direction a.
 template <class T>
 inline V3<T> jointGradient(const V3<T>& a, const Joint<T>& j, T w) {
-  const V3<T> e = a - j.rest;
-  return e * j.k + j.aniso * (w * dot(e, j.aniso));
+  return bendAdjoint(a, jointStiffness(j, w, bendOf(a) - j.rest));
 }
 template <class T>
 inline T jointEnergy(const V3<T>& a, const Joint<T>& j, T w) {
-  const V3<T> e = a - j.rest;
+  const V3<T> e = bendOf(a) - j.rest;
   const T eq = dot(e, j.aniso);
   return 0.5f * (j.k * dot(e, e) + w * eq * eq);
+}
+/// The Gauss–Newton stiffness of the joint in local directions: (∂κ/∂a)ᵀ K (∂κ/∂a) δa.
+template <class T>
+inline V3<T> jointStiffnessTimes(const V3<T>& a, const Joint<T>& j, T w, const V3<T>& da) {
+  return bendAdjoint(a, jointStiffness(j, w, bendTangent(a, da)));
 }
 
 /// Frames met on the way out (per joint i: U_i, Z_i, 1 + Z_i·d_i), kept for the way back.
@@ -172,6 +226,49 @@ inline void walkFrames(int ns, const V3<T>* d, V3<T> u, V3<T> z, Frames<T, N>& f
   }
 }
 
+/// One joint of the way back (backPropagate): given the adjoints (Ub, Zb) of the frame
+/// leaving joint i, the adjoint of d_i and those of the frame entering it, with the joint's
+/// own energy left out (addJointAdjoint adds it; both are linear).
+template <class T>
+struct JointAdjoint {
+  V3<T> db, Ua, Za;
+};
+template <class T, int N>
+inline JointAdjoint<T> transportAdjoint(int i, const V3<T>* d, const Frames<T, N>& fr,
+                                        const V3<T>& Ub, const V3<T>& Zb) {
+  const V3<T>& di = d[i];
+  const V3<T>& U = fr.U[i];
+  const V3<T>& Z = fr.Z[i];
+  // the frame leaving joint i: Z_{i+1} = d_i, U_{i+1} = U − (Z + d)·α/c, α = U·d
+  const T c = rmax(fr.cosb[i], T{} + kTransportMinDen);
+  const T inv_c = 1.0f / c;
+  const T alpha = dot(U, di);
+  const V3<T> s = Z + di;
+  const T sigma = dot(Ub, s);
+  JointAdjoint<T> r;
+  r.Ua = Ub - di * (sigma * inv_c);
+  r.Za = Ub * (-alpha * inv_c);
+  r.db = Zb - U * (sigma * inv_c) + r.Za;
+  // ∂c/∂(Z·d) is 0 where the clamp acts
+  const T dc = sigma * alpha * inv_c * inv_c * rpositive(fr.cosb[i] - kTransportMinDen);
+  r.db = r.db + Z * dc;
+  r.Za = r.Za + di * dc;
+  return r;
+}
+/// Adds joint i's energy, g = ∂E_i/∂a_i with a = (U·d, Y·d, Z·d) and Y = Z × U, to r.
+template <class T, int N>
+inline void addJointAdjoint(int i, const V3<T>* d, const Frames<T, N>& fr, const V3<T>& g,
+                            JointAdjoint<T>& r) {
+  const V3<T>& di = d[i];
+  const V3<T>& U = fr.U[i];
+  const V3<T>& Z = fr.Z[i];
+  const V3<T> Y = cross(Z, U);
+  const V3<T> Yb = di * g.y;
+  r.db = r.db + U * g.x + Y * g.y + Z * g.z;
+  r.Ua = r.Ua + di * g.x + cross(Yb, Z);
+  r.Za = r.Za + di * g.z + cross(U, Yb);
+}
+
 /// The way back: given g[i] = ∂E/∂a_i for every joint (walkFrames' order), accumulates
 /// −∂E/∂x into force[0..ns] (node i+1 gets −ē_i, node i +ē_i). invL[i] = 1/|e_i|.
 template <class T, int N>
@@ -179,36 +276,15 @@ inline void backPropagate(int ns, const V3<T>* d, const T* invL, const Frames<T,
                           const V3<T>* g, V3<T>* force) {
   V3<T> Ub{T{}, T{}, T{}}, Zb{T{}, T{}, T{}};  // adjoints of the frame leaving joint i
   for (int i = ns - 1; i >= 0; --i) {
-    const V3<T>& di = d[i];
-    const V3<T>& U = fr.U[i];
-    const V3<T>& Z = fr.Z[i];
-    // the frame leaving joint i: Z_{i+1} = d_i, U_{i+1} = U − (Z + d)·α/c, α = U·d
-    V3<T> db = Zb;
-    const T c = rmax(fr.cosb[i], T{} + kTransportMinDen);
-    const T inv_c = 1.0f / c;
-    const T alpha = dot(U, di);
-    const V3<T> s = Z + di;
-    const T sigma = dot(Ub, s);
-    V3<T> Ua = Ub - di * (sigma * inv_c);
-    V3<T> Za = Ub * (-alpha * inv_c);
-    db = db - U * (sigma * inv_c) + Za;
-    // ∂c/∂(Z·d) is 0 where the clamp acts
-    const T dc = sigma * alpha * inv_c * inv_c * rpositive(fr.cosb[i] - kTransportMinDen);
-    db = db + Z * dc;
-    Za = Za + di * dc;
-    // the joint's energy: a = (U·d, Y·d, Z·d), Y = Z × U
-    const V3<T>& gi = g[i];
-    const V3<T> Y = cross(Z, U);
-    const V3<T> Yb = di * gi.y;
-    db = db + U * gi.x + Y * gi.y + Z * gi.z;
-    Ua = Ua + di * gi.x + cross(Yb, Z);
-    Za = Za + di * gi.z + cross(U, Yb);
+    JointAdjoint<T> r = transportAdjoint(i, d, fr, Ub, Zb);
+    addJointAdjoint(i, d, fr, g[i], r);
     // d = e/|e|
-    const V3<T> eb = (db - di * dot(di, db)) * invL[i];
+    const V3<T>& di = d[i];
+    const V3<T> eb = (r.db - di * dot(di, r.db)) * invL[i];
     force[i + 1] = force[i + 1] - eb;
     force[i] = force[i] + eb;
-    Ub = Ua;
-    Zb = Za;
+    Ub = r.Ua;
+    Zb = r.Za;
   }
 }
 

@@ -78,6 +78,13 @@ struct PhysicsDesc {
   // stiffness in a banded solve per skeleton (stable at the scene's sub-steps however stiff)
   enum class Integrator : std::uint8_t { Rk4, Implicit };
   Integrator integrator = Integrator::Rk4;
+  // sag-free styling (style/sag_free.h): the springs' rest bends solved at build so that the
+  // styled shape hangs still under gravity (physics.gravity, the head at rest), a joint's rest
+  // bend moved at most sag_free_limit (bend-vector units, 2·tan(φ/2): 2 is a quarter turn)
+  // from the styled one; what a joint cannot hold settles onto the head. false: the springs'
+  // rest is the styled shape itself, which then sags under gravity
+  bool sag_free = false;
+  float sag_free_limit = 2.0f;
   float air_drag = 5.0e-4f;         // N·s/m per node, drag toward the wind velocity (air damping)
   float friction = 0.3f;            // Coulomb friction against the head and body
   float collision_offset = 0.002f;  // m, hair keeps this far outside the head and body surfaces
@@ -183,8 +190,8 @@ struct LodDesc {
   float height_weight = 0.6f;  // screen length × (1 + height_weight·(root_height − 0.5))
   // motion test: the largest net force on any node of the section (N); at most
   // strip_max_force → strip, at most cluster_max_force → clusters, above → strands
-  float strip_max_force = 6.0e-3f;
-  float cluster_max_force = 1.5e-2f;
+  float strip_max_force = 7.0e-3f;
+  float cluster_max_force = 1.75e-2f;
   float hysteresis = 0.15f;      // a switch needs the measure this far (relative) past a threshold
   int min_frames = 10;           // frames a section stays at a level before it may switch again
   int fade_frames = 6;           // frames over which the old level is cross-faded out

@@ -555,6 +555,8 @@ void readPhysics(Obj o, PhysicsDesc& p) {
   o.number("k_theta", p.k_theta, {0, 10, "N m/rad^2"});
   o.number("k_root", p.k_root, {0, 10, "N m/rad^2"});
   o.number("bend_damping", p.bend_damping, {0, 1, "N m s/rad^2"});
+  o.flag("sag_free", p.sag_free);
+  o.number("sag_free_limit", p.sag_free_limit, {0, 100});
   int integrator = static_cast<int>(p.integrator);
   if (o.choice("integrator", integrator, {"rk4", "implicit"}))
     p.integrator = static_cast<PhysicsDesc::Integrator>(integrator);
@@ -858,6 +860,8 @@ Json physicsJson(const PhysicsDesc& p) {
   j["k_theta"] = floatJson(p.k_theta);
   j["k_root"] = floatJson(p.k_root);
   j["bend_damping"] = floatJson(p.bend_damping);
+  j["sag_free"] = p.sag_free;
+  j["sag_free_limit"] = floatJson(p.sag_free_limit);
   j["integrator"] = std::array<const char*, 2>{"rk4", "implicit"}[static_cast<int>(p.integrator)];
   j["air_drag"] = floatJson(p.air_drag);
   j["friction"] = floatJson(p.friction);

@@ -51,13 +51,14 @@ double springEnergy(const Model& model, Level level, int s, const NodeState& nod
     x[i] = d3(nodes.position(o + i));
     f[i] = D3{0, 0, 0};
   }
-  const std::vector<Vec3>& target =
-      pool.rest_target.empty() ? pool.rest_direction : pool.rest_target;
+  auto target = [&](int k) {
+    return pool.rest_target.empty() ? rod::bendOf(pool.rest_direction[k]) : pool.rest_target[k];
+  };
   const double e = rod::springGradient<double>(
       n, x, d3(rotation * pool.root_tangent[s]), d3(rotation * pool.root_normal[s]),
       [&](int i) {
         rod::Joint<double> j;
-        j.rest = d3(target[o + i]);
+        j.rest = d3(target(o + i));
         j.aniso = d3(rod::azimuthDirection(pool.rest_direction[o + i], i == 0));
         j.k = i == 0 ? ph.k_root : ph.k_phi;
         return j;
@@ -74,11 +75,16 @@ int stableSubsteps(const Model& model, double frame_dt) {
   // frequency factor of an inner joint for the same stiffness
   int n = std::max(1, ph.substeps);
   if (ph.integrator == PhysicsDesc::Integrator::Implicit) return std::min(n, 256);
-  const double k = std::max({double(ph.k_phi), double(ph.k_theta), 0.25 * ph.k_root});
-  float lmin = 0.0f;
-  for (const SkeletonPool& p : model.pools)
+  // a joint bent at rest by φ is stiffer by (2/(1 + cos φ))² (the bend map's scale)
+  float bend = 1.0f, root = 1.0f, lmin = 0.0f;
+  for (const SkeletonPool& p : model.pools) {
+    bend = std::max(bend, p.max_bend_stiffening);
+    root = std::max(root, p.max_root_stiffening);
     if (p.min_segment_length > 0 && (lmin == 0 || p.min_segment_length < lmin))
       lmin = p.min_segment_length;
+  }
+  const double k =
+      std::max({double(ph.k_phi) * bend, double(ph.k_theta) * bend, 0.25 * ph.k_root * root});
   if (k > 0 && lmin > 0) {
     // a node between two segments of lmin weighs λ·lmin (a tip half that: its mode is
     // about as fast as the inner ones', having one spring fewer)

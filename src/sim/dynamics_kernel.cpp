@@ -112,12 +112,23 @@ struct Scratch {
   V invL[kMaxNodes];
   V3 f[kMaxNodes];                               // applied (non-constraint) forces
   V3 g[kMaxNodes];                               // ∂E/∂a of each joint
+  V3 a[kMaxNodes];                               // each joint's local direction
   V3 wind[kMaxNodes];                            // air velocity at each node, held over the frame
   V inv_mass[kMaxNodes];                         // 1/m per node (0 at the root: prescribed)
   V cp[kMaxNodes], rp[kMaxNodes], T[kMaxNodes];  // tridiagonal solve
   rod::Frames<V> fr;                             // the joints' frames
   V tension_rate;                                // max |T_j| / (L_j m), 1/s²
 };
+
+// Joint i's constants (core/rod_energy.h).
+template <bool kAniso>
+inline rod::Joint<V> joint(const Params& P, const BlockConsts& c, int i) {
+  rod::Joint<V> j;
+  j.rest = c.rest(i);
+  j.k = splat(i == 0 ? P.k_root : P.k_phi);
+  j.aniso = kAniso ? c.aniso(i) : V3{splat(0), splat(0), splat(0)};
+  return j;
+}
 
 // Accelerations of nodes 1..n-1 for positions x and velocities v (the root prescribed by
 // r), handed to sink(i, a) in node order once each is known.
@@ -145,15 +156,8 @@ void accelerations(const Params& P, const BlockConsts& c, const Nodes& x, const 
   // from the root frame by parallel transport along the current shape
   const V w = splat(kAniso ? P.k_theta - P.k_phi : 0.0f);
   rod::walkFrames(ns, s.d, r.t, r.n, s.fr, [&](int i, const V3& a) {
-    rod::Joint<V> j;
-    j.rest = c.rest(i);
-    j.k = splat(i == 0 ? P.k_root : P.k_phi);
-    if constexpr (kAniso) {
-      j.aniso = c.aniso(i);
-      s.g[i] = rod::jointGradient(a, j, w);
-    } else {
-      s.g[i] = (a - j.rest) * j.k;
-    }
+    s.a[i] = a;
+    s.g[i] = rod::jointGradient(a, joint<kAniso>(P, c, i), w);
   });
   rod::backPropagate(ns, s.d, s.invL, s.fr, s.g, s.f);
 
@@ -339,13 +343,7 @@ void springStiffnessTimes(const Params& P, const BlockConsts& c, Scratch& s, con
   for (int i = 1; i < n; ++i) yy[i] = {y[3 * (i - 1)], y[3 * (i - 1) + 1], y[3 * (i - 1) + 2]};
   const V w = splat(kAniso ? P.k_theta - P.k_phi : 0.0f);
   rod::jointTangents(ns, s.d, s.invL, s.fr, yy, [&](int i, const V3& da) {
-    const V k = splat(i == 0 ? P.k_root : P.k_phi);
-    if constexpr (kAniso) {
-      const V3 q = c.aniso(i);
-      s.g[i] = da * k + q * (w * dot(q, da));
-    } else {
-      s.g[i] = da * k;
-    }
+    s.g[i] = rod::jointStiffnessTimes(s.a[i], joint<kAniso>(P, c, i), w, da);
   });
   for (int i = 0; i < n; ++i) yy[i] = {splat(0), splat(0), splat(0)};
   rod::backPropagate(ns, s.d, s.invL, s.fr, s.g, yy);
@@ -453,17 +451,19 @@ void solveImplicit(const Params& P, const BlockConsts& c, const Nodes& x, const 
         for (int b = 0; b < 3; ++b) G[1].m[a][b] = -G[2].m[a][b];
     }
     const int first = i == 0 ? 1 : 0;  // node i−1 exists from joint 1 on
-    // preconditioner: s_k K_i with K_i = k I + w q qᵀ (q in world axes); damping: h c I
+    // preconditioner: s_k K_i in local directions, the bend map being 2/(1 + a_z) times a
+    // rotation (a quarter turn about z near a = z; taken so for q); damping: h c I
     const V k = splat(i == 0 ? P.k_root : P.k_phi);
-    const V alpha = k * sk;
+    const V scale = springs ? rod::bendScale(s.a[i]) : splat(1);
+    const V alpha = k * sk * scale * scale;
     V3 qw{splat(0), splat(0), splat(0)};
     V beta = splat(0);
     if (kAniso && springs && i > 0) {
       const V3 q = c.aniso(i);
       const V3& U = s.fr.U[i];
       const V3& Z = s.fr.Z[i];
-      qw = U * q.x + cross(Z, U) * q.y + Z * q.z;
-      beta = w * sk;
+      qw = U * q.y - cross(Z, U) * q.x;
+      beta = w * sk * scale * scale;
     }
     // the joint's damped rate J̃ (v − v_rigid)
     V3 rel{splat(0), splat(0), splat(0)};

@@ -11,6 +11,7 @@
 #include "style/head.h"
 #include "style/lod_layout.h"
 #include "style/rest_shape.h"
+#include "style/sag_free.h"
 #include "style/sample_elimination.h"
 #include "style/scalp.h"
 
@@ -105,8 +106,6 @@ void setMasses(SkeletonPool& pool, float linear_density) {
 void buildBlocks(SkeletonPool& pool) {
   if (pool.node_mass.size() != static_cast<std::size_t>(pool.node_total))
     throw std::logic_error("buildBlocks: setMasses first");
-  const std::vector<Vec3>& target =
-      pool.rest_target.empty() ? pool.rest_direction : pool.rest_target;
   std::vector<int> order(static_cast<std::size_t>(pool.skeleton_count));
   std::iota(order.begin(), order.end(), 0);
   std::stable_sort(order.begin(), order.end(),
@@ -116,6 +115,14 @@ void buildBlocks(SkeletonPool& pool) {
   pool.block_consts.clear();
   pool.block_consts_offset.clear();
   pool.min_segment_length = 0.0f;
+  pool.max_bend_stiffening = pool.max_root_stiffening = 1.0f;
+  for (int s = 0; s < pool.skeleton_count; ++s)
+    for (int i = pool.node_offset[s]; i + 1 < pool.node_offset[s + 1]; ++i) {
+      const Vec3& r = pool.rest_direction[i];
+      const float f = 2.0f / std::max(1.0f + r.z(), kTransportMinDen);
+      float& m = i == pool.node_offset[s] ? pool.max_root_stiffening : pool.max_bend_stiffening;
+      m = std::max(m, f * f);
+    }
   for (int s = 0; s < pool.skeleton_count; ++s)
     for (int i = pool.node_offset[s]; i + 1 < pool.node_offset[s + 1]; ++i)
       if (pool.min_segment_length == 0.0f || pool.segment_length[i] < pool.min_segment_length)
@@ -138,7 +145,8 @@ void buildBlocks(SkeletonPool& pool) {
           const int k = pool.node_offset[lanes[l]] + node;
           float value = 0.0f;
           if (comp < 3)
-            value = target[k][comp];
+            value = (pool.rest_target.empty() ? rod::bendOf(pool.rest_direction[k])
+                                              : pool.rest_target[k])[comp];
           else if (comp == 3)
             value = pool.segment_length[k];
           else if (comp < 7)
@@ -329,9 +337,19 @@ Model buildModel(const SceneDesc& scene, const TriangleMesh* head_obj, const Hai
   }
   for (Section& S : model.sections)
     S.root_height = yhi > ylo ? (strips.root_position[S.strip].y() - ylo) / (yhi - ylo) : 1.0f;
-  for (SkeletonPool* p : {&strips, &clusters, &strands}) {
-    setMasses(*p, scene.physics.hair_linear_density);
-    buildBlocks(*p);
+  for (int li = 0; li < kLevelCount; ++li) {
+    SkeletonPool& p = model.pools[li];
+    setMasses(p, scene.physics.hair_linear_density);
+    if (scene.physics.sag_free) {
+      const SagFreeStats st =
+          solveSagFree(p, scene.physics, scene.physics.gravity, scene.physics.sag_free_limit);
+      Model::SagFree& out = model.sag_free[li];
+      out.capped = st.capped;
+      out.joints = st.joints;
+      out.max_target_change = st.max_target_change;
+      out.mean_target_change = st.mean_target_change;
+    }
+    buildBlocks(p);
   }
   buildLodLayout(model, scene.seed);
   return model;

@@ -938,7 +938,7 @@ TEST(SceneJsonErrors, LodThresholdsOrdered) {
   expectError(R"({"lod": {"strip_max_px": 0}})", "lod.strip_max_px",
               "expected a number in (0, 1000000] pixels, got 0");
   expectError(R"({"lod": {"strip_max_force": 0.02}})", "lod.cluster_max_force",
-              "expected at least lod.strip_max_force (0.02 N), got 0.015 (the default)");
+              "expected at least lod.strip_max_force (0.02 N), got 0.0175 (the default)");
   expectError(R"({"lod": {"strip_max_force": -1}})", "lod.strip_max_force",
               "expected a number in [0, 1000] N, got -1");
 }

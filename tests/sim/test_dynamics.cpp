@@ -352,23 +352,30 @@ LengthMeasure chainLengthMeasure(int substeps, int frames) {
 TEST(Dynamics, PreRestoreLengthErrorShrinksAbout32TimesWhenDtHalves) {
   // the tensions keep the lengths' second derivative at zero and every sub-step starts on
   // the constraint (restored), so what a sub-step leaves before its restore is RK4's local
-  // error, O(h⁵). Measured at 2, 4, 8 sub-steps: 2.5e-3, 1.4e-4, 4.1e-6–4.3e-6 (AVX2 and
-  // AVX-512), ratios 18 and 32; a measure taken after the restore reads float rounding
-  // (~1e-7) and fails the first check
+  // error, O(h⁵). Measured at 2, 4, 8, 16 sub-steps: 6.6e-3, 8.4e-4, 3.5e-5, 1.1e-6 (AVX-512),
+  // ratios 7.9 (2 sub-steps are not yet in the asymptotic range: the chain's root joint,
+  // bent 90° as it falls, is 4× stiffer than straight), 24 and 31; a measure taken after the
+  // restore reads float rounding (~1e-7) and fails the ratios
   const LengthMeasure e2 = chainLengthMeasure(2, 15);
   const LengthMeasure e4 = chainLengthMeasure(4, 15);
   const LengthMeasure e8 = chainLengthMeasure(8, 15);
-  ASSERT_GT(e8.error, 1e-6) << "the finest step must leave an error above float noise";
-  EXPECT_EQ(e2.refined + e4.refined + e8.refined, 0) << "no step may be halved";
-  EXPECT_GT(e2.error / e4.error, 12.0) << e2.error << " " << e4.error;
+  const LengthMeasure e16 = chainLengthMeasure(16, 15);
+  std::printf(
+      "pre-restore length error at 2, 4, 8, 16 sub-steps: %.3g %.3g %.3g %.3g; "
+      "corrections / (error × 4 cm) %.2f %.2f %.2f\n",
+      e2.error, e4.error, e8.error, e16.error, e2.correction / (e2.error * 0.04),
+      e4.correction / (e4.error * 0.04), e8.correction / (e8.error * 0.04));
+  ASSERT_GT(e16.error, 3e-7) << "the finest step must leave an error above float noise";
+  EXPECT_EQ(e2.refined + e4.refined + e8.refined + e16.refined, 0) << "no step may be halved";
+  EXPECT_GT(e2.error / e4.error, 6.0) << e2.error << " " << e4.error;
   EXPECT_GT(e4.error / e8.error, 20.0) << e4.error << " " << e8.error;
-  EXPECT_LT(e4.error, 3e-4);  // 2× the measured 1.4e-4
+  EXPECT_GT(e8.error / e16.error, 20.0) << e8.error << " " << e16.error;
+  EXPECT_LT(e4.error, 1.7e-3);  // 2× the measured 8.4e-4
   // node i is re-placed from its moved parent: its move is |its segment's length from there
-  // − rest|, at most the sum of the segments' errors up to it (≤ 4 × error × 4 cm). Measured
-  // 1.24–1.42 × error × 4 cm: the errors add up along the chain (a measure of each
-  // segment's own change, leaving out the parent's move, reads 0.97–1.01)
+  // − rest|, at most the sum of the segments' errors up to it (≤ 4 × error × 4 cm), and at
+  // least about one segment's. Measured 0.93–1.17 × error × 4 cm
   for (const LengthMeasure& e : {e2, e4, e8}) {
-    EXPECT_GT(e.correction, 1.1 * e.error * 0.04);
+    EXPECT_GT(e.correction, 0.8 * e.error * 0.04);
     EXPECT_LT(e.correction, 4.0 * e.error * 0.04 * 1.01);
   }
 }

@@ -35,6 +35,7 @@ SceneDesc smallScene(StyleKind kind) {
   sc.hair.strips = 8;
   sc.hair.style.kind = kind;
   sc.physics.air_drag = 0;
+  sc.physics.sag_free = false;  // the styled shape is the springs' rest (no gravity here)
   return sc;
 }
 
@@ -359,6 +360,83 @@ INSTANTIATE_TEST_SUITE_P(Integrators, BendDamping,
                            return std::string(p.param == PhysicsDesc::Integrator::Rk4 ? "rk4"
                                                                                       : "implicit");
                          });
+
+}  // namespace
+}  // namespace hairlod
+
+namespace hairlod {
+namespace {
+
+TEST(SagFree, TheSolveIsTheStaticEquilibriumOfTheStyledShape) {
+  // every style, no limit: at the styled shape, spring forces, weight and tensions balance
+  // at every node, computed here from the energy in double precision (springEnergy), node by
+  // node from the tip (what is left across a segment after its tension takes the part
+  // along it)
+  for (const StyleKind kind : {StyleKind::Straight, StyleKind::Wavy, StyleKind::Curly}) {
+    for (const bool on : {true, false}) {
+      SceneDesc sc = smallScene(kind);
+      sc.physics.sag_free = on;
+      sc.physics.sag_free_limit = 100;
+      sc.physics.k_theta = 1.5f * sc.physics.k_phi;
+      const Model m = style::buildModel(sc);
+      const State s = sim::makeState(m, stillControls(sc), sim::LodMode::Strands);
+      const NodeState& ns = s.level(Level::Strand);
+      const SkeletonPool& p = m.pool(Level::Strand);
+      double worst = 0, weight = 0;
+      for (int k = 0; k < p.skeleton_count; ++k) {
+        const int o = p.node_offset[k], n = p.nodeCount(k);
+        std::vector<Vec3d> f(n, Vec3d::Zero());
+        sim::springEnergy(m, Level::Strand, k, ns, Mat3::Identity(), f.data());
+        Vec3d carry = Vec3d::Zero();
+        for (int i = n - 1; i >= 1; --i) {
+          const Vec3d w = double(p.node_mass[o + i]) * sc.physics.gravity.cast<double>();
+          const Vec3d tot = f[i] + w + carry;
+          const Vec3d d = (ns.position(o + i) - ns.position(o + i - 1)).cast<double>().normalized();
+          worst = std::max(worst, (tot - d * d.dot(tot)).norm());
+          weight = std::max(weight, w.norm());
+          carry = d * d.dot(tot);
+        }
+      }
+      std::printf(
+          "%s, sag-free %s: force left across a segment at most %.3g N (a node weighs "
+          "up to %.3g N)\n",
+          styleKindName(kind), on ? "on" : "off", worst, weight);
+      if (on)
+        EXPECT_LT(worst, 1e-3 * weight) << styleKindName(kind);  // targets kept as floats
+      else
+        EXPECT_GT(worst, 0.5 * weight) << "without the solve the styled shape must sag";
+    }
+  }
+}
+
+TEST(SagFree, ShortHairTheSpringsCanHoldHangsStillForFiveSeconds) {
+  // short straight hair (8 cm) with springs that can hold its weight, the head, wind and
+  // hair–hair off, gravity on: sag-free it stays within 1 mm of its styled shape for 5 s;
+  // without the solve the same hair sags by centimetres
+  auto moved = [](bool on) {
+    SceneDesc sc = smallScene(StyleKind::Straight);
+    sc.hair.style.length = 0.08f;
+    sc.hair.style.smoothness = 0.01f;
+    sc.physics.k_phi = sc.physics.k_theta = 1e-3f;
+    sc.physics.k_root = 4e-3f;
+    sc.physics.air_drag = 5e-4f;
+    sc.physics.sag_free = on;
+    sc.physics.sag_free_limit = 100;
+    const Model m = style::buildModel(sc);
+    Controls c = stillControls(sc);
+    c.gravity_enabled = true;
+    State s = sim::makeState(m, c, sim::LodMode::Strands);
+    const NodeState start = s.level(Level::Strand);
+    sim::Stepper st;
+    for (int f = 0; f < test::underSanitizer(150); ++f) sim::step(m, s, c, 1.0 / 30, st);
+    return maxMove(start, s.level(Level::Strand));
+  };
+  const double on = moved(true), off = moved(false);
+  std::printf("short hair under gravity for 5 s: moved %.3f mm sag-free, %.1f mm without\n",
+              on * 1e3, off * 1e3);
+  EXPECT_LT(on, 1e-3);
+  EXPECT_GT(off, 5e-3);
+}
 
 }  // namespace
 }  // namespace hairlod
