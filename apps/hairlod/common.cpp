@@ -2,6 +2,9 @@
 
 #include <unistd.h>
 
+#include <fmt/format.h>
+
+#include <algorithm>
 #include <cstdio>
 
 #include "io/hair_file.h"
@@ -40,8 +43,25 @@ Model loadModel(const SceneDesc& scene) {
   HairCurves rest;
   const bool has_rest = !scene.hair.file.empty();
   if (has_rest) rest = io::readHairFile(scene.hair.file);
-  return style::buildModel(scene, has_head ? &head : nullptr, has_rest ? &rest : nullptr,
-                           has_body ? &body : nullptr);
+  Model model = style::buildModel(scene, has_head ? &head : nullptr, has_rest ? &rest : nullptr,
+                                  has_body ? &body : nullptr);
+  if (has_rest) {
+    // say what the resampling onto the skeletons kept, where it lost detail
+    float kept = 1.0f;
+    int fewest = kMaxNodes, points = 0;
+    for (const Section& s : model.sections) {
+      kept = std::min(kept, s.arc_kept);
+      fewest = std::min(fewest, s.node_count);
+      points = std::max(points, s.file_points);
+    }
+    if (kept < 0.99f)
+      fmt::print(stderr,
+                 "hairlod: note: {}: curves of up to {} points resampled onto {} or more nodes "
+                 "a skeleton keep {:.1f} % of their arc length at least (hairlod info lists "
+                 "each section)\n",
+                 scene.hair.file, points, fewest, 100.0f * kept);
+  }
+  return model;
 }
 
 Progress::Progress(std::string label, int total)

@@ -87,6 +87,9 @@ struct Section {
   int strand_end = 0;
   int node_count = 0;             // every skeleton of the section has this many nodes
   int ring = 0;                   // row of strips on the scalp the section lies in
+  int file_points = 0;            // from a .hair file: the most points of its curves (else 0)
+  float arc_kept = 1.0f;          // from a .hair file: the least arc length its strands keep
+                                  //   after resampling onto node_count nodes, / the file's
   float root_height = 0.0f;       // 0 at the lowest root of the head, 1 at the highest
   Vec3 width_direction{1, 0, 0};  // head frame, across the strip at its root
   StyleDesc style;

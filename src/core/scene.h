@@ -140,6 +140,10 @@ struct HairDesc {
   float file_scale = 1.0f;          // applied to the .hair points (e.g. 0.01 for cm)
   Vec3 file_rotation_deg{0, 0, 0};  // XYZ Euler angles applied to the .hair points after scale
   Vec3 file_offset{0, 0, 0};        // m, applied after rotation
+  // nodes of a section built from the file: from the curves' own detail (their turning, at
+  // most one node per file point) or, as for generated hair, from the style's rule
+  enum class FileNodes : std::uint8_t { Detail, Style };
+  FileNodes file_nodes = FileNodes::Detail;
   int strands = 8045;
   int strips = 173;
   int clusters_per_strip = 3;

@@ -499,6 +499,9 @@ void readHair(Obj o, HairDesc& h) {
   o.number("file_scale", h.file_scale, {1e-4, 1e4});
   o.vec3("file_rotation_deg", h.file_rotation_deg, {-3600, 3600, kDeg});
   o.vec3("file_offset", h.file_offset, {-100, 100, kM});
+  int file_nodes = static_cast<int>(h.file_nodes);
+  if (o.choice("file_nodes", file_nodes, {"detail", "style"}))
+    h.file_nodes = static_cast<HairDesc::FileNodes>(file_nodes);
   o.integer("strands", h.strands, 1, 2000000);
   const bool strips_given = o.integer("strips", h.strips, 1, 100000);
   const bool cps_given = o.integer("clusters_per_strip", h.clusters_per_strip, 1, 16);
@@ -830,6 +833,7 @@ Json hairJson(const HairDesc& h) {
   j["file_scale"] = floatJson(h.file_scale);
   j["file_rotation_deg"] = vec3Json(h.file_rotation_deg);
   j["file_offset"] = vec3Json(h.file_offset);
+  j["file_nodes"] = std::array<const char*, 2>{"detail", "style"}[static_cast<int>(h.file_nodes)];
   j["strands"] = h.strands;
   j["strips"] = h.strips;
   j["clusters_per_strip"] = h.clusters_per_strip;

@@ -280,7 +280,19 @@ Model buildModel(const SceneDesc& scene, const TriangleMesh* head_obj, const Hai
         length = std::max(length, polylineLength(c.data(), static_cast<int>(c.size())));
       }
     }
-    const int n = nodeCountFor(style, length, hair.min_nodes, hair.max_nodes);
+    int n = nodeCountFor(style, length, hair.min_nodes, hair.max_nodes);
+    if (rest) {
+      for (int s = S.strand_begin; s < S.strand_end; ++s)
+        S.file_points = std::max(S.file_points, static_cast<int>(curves[g.strand_root[s]].size()));
+      if (hair.file_nodes == HairDesc::FileNodes::Detail) {
+        n = 0;
+        for (int s = S.strand_begin; s < S.strand_end; ++s) {
+          const auto& c = curves[g.strand_root[s]];
+          n = std::max(n, nodeCountForCurve(c.data(), static_cast<int>(c.size()), style,
+                                            hair.min_nodes, hair.max_nodes));
+        }
+      }
+    }
     S.node_count = n;
 
     // strands
@@ -292,6 +304,8 @@ Model buildModel(const SceneDesc& scene, const TriangleMesh* head_obj, const Hai
         if (rest) {
           const auto& cv = curves[g.strand_root[s]];
           resample(cv.data(), static_cast<int>(cv.size()), n, pos.data());
+          const float whole = polylineLength(cv.data(), static_cast<int>(cv.size()));
+          S.arc_kept = std::min(S.arc_kept, polylineLength(pos.data(), n) / whole);
           localDirections(pos.data(), n, r.normal, r.tangent, local.data());
           for (int i = 0; i + 1 < n; ++i) len[i] = (pos[i + 1] - pos[i]).norm();
           len[n - 1] = 0;

@@ -13,6 +13,27 @@ int nodeCountFor(const StyleDesc& style, float length, int min_nodes, int max_no
   return std::clamp(n, std::max(3, min_nodes), std::min(max_nodes, kMaxNodes));
 }
 
+int nodeCountForCurve(const Vec3* p, int count, const StyleDesc& style, int min_nodes,
+                      int max_nodes) {
+  constexpr double kTurnPerSegment = 0.4;  // rad
+  double turning = 0, length = 0;
+  Vec3 prev = Vec3::Zero();
+  for (int i = 1; i < count; ++i) {
+    const Vec3 e = p[i] - p[i - 1];
+    const float l = e.norm();
+    if (!(l > 1e-9f)) continue;
+    length += l;
+    const Vec3 d = e / l;
+    if (prev.squaredNorm() > 0)
+      turning += std::acos(std::clamp(static_cast<double>(prev.dot(d)), -1.0, 1.0));
+    prev = d;
+  }
+  const double by_turn = std::ceil(turning / kTurnPerSegment) + 1;
+  const double by_length = std::ceil(length / std::max(style.smoothness, 1e-4f)) + 1;
+  const int n = static_cast<int>(std::min<double>(std::max(by_turn, by_length), count));
+  return std::clamp(n, std::max(3, min_nodes), std::min(max_nodes, kMaxNodes));
+}
+
 void segmentLengths(const StyleDesc& style, float length, int n, float* out) {
   const int ns = n - 1;
   double sum = 0.0;

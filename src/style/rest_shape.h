@@ -29,6 +29,12 @@ namespace hairlod::style {
 /// [min_nodes, max_nodes] and kMaxNodes.
 int nodeCountFor(const StyleDesc& style, float length, int min_nodes, int max_nodes);
 
+/// Nodes for a rest curve from a file (p, count points): enough for its detail — one per
+/// 0.4 rad (23°) of turning and segments of at most style.smoothness — but no more than the
+/// curve's own points; clamped to [min_nodes, max_nodes] and kMaxNodes.
+int nodeCountForCurve(const Vec3* p, int count, const StyleDesc& style, int min_nodes,
+                      int max_nodes);
+
 /// Segment lengths (n-1 of them, then a 0 for the tip) summing to `length`, growing from
 /// root to tip by the factor 1 + style.variation.
 void segmentLengths(const StyleDesc& style, float length, int n, float* out);

@@ -225,6 +225,31 @@ class InfoTest(CliTestCase):
         self.assertIn(expected, result.stdout)
         self.assertIn("tiny", result.stdout)
 
+    def test_info_says_what_each_section_keeps_of_its_rest_curves(self):
+        # 20-point zig-zags: their turning asks for every point, so every point is kept; by
+        # the style's rule (hair.file_nodes "style") fewer nodes keep less of the arc, and
+        # simulate says so on stderr
+        curves = []
+        for i in range(TINY_STRANDS):
+            x, z = (i % 20 - 10) * 0.005, (i // 20 - 5) * 0.005
+            curves.append([(x + 0.004 * (k % 2), 0.09 - 0.01 * k, z) for k in range(20)])
+        self.write("zigzag.hair", make_hair(curves))
+        scene = self.tiny_scene(hair={"file": "zigzag.hair"})
+        result = run(["info", scene], cwd=self.cwd)
+        self.assertEqual(result.returncode, 0, result.stderr)
+        self.assertIn("sections keep 20–20 nodes of curves of 20–20 points", result.stdout)
+        self.assertIn("arc length kept 100.0 % mean", result.stdout)
+        self.assertIn("section    0: 20 nodes of  20 points", result.stdout)
+        scene = self.tiny_scene("rule.json", hair={"file": "zigzag.hair", "file_nodes": "style"})
+        result = run(["info", scene], cwd=self.cwd)
+        self.assertEqual(result.returncode, 0, result.stderr)
+        self.assertIn("(hair.file_nodes \"style\")", result.stdout)
+        self.assertNotIn("arc length kept 100.0 % mean", result.stdout)
+        result = self.simulate(scene, os.path.join(self.tmp, "out"), "--frames", "1")
+        self.assertEqual(result.returncode, 0, result.stderr)
+        self.assertIn("note: ", result.stderr)
+        self.assertIn("of their arc length at least", result.stderr)
+
 
 class SimulateTest(CliTestCase):
     def test_writes_frames_and_stats(self):

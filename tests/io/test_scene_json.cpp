@@ -443,10 +443,11 @@ TEST(SceneJson, ParsesStyle) {
 }
 
 TEST(SceneJson, ParsesPhysics) {
-  const SceneDesc s = parseScene(R"({"physics": {"gravity": [0, -1.62, 0], "hair_linear_density": 1e-4,
+  const SceneDesc s =
+      parseScene(R"({"physics": {"gravity": [0, -1.62, 0], "hair_linear_density": 1e-4,
       "k_phi": 1e-3, "k_theta": 2e-3, "k_root": 3e-3, "bend_damping": 1e-6, "air_drag": 1e-3,
       "friction": 0.5, "collision_offset": 0.001, "substeps": 10, "fps": 24}})",
-                                 "a.json");
+                 "a.json");
   const PhysicsDesc& p = s.physics;
   EXPECT_EQ(p.gravity, Vec3(0, -1.62f, 0));
   EXPECT_EQ(p.hair_linear_density, 1e-4f);
@@ -709,8 +710,10 @@ TEST(SceneJsonErrors, UnknownFieldAtTopLevel) {
 
 TEST(SceneJsonErrors, UnknownFieldAtDepth1) {
   const std::string m = expectError(R"({"hair": {"strnds": 10}})", "hair.strnds", "unknown field");
-  EXPECT_NE(m.find("expected one of: file, file_scale, file_rotation_deg, file_offset, strands"),
-            std::string::npos)
+  EXPECT_NE(
+      m.find(
+          "expected one of: file, file_scale, file_rotation_deg, file_offset, file_nodes, strands"),
+      std::string::npos)
       << m;
 }
 

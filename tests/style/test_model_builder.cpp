@@ -398,8 +398,69 @@ TEST_F(RestCurves, CountsAndInvariants) {
   EXPECT_EQ(model_->clusterCount(), 40);
   EXPECT_EQ(model_->stripCount(), 20);
   checkModel(*model_);
-  // the node count comes from the curves' length, 0.3 m of wavy hair in 2 cm segments
-  for (const Section& S : model_->sections) EXPECT_EQ(S.node_count, 16);
+  // the node count comes from the curves' own detail (hair.file_nodes "detail"): straight
+  // 12-point curves of 0.3 m want 13 nodes for segments of at most 2.5 cm (the style's
+  // smoothness) but keep no more than their 12 points; every point is kept, so all the arc
+  for (const Section& S : model_->sections) {
+    EXPECT_EQ(S.node_count, 12);
+    EXPECT_EQ(S.file_points, 12);
+    EXPECT_NEAR(S.arc_kept, 1.0f, 1e-5f);
+  }
+}
+
+TEST(RestCurveDetail, AHelixKeepsItsPointsAndTheStyleRuleWouldNot) {
+  // 40-point helices (1 cm radius, 2 cm pitch, 4 turns, 26 cm of arc) along the normal: by
+  // their detail a section keeps all 40 points (the turning asks for more); by the style's
+  // rule (wavy: 2 cm segments) it would keep 14 and lose a tenth of the arc. Hair weighs
+  // per metre, so both weigh the arc they keep
+  const Head head = buildHead(HeadDesc{}, nullptr);
+  const std::vector<ScalpPoint> roots = sampleRoots(head, HeadDesc{}, 60, 5);
+  HairCurves h;
+  std::vector<Vec3> p(40);
+  for (const ScalpPoint& r : roots) {
+    const Vec3 t1 = r.tangent, t2 = r.normal.cross(r.tangent);
+    for (int i = 0; i < 40; ++i) {
+      const float t = 4.0f * 6.2831853f * static_cast<float>(i) / 39.0f;
+      p[i] = r.position + t1 * (0.01f * (std::cos(t) - 1.0f)) + t2 * (0.01f * std::sin(t)) +
+             r.normal * (0.02f * t / 6.2831853f);
+    }
+    h.addCurve(p.data(), 40);
+  }
+  auto build = [&](HairDesc::FileNodes mode) {
+    SceneDesc s;
+    s.hair.strands = 60;
+    s.hair.strips = 6;
+    s.hair.clusters_per_strip = 2;
+    s.hair.file_nodes = mode;
+    return buildModel(s, nullptr, &h);
+  };
+  const Model detail = build(HairDesc::FileNodes::Detail);
+  const Model rule = build(HairDesc::FileNodes::Style);
+  float kept_detail = 1, kept_rule = 1;
+  for (const Section& S : detail.sections) {
+    EXPECT_EQ(S.node_count, 40);
+    kept_detail = std::min(kept_detail, S.arc_kept);
+  }
+  for (const Section& S : rule.sections) {
+    EXPECT_EQ(S.node_count, 14);
+    kept_rule = std::min(kept_rule, S.arc_kept);
+  }
+  std::printf("helix arc kept: %.1f %% by its detail, %.1f %% by the style's rule\n",
+              100 * kept_detail, 100 * kept_rule);
+  EXPECT_GT(kept_detail, 0.999f);
+  EXPECT_LT(kept_rule, 0.95f);
+  // mass per metre: a strand weighs λ × the arc it keeps, whatever its node count
+  for (const Model* m : {&detail, &rule}) {
+    const SkeletonPool& sp = m->pool(Level::Strand);
+    for (int k = 0; k < sp.skeleton_count; k += 7) {
+      double mass = 0, arc = 0;
+      for (int i = sp.node_offset[k]; i < sp.node_offset[k + 1]; ++i) {
+        mass += sp.node_mass[i];
+        arc += sp.segment_length[i];
+      }
+      EXPECT_NEAR(mass, m->scene.physics.hair_linear_density * arc, 1e-6 * mass);
+    }
+  }
 }
 
 TEST_F(RestCurves, RootFramesAndRestDirections) {
