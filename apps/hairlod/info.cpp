@@ -115,10 +115,10 @@ void runInfo(const std::string& scene_path) {
     for (int li = kLevelCount - 1; li >= 0; --li) {
       const Model::SagFree& f = model.sag_free[li];
       fmt::print(
-          "  {:<8}   target moved {:.3f} mean, {:.3f} at most; {} of {} joints at the limit "
-          "(the head holds the rest)\n",
+          "  {:<8}   target moved {:.3f} mean, {:.3f} at most; {} of {} joints at the limit; "
+          "the head holds part of the load of {} nodes\n",
           levelName(static_cast<Level>(li)), f.mean_target_change, f.max_target_change, f.capped,
-          f.joints);
+          f.joints, f.supported);
     }
   } else {
     fmt::print("sag-free     off: the styled shape is the springs' rest and sags under gravity\n");

@@ -128,7 +128,8 @@ struct Model {
 
   // what sag-free styling did at each level (physics.sag_free; style/sag_free.h)
   struct SagFree {
-    int capped = 0;  // joints that could not hold all their share
+    int capped = 0;     // joints that could not hold all their share
+    int supported = 0;  // nodes the head holds a part of
     int joints = 0;
     float max_target_change = 0;  // largest |ρ − r| of a joint
     float mean_target_change = 0;

@@ -4,7 +4,9 @@
 // (paper §8.2: 8045 strands = 519 clusters = 173 strips, long wavy hair, light wind).
 // Units: metres, seconds, kilograms, degrees where a name ends in _deg.
 
+#include <algorithm>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -220,8 +222,9 @@ struct RenderDesc {
   // background: a vertical gradient from bottom to top (equal colours: a solid colour)
   Vec3 background_top{0.30f, 0.33f, 0.38f};
   Vec3 background_bottom{0.07f, 0.07f, 0.08f};
-  // hair: hair.color at the root, tip_color at the tip, each strand's brightness varied
-  Vec3 tip_color{0.42f, 0.28f, 0.16f};
+  // hair: hair.color at the root, tip_color at the tip, each strand's brightness varied;
+  // without a tip_color the tip is the hair's own colour a little lighter (tipColor())
+  std::optional<Vec3> tip_color;
   float color_variation = 1.0f;  // scales the model's per-strand brightness jitter (0: none)
   Vec3 head_color{0.72f, 0.52f, 0.42f};
   // lights: directions point from the head toward the light; the key light casts shadows
@@ -275,5 +278,14 @@ struct SceneDesc {
   SimulationDesc simulation;
   RenderDesc render;
 };
+
+/// The colour drawn at the tips: render.tip_color, or without one hair.color a fifth lighter
+/// (the built-in brown's tip), each channel at most 1.
+inline Vec3 tipColor(const SceneDesc& s) {
+  if (s.render.tip_color) return *s.render.tip_color;
+  const float* c = s.hair.color;
+  return Vec3(std::min(1.2f * c[0], 1.0f), std::min(1.2f * c[1], 1.0f),
+              std::min(1.2f * c[2], 1.0f));
+}
 
 }  // namespace hairlod

@@ -731,7 +731,8 @@ void readRender(Obj o, RenderDesc& r) {
   const Range direction{-1000, 1000};
   o.vec3("background_top", r.background_top, unit);
   o.vec3("background_bottom", r.background_bottom, unit);
-  o.vec3("tip_color", r.tip_color, unit);
+  Vec3 tip = Vec3::Zero();
+  if (o.vec3("tip_color", tip, unit)) r.tip_color = tip;
   o.number("color_variation", r.color_variation, {0, 4});
   o.vec3("head_color", r.head_color, unit);
   for (auto [key, v] : {std::pair{"light_direction", &r.light_direction},
@@ -964,7 +965,7 @@ Json renderJson(const RenderDesc& r) {
   Json j = Json::object();
   j["background_top"] = vec3Json(r.background_top);
   j["background_bottom"] = vec3Json(r.background_bottom);
-  j["tip_color"] = vec3Json(r.tip_color);
+  if (r.tip_color) j["tip_color"] = vec3Json(*r.tip_color);
   j["color_variation"] = floatJson(r.color_variation);
   j["head_color"] = vec3Json(r.head_color);
   j["light_direction"] = vec3Json(r.light_direction);

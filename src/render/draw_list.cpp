@@ -120,7 +120,7 @@ void buildDrawList(const Model& model, const State& state, const lod::HairGeomet
   out.ambient = r.ambient;
   out.root_color =
       Vec3(model.scene.hair.color[0], model.scene.hair.color[1], model.scene.hair.color[2]);
-  out.tip_color = r.tip_color;
+  out.tip_color = tipColor(model.scene);
   out.head_color = r.head_color;
   out.background_top = r.background_top;
   out.background_bottom = r.background_bottom;

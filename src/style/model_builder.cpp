@@ -356,9 +356,11 @@ Model buildModel(const SceneDesc& scene, const TriangleMesh* head_obj, const Hai
     setMasses(p, scene.physics.hair_linear_density);
     if (scene.physics.sag_free) {
       const SagFreeStats st =
-          solveSagFree(p, scene.physics, scene.physics.gravity, scene.physics.sag_free_limit);
+          solveSagFree(p, scene.physics, scene.physics.gravity, scene.physics.sag_free_limit,
+                       headSupport(model.head, scene.physics));
       Model::SagFree& out = model.sag_free[li];
       out.capped = st.capped;
+      out.supported = st.supported;
       out.joints = st.joints;
       out.max_target_change = st.max_target_change;
       out.mean_target_change = st.mean_target_change;

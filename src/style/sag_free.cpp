@@ -6,9 +6,44 @@
 #include "core/rod_energy.h"
 
 namespace hairlod::style {
+namespace {
 
-SagFreeStats solveSagFree(SkeletonPool& pool, const PhysicsDesc& ph, const Vec3& gravity,
-                          float cap) {
+// What the head gives a node at p (head frame) loaded by R: nothing off the shell or where R
+// pulls away from the head; else the normal part of R cancelled and the tangential part as
+// far as friction holds it.
+rod::V3<double> contactForce(const SagFreeSupport& s, const Vec3& p, const rod::V3<double>& R,
+                             SagFreeStats& st) {
+  using D3 = rod::V3<double>;
+  const Vec3 q = (p - s.center).cwiseQuotient(s.radii);
+  const float f = q.norm();
+  const Vec3 grad = q.cwiseQuotient(s.radii);
+  // distance outside the ellipsoid, to first order: (f − 1)/|∇f|
+  if (!(f > 0) || !(grad.norm() > 0)) return D3{0, 0, 0};
+  const float dist = (f - 1.0f) * f / grad.norm();
+  if (dist > s.shell) return D3{0, 0, 0};
+  const Vec3 nf = grad.normalized();
+  const D3 n{nf.x(), nf.y(), nf.z()};
+  const double rn = dot(R, n);
+  if (!(rn < 0)) return D3{0, 0, 0};
+  const D3 rt = R - n * rn;
+  const double t = std::sqrt(dot(rt, rt)), hold = -double(s.friction) * rn;
+  ++st.supported;
+  return n * (-rn) - rt * (t > hold ? hold / t : 1.0);
+}
+
+}  // namespace
+
+SagFreeSupport headSupport(const Head& head, const PhysicsDesc& physics) {
+  SagFreeSupport s;
+  s.center = head.ellipsoid_center;
+  s.radii = head.ellipsoid_radii;
+  s.shell = physics.collision_offset + 0.02f;
+  s.friction = physics.friction;
+  return s;
+}
+
+SagFreeStats solveSagFree(SkeletonPool& pool, const PhysicsDesc& ph, const Vec3& gravity, float cap,
+                          const SagFreeSupport& support) {
   using D3 = rod::V3<double>;
   auto d3 = [](const Vec3& v) { return D3{v.x(), v.y(), v.z()}; };
   SagFreeStats st;
@@ -39,7 +74,8 @@ SagFreeStats solveSagFree(SkeletonPool& pool, const PhysicsDesc& ph, const Vec3&
     D3 eb_next{0, 0, 0}, d_next{0, 0, 0};
     double T_next = 0;
     for (int i = ns - 1; i >= 0; --i) {
-      const D3 R = eb_next + d_next * T_next + g * double(pool.node_mass[o + i + 1]);
+      D3 R = eb_next + d_next * T_next + g * double(pool.node_mass[o + i + 1]);
+      if (support.shell > 0) R = R + contactForce(support, pool.rest_position[o + i + 1], R, st);
       const D3& di = d[i];
       const double T = dot(di, R);
       const D3 eb_target = R - di * T;

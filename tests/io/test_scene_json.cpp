@@ -145,7 +145,10 @@ void expectSameScene(const SceneDesc& a, const SceneDesc& b) {
   // render
   EXPECT_EQ(a.render.background_top, b.render.background_top);
   EXPECT_EQ(a.render.background_bottom, b.render.background_bottom);
-  EXPECT_EQ(a.render.tip_color, b.render.tip_color);
+  EXPECT_EQ(a.render.tip_color.has_value(), b.render.tip_color.has_value());
+  if (a.render.tip_color && b.render.tip_color) {
+    EXPECT_EQ(*a.render.tip_color, *b.render.tip_color);
+  }
   EXPECT_EQ(a.render.color_variation, b.render.color_variation);
   EXPECT_EQ(a.render.head_color, b.render.head_color);
   EXPECT_EQ(a.render.light_direction, b.render.light_direction);
@@ -346,6 +349,20 @@ TEST(SceneJson, EmptySectionObjectsGiveDefaults) {
           "motion": {"keyframes": []}, "camera": {}, "lod": {}, "simulation": {}})",
       "empty.json");
   expectSameScene(s, SceneDesc{});
+}
+
+TEST(SceneJson, TheTipColourFollowsTheHairColourUnlessGiven) {
+  // a scene that sets only hair.color draws its tips in that colour, lighter; one that sets
+  // render.tip_color keeps it; writing keeps which it was
+  const SceneDesc red = parseScene(R"({"hair": {"color": [0.5, 0.1, 0.05]}})", "red.json");
+  EXPECT_FALSE(red.render.tip_color.has_value());
+  EXPECT_TRUE(tipColor(red).isApprox(Vec3(0.6f, 0.12f, 0.06f)));
+  EXPECT_EQ(sceneToJson(red).find("tip_color"), std::string::npos);
+  const SceneDesc given = parseScene(
+      R"({"hair": {"color": [0.5, 0.1, 0.05]}, "render": {"tip_color": [0.2, 0.3, 0.4]}})",
+      "given.json");
+  EXPECT_TRUE(tipColor(given).isApprox(Vec3(0.2f, 0.3f, 0.4f)));
+  EXPECT_TRUE(tipColor(parseScene(sceneToJson(given), "again.json")).isApprox(tipColor(given)));
 }
 
 TEST(SceneJson, ParsesTopLevel) {
@@ -1037,9 +1054,13 @@ TEST(SceneFile, Fig1LongCurlyRedParses) {
   EXPECT_EQ(s.hair.style.length, 0.45f);
   EXPECT_EQ(s.hair.style.angle_deg, 35.0f);
   EXPECT_EQ(s.hair.style.period, 0.045f);
-  EXPECT_EQ(s.hair.color[0], 0.55f);
-  EXPECT_EQ(s.hair.color[1], 0.12f);
-  EXPECT_EQ(s.hair.color[2], 0.05f);
+  EXPECT_EQ(s.hair.color[0], 0.32f);
+  EXPECT_EQ(s.hair.color[1], 0.06f);
+  EXPECT_EQ(s.hair.color[2], 0.02f);
+  EXPECT_TRUE(s.physics.sag_free);
+  EXPECT_EQ(s.physics.integrator, PhysicsDesc::Integrator::Implicit);
+  EXPECT_EQ(s.physics.k_phi, 8e-4f);
+  EXPECT_EQ(s.simulation.lod, "strands");
   EXPECT_EQ(s.wind.speed, 3.0f);
   EXPECT_EQ(s.wind.gust_strength, 1.5f);
   const Vec3 dir = Vec3(0.4f, 0.1f, -1.0f).normalized();
@@ -1053,12 +1074,13 @@ TEST(SceneFile, Fig2ShortWavyBrownParses) {
   const SceneDesc s = readScene(sourceFile("scenes/fig2-short-wavy-brown.json"));
   EXPECT_EQ(s.hair.style.kind, StyleKind::Wavy);
   EXPECT_EQ(s.hair.style.length, 0.12f);
-  EXPECT_EQ(s.hair.style.angle_deg, 18.0f);
+  EXPECT_EQ(s.hair.style.angle_deg, 26.0f);
   EXPECT_EQ(s.hair.style.period, 0.03f);
   EXPECT_EQ(s.hair.style.variation, 0.1f);
-  EXPECT_EQ(s.hair.color[0], 0.30f);
-  EXPECT_EQ(s.hair.color[1], 0.18f);
-  EXPECT_EQ(s.hair.color[2], 0.09f);
+  EXPECT_EQ(s.hair.color[0], 0.10f);
+  EXPECT_EQ(s.hair.color[1], 0.055f);
+  EXPECT_EQ(s.hair.color[2], 0.028f);
+  EXPECT_TRUE(s.physics.sag_free);
   EXPECT_EQ(s.wind.speed, 0.5f);
   EXPECT_EQ(s.motion.kind, MotionKind::Nod);
   EXPECT_EQ(s.motion.amplitude_deg, 15.0f);

@@ -4,7 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <random>
 #include <vector>
 
@@ -14,6 +16,7 @@
 #include "sim/dynamics.h"
 #include "sim/step.h"
 #include "style/model_builder.h"
+#include "style/sag_free.h"
 
 namespace hairlod {
 namespace {
@@ -367,6 +370,18 @@ INSTANTIATE_TEST_SUITE_P(Integrators, BendDamping,
 namespace hairlod {
 namespace {
 
+// The model of `sc` with, when `on`, the springs alone solved to hold the styled shape (no
+// limit, no support from the head: these cases keep the head out of the simulation)
+Model springsOnly(const SceneDesc& sc, bool on) {
+  Model m = style::buildModel(sc);
+  if (on) {
+    SkeletonPool& p = m.pools[levelIndex(Level::Strand)];
+    style::solveSagFree(p, sc.physics, sc.physics.gravity, 100);
+    style::buildBlocks(p);
+  }
+  return m;
+}
+
 TEST(SagFree, TheSolveIsTheStaticEquilibriumOfTheStyledShape) {
   // every style, no limit: at the styled shape, spring forces, weight and tensions balance
   // at every node, computed here from the energy in double precision (springEnergy), node by
@@ -375,10 +390,8 @@ TEST(SagFree, TheSolveIsTheStaticEquilibriumOfTheStyledShape) {
   for (const StyleKind kind : {StyleKind::Straight, StyleKind::Wavy, StyleKind::Curly}) {
     for (const bool on : {true, false}) {
       SceneDesc sc = smallScene(kind);
-      sc.physics.sag_free = on;
-      sc.physics.sag_free_limit = 100;
       sc.physics.k_theta = 1.5f * sc.physics.k_phi;
-      const Model m = style::buildModel(sc);
+      const Model m = springsOnly(sc, on);
       const State s = sim::makeState(m, stillControls(sc), sim::LodMode::Strands);
       const NodeState& ns = s.level(Level::Strand);
       const SkeletonPool& p = m.pool(Level::Strand);
@@ -420,9 +433,7 @@ TEST(SagFree, ShortHairTheSpringsCanHoldHangsStillForFiveSeconds) {
     sc.physics.k_phi = sc.physics.k_theta = 1e-3f;
     sc.physics.k_root = 4e-3f;
     sc.physics.air_drag = 5e-4f;
-    sc.physics.sag_free = on;
-    sc.physics.sag_free_limit = 100;
-    const Model m = style::buildModel(sc);
+    const Model m = springsOnly(sc, on);
     Controls c = stillControls(sc);
     c.gravity_enabled = true;
     State s = sim::makeState(m, c, sim::LodMode::Strands);
@@ -436,6 +447,71 @@ TEST(SagFree, ShortHairTheSpringsCanHoldHangsStillForFiveSeconds) {
               on * 1e3, off * 1e3);
   EXPECT_LT(on, 1e-3);
   EXPECT_GT(off, 5e-3);
+}
+
+TEST(SagFree, CurlsLyingOnTheHeadRestOnItAndHold) {
+  // fig1's groom, fewer strands: long stiff curls combed down over the head, gravity and the
+  // head on, wind and hair–hair off, 2 s. The solve lets the head carry what lies on it, so
+  // no joint needs more than its limit; the curls keep their curvature and no strand rises
+  // off the head. Without the head's support the same solve caps the joints over the crown
+  // and their pre-bent springs throw strands up above the head.
+  SceneDesc sc = smallScene(StyleKind::Curly);
+  sc.hair.strands = 400;
+  sc.hair.strips = 40;
+  sc.hair.style.length = 0.45f;
+  sc.hair.style.angle_deg = 35;
+  sc.hair.style.period = 0.045f;
+  sc.hair.style.lift_deg = 5;
+  sc.hair.style.droop = 4;
+  sc.physics.air_drag = 5e-4f;
+  sc.physics.k_phi = sc.physics.k_theta = 8e-4f;
+  sc.physics.k_root = 3e-3f;
+  sc.physics.integrator = PhysicsDesc::Integrator::Implicit;
+  sc.physics.hair_hair = PhysicsDesc::HairHair::Off;
+  sc.physics.sag_free = true;
+  const Model m = style::buildModel(sc);
+  const Model::SagFree& sf = m.sag_free[levelIndex(Level::Strand)];
+  Controls c = stillControls(sc);
+  c.gravity_enabled = true;
+  c.head_collision = true;
+  State s = sim::makeState(m, c, sim::LodMode::Strands);
+  const SkeletonPool& p = m.pool(Level::Strand);
+  auto curvature = [&](const NodeState& ns) {  // mean turning per metre over the strands
+    double turn = 0, len = 0;
+    for (int k = 0; k < p.skeleton_count; ++k) {
+      const int o = p.node_offset[k], n = p.nodeCount(k);
+      for (int i = 1; i + 1 < n; ++i) {
+        const Vec3 a = ns.position(o + i) - ns.position(o + i - 1);
+        const Vec3 b = ns.position(o + i + 1) - ns.position(o + i);
+        turn += std::acos(std::clamp(double(a.normalized().dot(b.normalized())), -1.0, 1.0));
+        len += a.norm();
+      }
+    }
+    return turn / len;
+  };
+  const double before = curvature(s.level(Level::Strand));
+  const float top = m.head.ellipsoid_center.y() + m.head.ellipsoid_radii.y() + 0.03f;
+  int risen = 0;
+  sim::Stepper st;
+  for (int f = 0; f < test::underSanitizer(60); ++f) {
+    sim::step(m, s, c, 1.0 / 30, st);
+    const NodeState& ns = s.level(Level::Strand);
+    for (int k = 0; k < p.skeleton_count; ++k)
+      for (int i = 0; i < p.nodeCount(k); ++i)
+        if (ns.position(p.node_offset[k] + i).y() > top) {
+          ++risen;
+          break;
+        }
+  }
+  const double after = curvature(s.level(Level::Strand));
+  std::printf(
+      "curls on the head: %d of %d nodes held by the head, %d joints at the limit; "
+      "curvature %.1f -> %.1f 1/m; %d strand-frames more than 3 cm above the head\n",
+      sf.supported, p.nodeCount(0) * p.skeleton_count, sf.capped, before, after, risen);
+  EXPECT_GT(sf.supported, 0);
+  EXPECT_EQ(sf.capped, 0);
+  EXPECT_GT(after, 0.95 * before);
+  EXPECT_LE(risen, test::underSanitizer(60) * p.skeleton_count / 200);  // 0.5 %
 }
 
 }  // namespace
