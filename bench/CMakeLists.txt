@@ -1,6 +1,7 @@
 add_executable(bench_dynamics bench_dynamics.cpp)
-target_link_libraries(bench_dynamics PRIVATE hairlod_sim hairlod_style hairlod_options
+target_link_libraries(bench_dynamics PRIVATE hairlod_sim hairlod_style hairlod_io hairlod_options
   benchmark::benchmark TBB::tbb)
+target_compile_definitions(bench_dynamics PRIVATE HAIRLOD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 set_target_properties(bench_dynamics PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 
 add_executable(bench_lod bench_lod.cpp)

@@ -1,7 +1,7 @@
 // Strands-only dynamics of the default head (8045 strands): the cost of one 1/30 s
-// frame at the default sub-steps (4 RK4 steps, length restore), and of the curls of
-// scenes/fig1-long-curly-red.json by RK4 and by the implicit step, at the default k_φ and
-// at k_φ = 8e-4. Each frame is a whole
+// frame at the stable sub-steps (RK4, length restore) and by the implicit step; of
+// scenes/fig1-long-curly-red.json as shipped; and of fig1's curl on the default drape by
+// RK4 and by the implicit step, at the default k_φ and at k_φ = 8e-4. Each frame is a whole
 // sim::step, so the motion is the real simulation's (the collision pass after the dynamics
 // keeps the hair on the head), but the time reported is the step's own dynamics timer
 // (StepStats::dyn_ms: the inputs and the integration). The collision pass is
@@ -14,6 +14,7 @@
 #include <chrono>
 
 #include "core/controls.h"
+#include "io/scene_json.h"
 #include "sim/dynamics_kernel.h"
 #include "sim/step.h"
 #include "style/model_builder.h"
@@ -27,8 +28,8 @@ const Model& defaultModel() {
   return model;
 }
 
-// the curls of scenes/fig1-long-curly-red.json (its style, wind and still head);
-// config: bit 0 the implicit integrator, bit 1 k_φ = k_θ = 8e-4
+// fig1's curl (35° a node, 4.5 cm period, 45 cm) on the default drape, fig1's wind and still
+// head, the default springs; config: bit 0 the implicit integrator, bit 1 k_φ = k_θ = 8e-4
 const Model& curlsModel(int config) {
   static Model models[4];
   Model& m = models[config];
@@ -113,6 +114,18 @@ void BM_DynamicsDefaultHeadImplicit(benchmark::State& bs) {
   runFrames(bs, Controls::fromScene(model.scene), model);
 }
 BENCHMARK(BM_DynamicsDefaultHeadImplicit)
+    ->Arg(2)
+    ->Unit(benchmark::kMillisecond)
+    ->UseManualTime()
+    ->MinTime(0.4);
+
+// scenes/fig1-long-curly-red.json as shipped (sag-free stiff curls by the implicit step)
+void BM_DynamicsFig1Scene(benchmark::State& bs) {
+  static const Model model =
+      style::buildModel(io::readScene(HAIRLOD_SOURCE_DIR "/scenes/fig1-long-curly-red.json"));
+  runFrames(bs, Controls::fromScene(model.scene), model);
+}
+BENCHMARK(BM_DynamicsFig1Scene)
     ->Arg(2)
     ->Unit(benchmark::kMillisecond)
     ->UseManualTime()
