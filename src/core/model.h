@@ -22,7 +22,7 @@ constexpr int kMaxNodes = 64;
 /// clamped here (a bend of about 160°) so that a hair folded back on itself stays finite.
 constexpr float kTransportMinDen = 0.05f;
 /// Floats per node and lane in SkeletonPool::block_consts.
-constexpr int kBlockConsts = 8;
+constexpr int kBlockConsts = 9;
 
 /// Every skeleton of one level of detail, structure-of-arrays.
 /// A skeleton's nodes are node_offset[s] .. node_offset[s+1]-1; node 0 is the root.
@@ -66,8 +66,10 @@ struct SkeletonPool {
   std::vector<int> block_lanes;          // (nblock) live lanes in each block
   std::vector<int> block_consts_offset;  // (nblock) first float of each block in block_consts
   std::vector<float> block_consts;  // per block, node-major: [node][κ̄x, κ̄y, 0, length, qx,
-                                    //   qy, 0, mass][lane] (kLanes lanes; κ̄ the rest bend, q
-                                    //   the azimuthal direction): what the kernel reads
+                                    //   qy, 0, mass, c][lane] (kLanes lanes; κ̄ the rest bend,
+                                    //   q the azimuthal direction, c the joint's rest
+                                    //   stiffness factor, rod::restStiffnessFactor): what the
+                                    //   kernel reads
 
   int nodeCount(int s) const { return node_offset[s + 1] - node_offset[s]; }
   /// How many strands skeleton s stands for in its parent's mean: a cluster its strands,

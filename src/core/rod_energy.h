@@ -15,20 +15,22 @@
 //
 // is the discrete curvature binormal of discrete elastic rods (Bergou et al. 2008) in the
 // joint's frame: a map of the sphere of directions onto the plane that is conformal (its
-// derivative is 2/(1 + a_z) times a rotation) and unbounded, so a joint can hold any torque
-// and its stiffness does not change with the rest it is given. The joint's energy is
+// derivative is s(a) = 2/(1 + a_z) times a rotation) and unbounded, so a joint can hold any
+// torque. The joint's energy is
 //
-//   E_i = ½ k_i |κ_i − κ̄_i|² + ½ w ((κ_i − κ̄_i)·q_i)²
+//   E_i = ½ c_i k_i |κ_i − κ̄_i|² + ½ c_i w ((κ_i − κ̄_i)·q_i)²,   c_i = 1 / s(r_i)²
 //
 // with κ̄_i the rest bend (the styled direction's, or the sag-free one), k_i = k_root at the
 // root and k_φ elsewhere, q_i = (r_x, r_y) / max(|r_xy|, s0) the azimuthal direction in the
 // bend plane of the styled rest direction r_i (zero at the root) and w = k_θ − k_φ: a change
 // of the bend costs k_φ, a turn of its azimuth k_θ (as arc), and a straight rest direction has
-// no azimuth. E = Σ E_i depends on the positions alone (the transport is a function of them),
-// so the spring forces −∂E/∂x are exact, conservative, sum to zero over the nodes and vanish
-// at the rest shape, a minimum (E ≥ 0 = E(rest)). The gradient is taken by reverse-mode
-// differentiation through the transport, O(n) per skeleton (springGradient). A fold beyond
-// about 160° (1 + a_z < 0.05) is clamped, like the transport.
+// no azimuth. c_i = ((1 + r_z)/2)² = cos⁴(φ0/2) makes those the paper's angular stiffnesses
+// at the styled direction, whatever its bend (without it a joint bent φ0 at rest would be
+// 1/cos⁴(φ0/2) stiffer: 2.2× at 70°). E = Σ E_i depends on the positions alone (the transport is a
+// function of them), so the spring forces −∂E/∂x are exact, conservative, sum to zero over the
+// nodes and vanish at the rest shape, a minimum (E ≥ 0 = E(rest)). The gradient is taken by
+// reverse-mode differentiation through the transport, O(n) per skeleton (springGradient). A fold
+// beyond about 160° (1 + a_z < 0.05) is clamped, like the transport.
 
 #include <algorithm>
 #include <cmath>
@@ -121,6 +123,14 @@ inline Vec3 azimuthDirection(const Vec3& r, bool root) {
   if (root) return Vec3::Zero();
   const float s = std::sqrt(r.x() * r.x() + r.y() * r.y());
   return Vec3(r.x(), r.y(), 0.0f) / std::max(s, kS0);
+}
+
+/// c = ((1 + r_z)/2)², the joint's stiffness in bend units over its angular stiffness at the
+/// styled direction r (1/s(r)², s unclamped: a rest folded past the clamp is as soft as the
+/// clamp's), docs above.
+inline float restStiffnessFactor(const Vec3& r) {
+  const float h = 0.5f * std::max(1.0f + r.z(), kTransportMinDen);
+  return h * h;
 }
 
 /// 2 / (1 + a_z), clamped like the transport, and whether the clamp is off (1) or on (0).

@@ -58,9 +58,10 @@ double springEnergy(const Model& model, Level level, int s, const NodeState& nod
       n, x, d3(rotation * pool.root_tangent[s]), d3(rotation * pool.root_normal[s]),
       [&](int i) {
         rod::Joint<double> j;
+        const double c = rod::restStiffnessFactor(pool.rest_direction[o + i]);
         j.rest = d3(target(o + i));
-        j.aniso = d3(rod::azimuthDirection(pool.rest_direction[o + i], i == 0));
-        j.k = i == 0 ? ph.k_root : ph.k_phi;
+        j.aniso = d3(rod::azimuthDirection(pool.rest_direction[o + i], i == 0)) * std::sqrt(c);
+        j.k = (i == 0 ? ph.k_root : ph.k_phi) * c;
         return j;
       },
       double(ph.k_theta) - ph.k_phi, f);

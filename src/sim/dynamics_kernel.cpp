@@ -65,6 +65,8 @@ struct BlockConsts {
   V3 aniso(int i) const { return {load(at(i, 4)), load(at(i, 5)), load(at(i, 6))}; }
   // mass of node i
   V mass(int i) const { return load(at(i, 7)); }
+  // joint i's rest stiffness factor (rod::restStiffnessFactor)
+  V stiff(int i) const { return load(at(i, 8)); }
 };
 
 // Parameters shared by every block.
@@ -125,8 +127,10 @@ template <bool kAniso>
 inline rod::Joint<V> joint(const Params& P, const BlockConsts& c, int i) {
   rod::Joint<V> j;
   j.rest = c.rest(i);
-  j.k = splat(i == 0 ? P.k_root : P.k_phi);
-  j.aniso = kAniso ? c.aniso(i) : V3{splat(0), splat(0), splat(0)};
+  const V f = c.stiff(i);
+  j.k = splat(i == 0 ? P.k_root : P.k_phi) * f;
+  // c_i w q qᵀ = w (√c_i q)(√c_i q)ᵀ
+  j.aniso = kAniso ? c.aniso(i) * vsqrt(f) : V3{splat(0), splat(0), splat(0)};
   return j;
 }
 
@@ -453,7 +457,8 @@ void solveImplicit(const Params& P, const BlockConsts& c, const Nodes& x, const 
     const int first = i == 0 ? 1 : 0;  // node i−1 exists from joint 1 on
     // preconditioner: s_k K_i in local directions, the bend map being 2/(1 + a_z) times a
     // rotation (a quarter turn about z near a = z; taken so for q); damping: h c I
-    const V k = splat(i == 0 ? P.k_root : P.k_phi);
+    const V f = c.stiff(i);
+    const V k = splat(i == 0 ? P.k_root : P.k_phi) * f;
     const V scale = springs ? rod::bendScale(s.a[i]) : splat(1);
     const V alpha = k * sk * scale * scale;
     V3 qw{splat(0), splat(0), splat(0)};
@@ -463,7 +468,7 @@ void solveImplicit(const Params& P, const BlockConsts& c, const Nodes& x, const 
       const V3& U = s.fr.U[i];
       const V3& Z = s.fr.Z[i];
       qw = U * q.y - cross(Z, U) * q.x;
-      beta = w * sk * scale * scale;
+      beta = w * f * sk * scale * scale;
     }
     // the joint's damped rate J̃ (v − v_rigid)
     V3 rel{splat(0), splat(0), splat(0)};

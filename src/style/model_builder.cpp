@@ -118,10 +118,12 @@ void buildBlocks(SkeletonPool& pool) {
   pool.max_bend_stiffening = pool.max_root_stiffening = 1.0f;
   for (int s = 0; s < pool.skeleton_count; ++s)
     for (int i = pool.node_offset[s]; i + 1 < pool.node_offset[s + 1]; ++i) {
+      // a joint's stiffness at its rest in angle terms over the parameter's: c·s² (1 but for
+      // the clamp, rod::restStiffnessFactor)
       const Vec3& r = pool.rest_direction[i];
       const float f = 2.0f / std::max(1.0f + r.z(), kTransportMinDen);
       float& m = i == pool.node_offset[s] ? pool.max_root_stiffening : pool.max_bend_stiffening;
-      m = std::max(m, f * f);
+      m = std::max(m, rod::restStiffnessFactor(r) * f * f);
     }
   for (int s = 0; s < pool.skeleton_count; ++s)
     for (int i = pool.node_offset[s]; i + 1 < pool.node_offset[s + 1]; ++i)
@@ -151,8 +153,10 @@ void buildBlocks(SkeletonPool& pool) {
             value = pool.segment_length[k];
           else if (comp < 7)
             value = rod::azimuthDirection(pool.rest_direction[k], node == 0)[comp - 4];
-          else
+          else if (comp == 7)
             value = pool.node_mass[k];
+          else
+            value = rod::restStiffnessFactor(pool.rest_direction[k]);
           pool.block_consts.push_back(value);
         }
     i = j;

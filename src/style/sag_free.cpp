@@ -90,10 +90,11 @@ SagFreeStats solveSagFree(SkeletonPool& pool, const PhysicsDesc& ph, const Vec3&
       const D3 ga{dot(U, G), dot(Y, G), dot(Z, G)};
       const double sc = rod::bendScale(a[i]);
       D3 gk = rod::bendTangent(a[i], ga) * (1.0 / (sc * sc));
-      // κ̄ = κ − K⁻¹ g_κ, K = k I + w q qᵀ
-      const double k = i == 0 ? ph.k_root : ph.k_phi;
+      // κ̄ = κ − K⁻¹ g_κ, K = c (k I + w q qᵀ)
+      const double rc = rod::restStiffnessFactor(pool.rest_direction[o + i]);
+      const double k = (i == 0 ? ph.k_root : ph.k_phi) * rc;
       const D3 q = d3(rod::azimuthDirection(pool.rest_direction[o + i], i == 0));
-      const double wi = i == 0 ? 0.0 : w;
+      const double wi = i == 0 ? 0.0 : w * rc;
       D3 change{0, 0, 0};
       if (k > 0) {
         const double qq = dot(q, q);
