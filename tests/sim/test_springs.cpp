@@ -410,40 +410,45 @@ namespace {
 // limit, no support from the head: these cases keep the head out of the simulation)
 Model springsOnly(const SceneDesc& sc, bool on) {
   Model m = style::buildModel(sc);
-  if (on) {
-    SkeletonPool& p = m.pools[levelIndex(Level::Strand)];
-    style::solveSagFree(p, sc.physics, sc.physics.gravity, 100);
-    style::buildBlocks(p);
-  }
+  if (on)
+    for (SkeletonPool& p : m.pools) {
+      style::solveSagFree(p, sc.physics, sc.physics.gravity, 100);
+      style::buildBlocks(p);
+    }
   return m;
 }
 
 TEST(SagFree, TheSolveIsTheStaticEquilibriumOfTheStyledShape) {
-  // every style, no limit: at the styled shape, spring forces, weight and tensions balance
-  // at every node, computed here from the energy in double precision (springEnergy), node by
-  // node from the tip (what is left across a segment after its tension takes the part
-  // along it)
+  // every style and every level (a strip and a cluster hold their strands' mean shape), no
+  // limit: at the styled shape, spring forces, weight and tensions balance at every node,
+  // computed here from the energy in double precision (springEnergy), node by node from the
+  // tip (what is left across a segment after its tension takes the part along it)
   for (const StyleKind kind : {StyleKind::Straight, StyleKind::Wavy, StyleKind::Curly}) {
     for (const bool on : {true, false}) {
       SceneDesc sc = smallScene(kind);
       sc.physics.k_theta = 1.5f * sc.physics.k_phi;
       const Model m = springsOnly(sc, on);
-      const State s = sim::makeState(m, stillControls(sc), sim::LodMode::Strands);
-      const NodeState& ns = s.level(Level::Strand);
-      const SkeletonPool& p = m.pool(Level::Strand);
       double worst = 0, weight = 0;
-      for (int k = 0; k < p.skeleton_count; ++k) {
-        const int o = p.node_offset[k], n = p.nodeCount(k);
-        std::vector<Vec3d> f(n, Vec3d::Zero());
-        sim::springEnergy(m, Level::Strand, k, ns, Mat3::Identity(), f.data());
-        Vec3d carry = Vec3d::Zero();
-        for (int i = n - 1; i >= 1; --i) {
-          const Vec3d w = double(p.node_mass[o + i]) * sc.physics.gravity.cast<double>();
-          const Vec3d tot = f[i] + w + carry;
-          const Vec3d d = (ns.position(o + i) - ns.position(o + i - 1)).cast<double>().normalized();
-          worst = std::max(worst, (tot - d * d.dot(tot)).norm());
-          weight = std::max(weight, w.norm());
-          carry = d * d.dot(tot);
+      for (const auto& [level, mode] : {std::pair{Level::Strand, sim::LodMode::Strands},
+                                        std::pair{Level::Cluster, sim::LodMode::Clusters},
+                                        std::pair{Level::Strip, sim::LodMode::Strips}}) {
+        const State s = sim::makeState(m, stillControls(sc), mode);
+        const NodeState& ns = s.level(level);
+        const SkeletonPool& p = m.pool(level);
+        for (int k = 0; k < p.skeleton_count; ++k) {
+          const int o = p.node_offset[k], n = p.nodeCount(k);
+          std::vector<Vec3d> f(n, Vec3d::Zero());
+          sim::springEnergy(m, level, k, ns, Mat3::Identity(), f.data());
+          Vec3d carry = Vec3d::Zero();
+          for (int i = n - 1; i >= 1; --i) {
+            const Vec3d w = double(p.node_mass[o + i]) * sc.physics.gravity.cast<double>();
+            const Vec3d tot = f[i] + w + carry;
+            const Vec3d d =
+                (ns.position(o + i) - ns.position(o + i - 1)).cast<double>().normalized();
+            worst = std::max(worst, (tot - d * d.dot(tot)).norm());
+            weight = std::max(weight, w.norm());
+            carry = d * d.dot(tot);
+          }
         }
       }
       std::printf(
