@@ -3,12 +3,15 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <string>
 
 #include "io/png_file.h"
+#include "io/scene_json.h"
 #include "render_fixture.h"
 
 namespace hairlod::render {
@@ -75,6 +78,73 @@ TEST(GlRenderer, HairCoversTheExpectedRegion) {
       }
   ASSERT_GT(count, 0);
   EXPECT_NEAR(static_cast<double>(sx) / count, 64.0, 8.0);
+}
+
+// hue (degrees), HSV saturation and value of an sRGB colour (0..1)
+struct Hsv {
+  double hue, saturation, value;
+};
+Hsv hsv(double r, double g, double b) {
+  const double mx = std::max({r, g, b}), mn = std::min({r, g, b}), c = mx - mn;
+  double h = 0;
+  if (c > 1e-9) {
+    if (mx == r)
+      h = std::fmod((g - b) / c + 6.0, 6.0);
+    else if (mx == g)
+      h = (b - r) / c + 2.0;
+    else
+      h = (r - g) / c + 4.0;
+  }
+  return {60.0 * h, mx > 0 ? c / mx : 0.0, mx};
+}
+double srgb(double linear) {
+  return linear <= 0.0031308 ? 12.92 * linear : 1.055 * std::pow(linear, 1.0 / 2.4) - 0.055;
+}
+
+TEST(GlRenderer, HairIsDrawnInTheScenesColour) {
+  // each shipped scene's hair colour, drawn small from behind: the mean colour of the hair's
+  // pixels has the hue of hair.color (sRGB-encoded) within 15°, at least half its saturation
+  // (the white highlights take some) and its value within a factor of 1.6 (light and shadow
+  // move it). The fixed beige tip colour there was before drew fig2's brown at value 0.63
+  // against 0.35 (fails here), fig1's red at hue 19° against 16° (passes: seen from behind,
+  // the roots' colour dominates)
+  REQUIRE_CONTEXT();
+  for (const char* file : {"scenes/fig1-long-curly-red.json", "scenes/fig2-short-wavy-brown.json",
+                           "scenes/default.json"}) {
+    const SceneDesc scene = io::readScene(std::string(HAIRLOD_SOURCE_DIR) + "/" + file);
+    SceneDesc d = tinySceneDesc(96);
+    d.hair = scene.hair;
+    d.hair.strands = 600;
+    d.hair.strips = 20;
+    d.physics = scene.physics;
+    d.render.tip_color = scene.render.tip_color;
+    TinyScene t;
+    prepare(t, d, LodMode::Strands);
+    Image im;
+    renderTiny(t, im);
+    const Image bg = backgroundOf(t);
+    double sum[3] = {0, 0, 0};
+    int n = 0;
+    for (int y = 20; y < 76; ++y)
+      for (int x = 20; x < 76; ++x)
+        if (hairPixels(im, bg, 24, x, y, x + 1, y + 1)) {
+          for (int c = 0; c < 3; ++c) sum[c] += im.pixel(x, y)[c] / 255.0;
+          ++n;
+        }
+    ASSERT_GT(n, 500) << file;
+    const Hsv got = hsv(sum[0] / n, sum[1] / n, sum[2] / n);
+    const float* c = d.hair.color;
+    const Hsv want = hsv(srgb(c[0]), srgb(c[1]), srgb(c[2]));
+    double dh = std::abs(got.hue - want.hue);
+    dh = std::min(dh, 360 - dh);
+    std::printf(
+        "%s: hair pixels hue %.0f saturation %.2f value %.2f; hair.color %.0f, %.2f, %.2f\n", file,
+        got.hue, got.saturation, got.value, want.hue, want.saturation, want.value);
+    EXPECT_LT(dh, 15.0) << file;
+    EXPECT_GT(got.saturation, 0.5 * want.saturation) << file;
+    EXPECT_GT(got.value, want.value / 1.6) << file;
+    EXPECT_LT(got.value, want.value * 1.6) << file;
+  }
 }
 
 TEST(GlRenderer, ShadowedSideIsDarkerWithOpacityShadows) {
