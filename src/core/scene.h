@@ -27,6 +27,7 @@ struct StyleDesc {
   float variation = 0.3f;          // tip/root ratio - 1 of the angle and segment length
   float lift_deg = 20.0f;          // angle of the first segment above the scalp
   float droop = 1.0f;              // how fast the rest shape turns down with the head (0..4)
+  float layer_gap = 0.008f;        // m, how far the hair from the parting lies over the lowest
   float jitter_deg = 3.0f;         // per-strand random change of the rest angles
   float smoothness = 0.025f;       // m, longest segment for straight hair
 };

@@ -454,6 +454,7 @@ void readStyle(Obj o, StyleDesc& s) {
   o.number("variation", s.variation, {-0.9, 3});
   o.number("lift_deg", s.lift_deg, {-30, 90, kDeg});
   o.number("droop", s.droop, {0, 4});
+  o.number("layer_gap", s.layer_gap, {0, 0.05, kM});
   o.number("jitter_deg", s.jitter_deg, {0, 45, kDeg});
   o.number("smoothness", s.smoothness, {0.002, 0.5, kM});
   o.finish();
@@ -800,6 +801,7 @@ Json styleJson(const StyleDesc& s) {
   j["variation"] = floatJson(s.variation);
   j["lift_deg"] = floatJson(s.lift_deg);
   j["droop"] = floatJson(s.droop);
+  j["layer_gap"] = floatJson(s.layer_gap);
   j["jitter_deg"] = floatJson(s.jitter_deg);
   j["smoothness"] = floatJson(s.smoothness);
   return j;

@@ -87,8 +87,8 @@ void styledShape(const Head& head, const PhysicsDesc& physics, const StyleDesc& 
         static_cast<float>(degToRad(style.angle_deg)) * (1.0f + std::max(0.0f, style.variation));
     amplitude = seg_max * std::sin(std::min(a_max, 1.5f));
   }
-  const float clearance =
-      physics.collision_offset + 0.002f + amplitude + 0.008f * std::clamp(layer, 0.0f, 1.0f);
+  const float clearance = physics.collision_offset + 0.002f + amplitude +
+                          style.layer_gap * std::clamp(layer, 0.0f, 1.0f);
   const Vec3 radii = head.ellipsoid_radii + Vec3::Constant(clearance);
   constexpr float kTurnRadius = 0.12f;  // m: droop 1 turns 90° in about 19 cm
   std::vector<Vec3> base(static_cast<std::size_t>(n));

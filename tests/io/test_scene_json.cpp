@@ -23,6 +23,7 @@ void expectSameStyle(const StyleDesc& a, const StyleDesc& b, const std::string& 
   EXPECT_EQ(a.variation, b.variation);
   EXPECT_EQ(a.lift_deg, b.lift_deg);
   EXPECT_EQ(a.droop, b.droop);
+  EXPECT_EQ(a.layer_gap, b.layer_gap);
   EXPECT_EQ(a.jitter_deg, b.jitter_deg);
   EXPECT_EQ(a.smoothness, b.smoothness);
 }
@@ -238,6 +239,7 @@ SceneDesc nonDefaultScene() {
   s.hair.style.variation = -0.5f;
   s.hair.style.lift_deg = -10.0f;
   s.hair.style.droop = 2.5f;
+  s.hair.style.layer_gap = 0.003f;
   s.hair.style.jitter_deg = 7.0f;
   s.hair.style.smoothness = 0.01f;
   SectionStyle sec;
@@ -444,7 +446,7 @@ TEST(SceneJson, ParsesHair) {
 TEST(SceneJson, ParsesStyle) {
   const SceneDesc s = parseScene(R"({"hair": {"style": {"kind": "straight", "length": 0.2,
       "length_variation": 0.1, "angle_deg": 10, "period": 0.02, "variation": 0.5,
-      "lift_deg": 30, "droop": 2, "jitter_deg": 1, "smoothness": 0.01}}})",
+      "lift_deg": 30, "droop": 2, "layer_gap": 0.004, "jitter_deg": 1, "smoothness": 0.01}}})",
                                  "a.json");
   const StyleDesc& st = s.hair.style;
   EXPECT_EQ(st.kind, StyleKind::Straight);
@@ -455,6 +457,7 @@ TEST(SceneJson, ParsesStyle) {
   EXPECT_EQ(st.variation, 0.5f);
   EXPECT_EQ(st.lift_deg, 30.0f);
   EXPECT_EQ(st.droop, 2.0f);
+  EXPECT_EQ(st.layer_gap, 0.004f);
   EXPECT_EQ(st.jitter_deg, 1.0f);
   EXPECT_EQ(st.smoothness, 0.01f);
 }

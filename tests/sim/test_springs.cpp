@@ -491,12 +491,12 @@ TEST(SagFree, ShortHairTheSpringsCanHoldHangsStillForFiveSeconds) {
 }
 
 TEST(SagFree, CurlsLyingOnTheHeadRestOnItAndHold) {
-  // fig1's groom, fewer strands: long stiff curls combed down over the head, gravity and the
-  // head on, wind and hair–hair off, 2 s. The solve lets the head carry what lies on it, so
-  // hardly a joint needs more than its limit (1 measured); the curls keep their
-  // curvature and no strand rises off the head. Without the head's support the same solve
-  // caps 259 joints over the crown and their pre-bent springs throw strands up above the head
-  // (651 strand-frames against 42).
+  // fig1's groom with the default layer_gap, fewer strands: long stiff curls combed down over
+  // the head, gravity and the head on, wind and hair–hair off, 2 s. The solve lets the head
+  // carry what lies on it, so hardly a joint needs more than its limit (1 measured); the curls
+  // keep their curvature and no strand rises off the head. Without the head's support the
+  // same solve caps 259 joints over the crown and their pre-bent springs throw strands up
+  // above the head (651 strand-frames against 42).
   SceneDesc sc = smallScene(StyleKind::Curly);
   sc.hair.strands = 400;
   sc.hair.strips = 40;
