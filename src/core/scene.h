@@ -157,7 +157,7 @@ struct HairDesc {
   float cluster_radius_bottom = 0.007f;  // m
   int min_nodes = 8;
   int max_nodes = 40;
-  float color[3] = {0.35f, 0.22f, 0.12f};  // linear RGB
+  float color[3] = {0.1f, 0.055f, 0.028f};  // linear RGB
 };
 
 /// One camera keyframe (times increasing); between keys position, target and field of
