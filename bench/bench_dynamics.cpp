@@ -81,16 +81,16 @@ void runFrames(benchmark::State& bs, Controls controls, const Model& model) {
   bs.counters["step_ms"] = step_ms / static_cast<double>(bs.iterations());
 }
 
+// every case: milliseconds of the step's own dynamics timer, at least 0.4 s of frames
+void timedFrames(benchmark::internal::Benchmark* b) {
+  b->Unit(benchmark::kMillisecond)->UseManualTime()->MinTime(0.4);
+}
+
 // the default scene: wind with gusts, still head
 void BM_DynamicsDefaultHead(benchmark::State& bs) {
   runFrames(bs, Controls::fromScene(defaultModel().scene), defaultModel());
 }
-BENCHMARK(BM_DynamicsDefaultHead)
-    ->Arg(1)
-    ->Arg(2)
-    ->Unit(benchmark::kMillisecond)
-    ->UseManualTime()
-    ->MinTime(0.4);
+BENCHMARK(BM_DynamicsDefaultHead)->Arg(1)->Arg(2)->Apply(timedFrames);
 
 // the same with the head shaking
 void BM_DynamicsShakingHead(benchmark::State& bs) {
@@ -98,11 +98,7 @@ void BM_DynamicsShakingHead(benchmark::State& bs) {
   c.motion.kind = MotionKind::Shake;
   runFrames(bs, c, defaultModel());
 }
-BENCHMARK(BM_DynamicsShakingHead)
-    ->Arg(2)
-    ->Unit(benchmark::kMillisecond)
-    ->UseManualTime()
-    ->MinTime(0.4);
+BENCHMARK(BM_DynamicsShakingHead)->Arg(2)->Apply(timedFrames);
 
 // the default head stepped by the implicit integrator
 void BM_DynamicsDefaultHeadImplicit(benchmark::State& bs) {
@@ -113,11 +109,7 @@ void BM_DynamicsDefaultHeadImplicit(benchmark::State& bs) {
   }();
   runFrames(bs, Controls::fromScene(model.scene), model);
 }
-BENCHMARK(BM_DynamicsDefaultHeadImplicit)
-    ->Arg(2)
-    ->Unit(benchmark::kMillisecond)
-    ->UseManualTime()
-    ->MinTime(0.4);
+BENCHMARK(BM_DynamicsDefaultHeadImplicit)->Arg(2)->Apply(timedFrames);
 
 // scenes/fig1-long-curly-red.json as shipped (sag-free stiff curls by the implicit step)
 void BM_DynamicsFig1Scene(benchmark::State& bs) {
@@ -125,41 +117,17 @@ void BM_DynamicsFig1Scene(benchmark::State& bs) {
       style::buildModel(io::readScene(HAIRLOD_SOURCE_DIR "/scenes/fig1-long-curly-red.json"));
   runFrames(bs, Controls::fromScene(model.scene), model);
 }
-BENCHMARK(BM_DynamicsFig1Scene)
-    ->Arg(2)
-    ->Unit(benchmark::kMillisecond)
-    ->UseManualTime()
-    ->MinTime(0.4);
+BENCHMARK(BM_DynamicsFig1Scene)->Arg(2)->Apply(timedFrames);
 
 // curls: RK4 and implicit at the default stiffness, then at k_φ = 8e-4 (2 threads)
 template <int kConfig>
 void BM_DynamicsCurls(benchmark::State& bs) {
   runFrames(bs, Controls::fromScene(curlsModel(kConfig).scene), curlsModel(kConfig));
 }
-BENCHMARK(BM_DynamicsCurls<0>)
-    ->Name("BM_DynamicsCurls/rk4")
-    ->Arg(2)
-    ->Unit(benchmark::kMillisecond)
-    ->UseManualTime()
-    ->MinTime(0.4);
-BENCHMARK(BM_DynamicsCurls<1>)
-    ->Name("BM_DynamicsCurls/implicit")
-    ->Arg(2)
-    ->Unit(benchmark::kMillisecond)
-    ->UseManualTime()
-    ->MinTime(0.4);
-BENCHMARK(BM_DynamicsCurls<2>)
-    ->Name("BM_DynamicsCurls/rk4_stiff")
-    ->Arg(2)
-    ->Unit(benchmark::kMillisecond)
-    ->UseManualTime()
-    ->MinTime(0.4);
-BENCHMARK(BM_DynamicsCurls<3>)
-    ->Name("BM_DynamicsCurls/implicit_stiff")
-    ->Arg(2)
-    ->Unit(benchmark::kMillisecond)
-    ->UseManualTime()
-    ->MinTime(0.4);
+BENCHMARK(BM_DynamicsCurls<0>)->Name("BM_DynamicsCurls/rk4")->Arg(2)->Apply(timedFrames);
+BENCHMARK(BM_DynamicsCurls<1>)->Name("BM_DynamicsCurls/implicit")->Arg(2)->Apply(timedFrames);
+BENCHMARK(BM_DynamicsCurls<2>)->Name("BM_DynamicsCurls/rk4_stiff")->Arg(2)->Apply(timedFrames);
+BENCHMARK(BM_DynamicsCurls<3>)->Name("BM_DynamicsCurls/implicit_stiff")->Arg(2)->Apply(timedFrames);
 
 }  // namespace
 
