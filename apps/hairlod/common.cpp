@@ -47,21 +47,30 @@ Model loadModel(const SceneDesc& scene) {
                                   has_body ? &body : nullptr);
   if (has_rest) {
     // say what the resampling onto the skeletons kept, where it lost detail
-    float kept = 1.0f;
-    int fewest = kMaxNodes, points = 0;
-    for (const Section& s : model.sections) {
-      kept = std::min(kept, s.arc_kept);
-      fewest = std::min(fewest, s.node_count);
-      points = std::max(points, s.file_points);
-    }
-    if (kept < 0.99f)
+    const RestCurvesKept k = restCurvesKept(model);
+    if (k.least_arc < 0.99f)
       fmt::print(stderr,
                  "hairlod: note: {}: curves of up to {} points resampled onto {} or more nodes "
                  "a skeleton keep {:.1f} % of their arc length at least (hairlod info lists "
                  "each section)\n",
-                 scene.hair.file, points, fewest, 100.0f * kept);
+                 scene.hair.file, k.most_points, k.fewest_nodes, 100.0f * k.least_arc);
   }
   return model;
+}
+
+RestCurvesKept restCurvesKept(const Model& model) {
+  RestCurvesKept k;
+  double sum = 0;
+  for (const Section& s : model.sections) {
+    k.fewest_nodes = std::min(k.fewest_nodes, s.node_count);
+    k.most_nodes = std::max(k.most_nodes, s.node_count);
+    k.fewest_points = std::min(k.fewest_points, s.file_points);
+    k.most_points = std::max(k.most_points, s.file_points);
+    k.least_arc = std::min(k.least_arc, s.arc_kept);
+    sum += s.arc_kept;
+  }
+  if (!model.sections.empty()) k.mean_arc = static_cast<float>(sum / model.sections.size());
+  return k;
 }
 
 Progress::Progress(std::string label, int total)

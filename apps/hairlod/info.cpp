@@ -40,20 +40,13 @@ void runInfo(const std::string& scene_path) {
   fmt::print("sections     {} rows of strips; {}–{} nodes per skeleton\n", rings, nmin, nmax);
   if (!sc.hair.file.empty()) {
     // what each section keeps of its rest curves: nodes against the file's points, arc length
-    int pmin = 1 << 30, pmax = 0;
-    float kept_min = 1.0f, kept_sum = 0.0f;
-    for (const Section& s : model.sections) {
-      pmin = std::min(pmin, s.file_points);
-      pmax = std::max(pmax, s.file_points);
-      kept_min = std::min(kept_min, s.arc_kept);
-      kept_sum += s.arc_kept;
-    }
+    const RestCurvesKept k = restCurvesKept(model);
     fmt::print(
         "rest curves  {}: sections keep {}–{} nodes of curves of {}–{} points (hair.file_nodes "
         "\"{}\"); arc length kept {:.1f} % mean, {:.1f} % at least\n",
-        sc.hair.file, nmin, nmax, pmin, pmax,
-        sc.hair.file_nodes == HairDesc::FileNodes::Detail ? "detail" : "style",
-        100.0f * kept_sum / static_cast<float>(model.sections.size()), 100.0f * kept_min);
+        sc.hair.file, k.fewest_nodes, k.most_nodes, k.fewest_points, k.most_points,
+        sc.hair.file_nodes == HairDesc::FileNodes::Detail ? "detail" : "style", 100.0f * k.mean_arc,
+        100.0f * k.least_arc);
     for (const Section& s : model.sections)
       fmt::print("  section {:>4}: {:>2} nodes of {:>3} points, {:.1f} % of the arc\n", s.strip,
                  s.node_count, s.file_points, 100.0f * s.arc_kept);
