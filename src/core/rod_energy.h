@@ -190,6 +190,22 @@ struct Joint {
   T k;
 };
 
+/// Joint k of `pool` in double precision (root: the first joint of its skeleton): the rest
+/// target, and the stiffness c (k_i I + w q qᵀ) of the docs above written as the kernel holds
+/// it, k_i c I + w (√c q)(√c q)ᵀ, w = k_θ − k_φ passed apart.
+inline Joint<double> poolJoint(const SkeletonPool& pool, const PhysicsDesc& ph, int k, bool root) {
+  const Vec3& r = pool.rest_direction[k];
+  const double c = restStiffnessFactor(r);
+  const Vec3 rest = pool.rest_target.empty() ? bendOf(r) : pool.rest_target[k];
+  const Vec3 q = azimuthDirection(r, root);
+  const double sc = std::sqrt(c);
+  Joint<double> j;
+  j.rest = {rest.x(), rest.y(), rest.z()};
+  j.aniso = {q.x() * sc, q.y() * sc, q.z() * sc};
+  j.k = (root ? ph.k_root : ph.k_phi) * c;
+  return j;
+}
+
 /// K g for the joint's stiffness K = k I + w q qᵀ (bend space).
 template <class T>
 inline V3<T> jointStiffness(const Joint<T>& j, T w, const V3<T>& e) {

@@ -51,20 +51,10 @@ double springEnergy(const Model& model, Level level, int s, const NodeState& nod
     x[i] = d3(nodes.position(o + i));
     f[i] = D3{0, 0, 0};
   }
-  auto target = [&](int k) {
-    return pool.rest_target.empty() ? rod::bendOf(pool.rest_direction[k]) : pool.rest_target[k];
-  };
   const double e = rod::springGradient<double>(
       n, x, d3(rotation * pool.root_tangent[s]), d3(rotation * pool.root_normal[s]),
-      [&](int i) {
-        rod::Joint<double> j;
-        const double c = rod::restStiffnessFactor(pool.rest_direction[o + i]);
-        j.rest = d3(target(o + i));
-        j.aniso = d3(rod::azimuthDirection(pool.rest_direction[o + i], i == 0)) * std::sqrt(c);
-        j.k = (i == 0 ? ph.k_root : ph.k_phi) * c;
-        return j;
-      },
-      double(ph.k_theta) - ph.k_phi, f);
+      [&](int i) { return rod::poolJoint(pool, ph, o + i, i == 0); }, double(ph.k_theta) - ph.k_phi,
+      f);
   if (force)
     for (int i = 0; i < n; ++i) force[i] += Vec3d(f[i].x, f[i].y, f[i].z);
   return e;

@@ -122,13 +122,18 @@ struct Scratch {
   V tension_rate;                                // max |T_j| / (L_j m), 1/s²
 };
 
-// Joint i's constants (core/rod_energy.h).
+// Joint i's stiffness k_i c_i in bend units (core/rod_energy.h).
+inline V jointK(const Params& P, const BlockConsts& c, int i) {
+  return splat(i == 0 ? P.k_root : P.k_phi) * c.stiff(i);
+}
+
+// Joint i's constants (core/rod_energy.h, rod::poolJoint in double).
 template <bool kAniso>
 inline rod::Joint<V> joint(const Params& P, const BlockConsts& c, int i) {
   rod::Joint<V> j;
   j.rest = c.rest(i);
   const V f = c.stiff(i);
-  j.k = splat(i == 0 ? P.k_root : P.k_phi) * f;
+  j.k = jointK(P, c, i);
   // c_i w q qᵀ = w (√c_i q)(√c_i q)ᵀ
   j.aniso = kAniso ? c.aniso(i) * vsqrt(f) : V3{splat(0), splat(0), splat(0)};
   return j;
@@ -458,7 +463,7 @@ void solveImplicit(const Params& P, const BlockConsts& c, const Nodes& x, const 
     // preconditioner: s_k K_i in local directions, the bend map being 2/(1 + a_z) times a
     // rotation (a quarter turn about z near a = z; taken so for q); damping: h c I
     const V f = c.stiff(i);
-    const V k = splat(i == 0 ? P.k_root : P.k_phi) * f;
+    const V k = jointK(P, c, i);
     const V scale = springs ? rod::bendScale(s.a[i]) : splat(1);
     const V alpha = k * sk * scale * scale;
     V3 qw{splat(0), splat(0), splat(0)};

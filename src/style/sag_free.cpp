@@ -90,22 +90,21 @@ SagFreeStats solveSagFree(SkeletonPool& pool, const PhysicsDesc& ph, const Vec3&
       const D3 ga{dot(U, G), dot(Y, G), dot(Z, G)};
       const double sc = rod::bendScale(a[i]);
       D3 gk = rod::bendTangent(a[i], ga) * (1.0 / (sc * sc));
-      // κ̄ = κ − K⁻¹ g_κ, K = c (k I + w q qᵀ)
-      const double rc = rod::restStiffnessFactor(pool.rest_direction[o + i]);
-      const double k = (i == 0 ? ph.k_root : ph.k_phi) * rc;
-      const D3 q = d3(rod::azimuthDirection(pool.rest_direction[o + i], i == 0));
-      const double wi = i == 0 ? 0.0 : w * rc;
+      // κ̄ = κ − K⁻¹ g_κ, K = k I + w q qᵀ as the joint holds it (rod::poolJoint; its q is
+      // zero at the root)
+      const rod::Joint<double> j = rod::poolJoint(pool, ph, o + i, i == 0);
+      const double k = j.k;
+      const D3& q = j.aniso;
       D3 change{0, 0, 0};
       if (k > 0) {
         const double qq = dot(q, q);
-        const double beta = (k + wi * qq) > 0 ? wi / (k + wi * qq) : 0.0;
+        const double beta = (k + w * qq) > 0 ? w / (k + w * qq) : 0.0;
         change = (gk - q * (beta * dot(q, gk))) * (1.0 / k);
         const double len = std::sqrt(dot(change, change));
         if (len > cap) {
           // the joint holds what it can
           change = change * (cap / len);
-          gk = D3{k * change.x + wi * q.x * dot(q, change),
-                  k * change.y + wi * q.y * dot(q, change), 0};
+          gk = rod::jointStiffness(j, w, change);
           ++st.capped;
         }
       } else {
