@@ -175,6 +175,7 @@ Model buildModel(const SceneDesc& scene, const TriangleMesh* head_obj, const Hai
   // roots: blue noise over the scalp, or the first points of the rest curves
   std::vector<ScalpPoint> roots;
   std::vector<std::vector<Vec3>> curves;  // per root, rest polyline (from a file)
+  std::vector<float> curve_length;        // per root, its arc length
   if (rest) {
     const double s = scene.hair.file_scale;
     const Vec3d r = scene.hair.file_rotation_deg.cast<double>() * (kPi / 180.0);
@@ -236,6 +237,9 @@ Model buildModel(const SceneDesc& scene, const TriangleMesh* head_obj, const Hai
       chosen.push_back(curves[k]);
     }
     curves = std::move(chosen);
+    curve_length.reserve(curves.size());
+    for (const auto& c : curves)
+      curve_length.push_back(polylineLength(c.data(), static_cast<int>(c.size())));
   } else {
     try {
       roots = sampleRoots(head, scene.head, hair.strands, scene.seed);
@@ -275,28 +279,23 @@ Model buildModel(const SceneDesc& scene, const TriangleMesh* head_obj, const Hai
     S.cluster_end = g.strip_begin[sec + 1];
     S.strand_begin = g.cluster_begin[S.cluster_begin];
     S.strand_end = g.cluster_begin[S.cluster_end];
-    // node count: from the style, or from the longest rest curve of the section
+    // node count: from the style, or from the section's rest curves (by the style's rule on
+    // the longest, or by their own detail: hair.file_nodes)
     float length = style.length;
+    int detail = 0;
     if (rest) {
       length = 0;
       for (int s = S.strand_begin; s < S.strand_end; ++s) {
         const auto& c = curves[g.strand_root[s]];
-        length = std::max(length, polylineLength(c.data(), static_cast<int>(c.size())));
+        const int points = static_cast<int>(c.size());
+        length = std::max(length, curve_length[g.strand_root[s]]);
+        S.file_points = std::max(S.file_points, points);
+        if (hair.file_nodes == HairDesc::FileNodes::Detail)
+          detail = std::max(
+              detail, nodeCountForCurve(c.data(), points, style, hair.min_nodes, hair.max_nodes));
       }
     }
-    int n = nodeCountFor(style, length, hair.min_nodes, hair.max_nodes);
-    if (rest) {
-      for (int s = S.strand_begin; s < S.strand_end; ++s)
-        S.file_points = std::max(S.file_points, static_cast<int>(curves[g.strand_root[s]].size()));
-      if (hair.file_nodes == HairDesc::FileNodes::Detail) {
-        n = 0;
-        for (int s = S.strand_begin; s < S.strand_end; ++s) {
-          const auto& c = curves[g.strand_root[s]];
-          n = std::max(n, nodeCountForCurve(c.data(), static_cast<int>(c.size()), style,
-                                            hair.min_nodes, hair.max_nodes));
-        }
-      }
-    }
+    const int n = detail > 0 ? detail : nodeCountFor(style, length, hair.min_nodes, hair.max_nodes);
     S.node_count = n;
 
     // strands
@@ -308,8 +307,8 @@ Model buildModel(const SceneDesc& scene, const TriangleMesh* head_obj, const Hai
         if (rest) {
           const auto& cv = curves[g.strand_root[s]];
           resample(cv.data(), static_cast<int>(cv.size()), n, pos.data());
-          const float whole = polylineLength(cv.data(), static_cast<int>(cv.size()));
-          S.arc_kept = std::min(S.arc_kept, polylineLength(pos.data(), n) / whole);
+          S.arc_kept =
+              std::min(S.arc_kept, polylineLength(pos.data(), n) / curve_length[g.strand_root[s]]);
           localDirections(pos.data(), n, r.normal, r.tangent, local.data());
           for (int i = 0; i + 1 < n; ++i) len[i] = (pos[i + 1] - pos[i]).norm();
           len[n - 1] = 0;
