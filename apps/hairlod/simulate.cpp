@@ -69,7 +69,7 @@ void runSimulate(const SimulateOptions& o) {
   double dyn_total = 0.0;
   for (int f = 1; f <= frames; ++f) {
     sim::step(model, state, controls, dt, stepper);
-    sim::strandCurves(model, state, curves, /*attributes=*/false);
+    sim::strandCurves(model, state, curves, /*attributes=*/false, &stepper);
     io::writeHairFile((scratch / fmt::format("frame_{:04d}.hair", f)).string(), curves);
     frames_json.push_back(frameStats(f, state.stats));
     dyn_total += state.stats.dyn_ms;

@@ -93,7 +93,7 @@ void prepareClearances(const Model& model, const CollisionWorld& world, Collisio
 
 }  // namespace
 
-CollisionStats resolveSkeletons(const Model& model, const CollisionWorld& world, State& state,
+CollisionStats resolveSkeletons(const Model& model, const CollisionWorld& world, NodeState& ns,
                                 const RigidMotion& head, const CollisionParams& P, Level level,
                                 const std::vector<int>& skeletons, CollisionScratch& w) {
   CollisionStats out;
@@ -103,9 +103,23 @@ CollisionStats resolveSkeletons(const Model& model, const CollisionWorld& world,
   prepareClearances(model, world, w);
   const int li = levelIndex(level);
   const SkeletonPool& pool = model.pools[li];
-  NodeState& ns = state.nodes[li];
   const bool strip = level == Level::Strip && !pool.half_width.empty();
   tbb::combinable<SkeletonResult> acc;
+  if (P.field[li] && !strip) {
+    // eight skeletons at a time (lanes change the cost, never the result)
+    const int groups = static_cast<int>((skeletons.size() + 7) / 8);
+    tbb::parallel_for(tbb::blocked_range<int>(0, groups, 8), [&](const auto& r) {
+      SkeletonResult& a = acc.local();
+      for (int g = r.begin(); g != r.end(); ++g) {
+        const int first = 8 * g;
+        const int count = std::min(8, static_cast<int>(skeletons.size()) - first);
+        a.add(fieldsForSkeletons(pool, ns, skeletons.data() + first, count, cols, ncol, P,
+                                 w.clearance[li]));
+      }
+    });
+    acc.combine_each([&](const SkeletonResult& a) { a.addTo(out); });
+    return out;
+  }
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, skeletons.size(), 16), [&](const auto& r) {
     SkeletonResult& a = acc.local();
     int seed[2] = {-1, -1};
@@ -114,8 +128,7 @@ CollisionStats resolveSkeletons(const Model& model, const CollisionWorld& world,
       const SkeletonResult res =
           strip && P.field[li] ? fieldsForStrip(pool, ns, s, head.R, cols, ncol, P, w.clearance[li])
           : strip              ? meshesForStrip(pool, ns, s, head.R, cols, ncol, P, w.clearance[li])
-          : P.field[li]        ? fieldsForSkeletons(pool, ns, &s, 1, cols, ncol, P, w.clearance[li])
-                        : meshesForSkeleton(pool, ns, s, cols, ncol, P, w.clearance[li], seed);
+                  : meshesForSkeleton(pool, ns, s, cols, ncol, P, w.clearance[li], seed);
       a.add(res);
     }
   });

@@ -218,10 +218,13 @@ CollisionStats collide(const Model& model, const CollisionWorld& world, State& s
                        const RigidMotion& head, const CollisionParams& params,
                        CollisionScratch& scratch);
 
-/// The head and body pass alone (step 2 above) for the given skeletons of `level`: for hair
-/// just placed (a refinement's children), taken out of the head and body before it is
-/// simulated or drawn, its velocity given the same response.
-CollisionStats resolveSkeletons(const Model& model, const CollisionWorld& world, State& state,
+/// The head and body pass alone (step 2 above) for the given skeletons of `level`, whose
+/// nodes are in `nodes` (indexed as the level's pool: a state's, or a scratch copy): for hair
+/// just placed (a refinement's children, the strands a coarser section shows), taken out of
+/// the head and body before it is simulated or drawn, its velocity given the same response.
+/// The positions it gives depend on the positions alone (not on the velocities or the
+/// scratch), so hair placed twice the same way lands the same way.
+CollisionStats resolveSkeletons(const Model& model, const CollisionWorld& world, NodeState& nodes,
                                 const RigidMotion& head, const CollisionParams& params, Level level,
                                 const std::vector<int>& skeletons, CollisionScratch& scratch);
 

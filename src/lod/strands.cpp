@@ -2,6 +2,7 @@
 
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 
@@ -36,6 +37,13 @@ void hybridStrands(const Model& model, int s, const Vec3* x, const Mat3& rotatio
 
 void renderedStrandNodes(const Model& model, const State& state,
                          std::vector<std::uint32_t>& point_offset, std::vector<Vec3>& points) {
+  PlacedNodes placed;
+  renderedStrandNodes(model, state, point_offset, points, placed);
+}
+
+void renderedStrandNodes(const Model& model, const State& state,
+                         std::vector<std::uint32_t>& point_offset, std::vector<Vec3>& points,
+                         PlacedNodes& placed, const PlaceOutside* outside) {
   const SkeletonPool& strips = model.pool(Level::Strip);
   const SkeletonPool& clusters = model.pool(Level::Cluster);
   const SkeletonPool& strands = model.pool(Level::Strand);
@@ -48,57 +56,95 @@ void renderedStrandNodes(const Model& model, const State& state,
   points.resize(static_cast<std::size_t>(strands.node_total) * h);
   const Mat3 R = state.head_rotation;
   const bool layout = !clusters.parent_offset.empty() && !strands.parent_offset.empty();
-  tbb::parallel_for(0, static_cast<int>(model.sections.size()), [&](int sec) {
+  const int ns = static_cast<int>(model.sections.size());
+  auto levelOf = [&](int sec) { return layout ? state.section_level[sec] : Level::Strand; };
+  // the skeletons placed: the clusters of sections at strips, the strands of sections at
+  // clusters or strips
+  placed.prepare(model);
+  for (int sec = 0; sec < ns; ++sec) {
     const Section& S = model.sections[sec];
-    const int n = S.node_count;
-    Level level = state.section_level[sec];
-    if (!layout) level = Level::Strand;
-    // children are placed from their parent's simulated (inextensible) nodes, then moved
-    // by the parent's geomorph, so their mean is where the parent is drawn
-    std::array<Vec3, kMaxNodes> xs, xc, xk, morph;
+    const Level level = levelOf(sec);
+    if (level == Level::Strand) continue;
+    for (int s = S.strand_begin; s < S.strand_end; ++s)
+      placed.skeletons[levelIndex(Level::Strand)].push_back(s);
+    if (level == Level::Strip)
+      for (int c = S.cluster_begin; c < S.cluster_end; ++c)
+        placed.skeletons[levelIndex(Level::Cluster)].push_back(c);
+  }
+  NodeState& pc = placed.nodes[levelIndex(Level::Cluster)];
+  NodeState& pk = placed.nodes[levelIndex(Level::Strand)];
+  // children are placed from their parent's simulated (inextensible) nodes, then moved by
+  // the parent's geomorph (so their mean is where the parent is drawn), then, with `outside`,
+  // taken out of the head and body as a refinement would take them
+  auto place = [&](const SkeletonPool& parent, int p, const Vec3* x, const SkeletonPool& child,
+                   NodeState& out, const Vec3* morph) {
+    const int n = parent.nodeCount(p);
     std::array<Frame, kMaxNodes> rest, cur;
-    bool morphing = false;
-    auto nodesOf = [&](Level l, int k, Vec3* x) {
-      const int o = model.pool(l).node_offset[k];
-      const float w = state.section_lod.empty() ? 0.0f : state.section_lod[sec].morph;
-      morphing = w > 0.0f && l != Level::Strand;
-      for (int i = 0; i < n; ++i) {
-        x[i] = state.level(l).position(o + i);
-        morph[i] = morphing ? Vec3(w * state.morph_offset[levelIndex(l)][o + i]) : Vec3::Zero();
+    std::array<Vec3, kMaxNodes> xk;
+    restFrames(parent, p, rest.data());
+    nodeFrames([&](int i) { return x[i]; }, n, rootFrame(parent, p, R), cur.data());
+    for (int c = parent.child_begin[p]; c < parent.child_begin[p + 1]; ++c) {
+      placeChild(child, c, x, rest.data(), cur.data(), n, xk.data());
+      const int o = child.node_offset[c], m = std::min(n, child.nodeCount(c));
+      for (int i = 0; i < m; ++i) out.setPosition(o + i, morph ? Vec3(xk[i] + morph[i]) : xk[i]);
+    }
+  };
+  // the section's simulated nodes of skeleton k at `l`, and (at clusters or strips) its
+  // geomorph's offsets, or false where it has none
+  auto nodesOf = [&](int sec, Level l, int k, Vec3* x, Vec3* morph) {
+    const int o = model.pool(l).node_offset[k], n = model.pool(l).nodeCount(k);
+    const float w = state.section_lod.empty() ? 0.0f : state.section_lod[sec].morph;
+    const bool morphing = w > 0.0f && l != Level::Strand;
+    for (int i = 0; i < n; ++i) {
+      x[i] = state.level(l).position(o + i);
+      morph[i] = morphing ? Vec3(w * state.morph_offset[levelIndex(l)][o + i]) : Vec3::Zero();
+    }
+    return morphing;
+  };
+  // the clusters of sections at strips
+  tbb::parallel_for(0, ns, [&](int sec) {
+    if (levelOf(sec) != Level::Strip) return;
+    std::array<Vec3, kMaxNodes> x, morph;
+    const int k = model.sections[sec].strip;
+    nodesOf(sec, Level::Strip, k, x.data(), morph.data());
+    place(strips, k, x.data(), clusters, pc, nullptr);
+  });
+  if (outside && !placed.skeletons[levelIndex(Level::Cluster)].empty())
+    (*outside)(Level::Cluster, pc, placed.skeletons[levelIndex(Level::Cluster)]);
+  // the strands of sections at clusters or strips (a strip's geomorph moves its strands)
+  tbb::parallel_for(0, ns, [&](int sec) {
+    const Level level = levelOf(sec);
+    if (level == Level::Strand) return;
+    const Section& S = model.sections[sec];
+    std::array<Vec3, kMaxNodes> x, morph, strip_morph;
+    bool strip_morphing = false;
+    if (level == Level::Strip)
+      strip_morphing = nodesOf(sec, Level::Strip, S.strip, x.data(), strip_morph.data());
+    for (int c = S.cluster_begin; c < S.cluster_end; ++c) {
+      bool morphing = strip_morphing;
+      if (level == Level::Cluster) {
+        morphing = nodesOf(sec, Level::Cluster, c, x.data(), morph.data());
+      } else {
+        const int o = clusters.node_offset[c];
+        for (int i = 0; i < clusters.nodeCount(c); ++i) x[i] = pc.position(o + i);
       }
-    };
-    auto emit = [&](int s) {
-      if (morphing)
-        for (int i = 0; i < n; ++i) xk[i] += morph[i];
-      emitStrand(model, s, xk.data(), R, points.data());
-    };
-    auto strandsOfCluster = [&](int c, const Vec3* x) {
-      restFrames(clusters, c, rest.data());
-      nodeFrames([&](int i) { return x[i]; }, n, rootFrame(clusters, c, R), cur.data());
-      for (int s = clusters.child_begin[c]; s < clusters.child_begin[c + 1]; ++s) {
-        placeChild(strands, s, x, rest.data(), cur.data(), n, xk.data());
-        emit(s);
-      }
-    };
-    if (level == Level::Strand) {
-      for (int s = S.strand_begin; s < S.strand_end; ++s) {
-        nodesOf(Level::Strand, s, xk.data());
-        emit(s);
-      }
-    } else if (level == Level::Cluster) {
-      for (int c = S.cluster_begin; c < S.cluster_end; ++c) {
-        nodesOf(Level::Cluster, c, xc.data());
-        strandsOfCluster(c, xc.data());
-      }
-    } else {
-      nodesOf(Level::Strip, S.strip, xs.data());
-      std::array<Frame, kMaxNodes> srest, scur;
-      restFrames(strips, S.strip, srest.data());
-      nodeFrames([&](int i) { return xs[i]; }, n, rootFrame(strips, S.strip, R), scur.data());
-      for (int c = S.cluster_begin; c < S.cluster_end; ++c) {
-        placeChild(clusters, c, xs.data(), srest.data(), scur.data(), n, xc.data());
-        strandsOfCluster(c, xc.data());
-      }
+      place(clusters, c, x.data(), strands, pk,
+            !morphing                 ? nullptr
+            : level == Level::Cluster ? morph.data()
+                                      : strip_morph.data());
+    }
+  });
+  if (outside && !placed.skeletons[levelIndex(Level::Strand)].empty())
+    (*outside)(Level::Strand, pk, placed.skeletons[levelIndex(Level::Strand)]);
+  // every strand skeleton and its hybrid strands
+  tbb::parallel_for(0, ns, [&](int sec) {
+    const Section& S = model.sections[sec];
+    const NodeState& from = levelOf(sec) == Level::Strand ? state.level(Level::Strand) : pk;
+    std::array<Vec3, kMaxNodes> x;
+    for (int s = S.strand_begin; s < S.strand_end; ++s) {
+      const int o = strands.node_offset[s];
+      for (int i = 0; i < strands.nodeCount(s); ++i) x[i] = from.position(o + i);
+      emitStrand(model, s, x.data(), R, points.data());
     }
   });
 }

@@ -11,6 +11,7 @@
 
 #include "core/model.h"
 #include "core/state.h"
+#include "lod/transition.h"
 
 namespace hairlod::lod {
 
@@ -28,7 +29,16 @@ inline int renderedPointOffset(const Model& model, int r) {
 void hybridStrands(const Model& model, int s, const Vec3* x, const Mat3& rotation, Vec3* out);
 
 /// Node positions of every rendered strand (world frame), model.renderedStrandCount()
-/// strands, point_offset (size nrender+1) and points filled; reuses their storage.
+/// strands, point_offset (size nrender+1) and points filled; reuses their storage and that
+/// of `placed`. With `outside`, the strands of coarser sections (and a strip's clusters on
+/// the way) are taken out of the head and body as a refinement takes its children
+/// (PlaceOutside): what a cache shows of a coarser section is then where its strands land
+/// when it refines. Without, they are where the placement alone puts them, which for hair
+/// lying on the head can be inside it.
+void renderedStrandNodes(const Model& model, const State& state,
+                         std::vector<std::uint32_t>& point_offset, std::vector<Vec3>& points,
+                         PlacedNodes& placed, const PlaceOutside* outside = nullptr);
+/// The same with a scratch of its own (allocates; for tests).
 void renderedStrandNodes(const Model& model, const State& state,
                          std::vector<std::uint32_t>& point_offset, std::vector<Vec3>& points);
 

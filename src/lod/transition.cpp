@@ -37,6 +37,14 @@ float restoreLengths(NodeState& ns, int o, int n, const float* length) {
 
 }  // namespace
 
+void PlacedNodes::prepare(const Model& model) {
+  for (int li = 0; li < kLevelCount; ++li) {
+    if (nodes[li].px.size() != static_cast<std::size_t>(model.pools[li].node_total))
+      nodes[li].resize(model.pools[li].node_total);
+    skeletons[li].clear();
+  }
+}
+
 void sectionSkeletons(const Section& sec, Level level, int& first, int& end) {
   switch (level) {
     case Level::Strip:

@@ -15,11 +15,31 @@
 // children's mean (the parent's drawn nodes start at that mean and ease onto its own over
 // a few frames: State::morph_offset, SectionLod::morph, so the drawn hair does not jump).
 
+#include <array>
+#include <functional>
+#include <vector>
+
 #include "core/frames.h"
 #include "core/model.h"
 #include "core/state.h"
 
 namespace hairlod::lod {
+
+/// Takes placed hair out of the head and body: the given skeletons of `level`, whose nodes
+/// are in `nodes` (indexed as the level's pool), moved as hair just placed is moved before it
+/// is simulated or drawn. lod has no collision of its own; sim gives it the head pass
+/// (collide::resolveSkeletons, sim::placedOutside), the one a refinement's children take, so
+/// that what a coarser level shows of its children is where a refinement puts them.
+using PlaceOutside =
+    std::function<void(Level level, NodeState& nodes, const std::vector<int>& skeletons)>;
+
+/// Scratch nodes of placed hair, one NodeState per level sized as its pool, and the skeletons
+/// placed in each (reused: no allocation once sized).
+struct PlacedNodes {
+  std::array<NodeState, kLevelCount> nodes;
+  std::array<std::vector<int>, kLevelCount> skeletons;
+  void prepare(const Model& model);
+};
 
 /// The head's rotation (head frame → world) and angular velocity at the switch.
 struct HeadFrame {

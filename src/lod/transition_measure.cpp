@@ -68,12 +68,50 @@ void TransitionMeasure::switched(const Model& model, const State& state, double 
   });
 }
 
-float TransitionMeasure::measure(const Model& model, const State& state, double dt) {
+float TransitionMeasure::measure(const Model& model, const State& state, double dt,
+                                 const PlaceOutside* outside) {
   if (model.id != model_id_) prepare(model);
   const bool layout = !model.pool(Level::Cluster).parent_offset.empty() &&
                       !model.pool(Level::Strand).parent_offset.empty();
   tbb::combinable<float> worst(0.0f);
   const int ns = static_cast<int>(model.sections.size());
+  const Mat3& R = state.head_rotation;
+  // the shadows of the refined sections: every child where its parent (the old level,
+  // simulated on) shows it
+  auto refinedFrom = [&](int sec) {
+    const SectionLod& L = state.section_lod[sec];
+    const Level level = state.section_level[sec];
+    return layout && L.fading && !L.hidden && levelIndex(L.fade_from) < levelIndex(level);
+  };
+  shadows_.prepare(model);
+  for (int sec = 0; sec < ns; ++sec) {
+    if (!refinedFrom(sec)) continue;
+    int first = 0, end = 0;
+    sectionSkeletons(model.sections[sec], state.section_level[sec], first, end);
+    for (int k = first; k < end; ++k)
+      shadows_.skeletons[levelIndex(state.section_level[sec])].push_back(k);
+  }
+  for (int li = 1; li < kLevelCount; ++li) {
+    const std::vector<int>& list = shadows_.skeletons[li];
+    if (list.empty()) continue;
+    const Level level = static_cast<Level>(li);
+    const SkeletonPool& pool = model.pool(level);
+    NodeState& out = shadows_.nodes[li];
+    tbb::parallel_for(0, static_cast<int>(list.size()), [&](int q) {
+      const int k = list[q], n = pool.nodeCount(k);
+      const Level pl = static_cast<Level>(li - 1);
+      const SkeletonPool& pp = model.pool(pl);
+      const int p = pool.parent[k], po = pp.node_offset[p];
+      std::array<Vec3, kMaxNodes> px, shadow;
+      std::array<Frame, kMaxNodes> rest, cur;
+      for (int i = 0; i < n; ++i) px[i] = state.level(pl).position(po + i);
+      restFrames(pp, p, rest.data());
+      nodeFrames([&](int i) { return px[i]; }, n, rootFrame(pp, p, R), cur.data());
+      placeChild(pool, k, px.data(), rest.data(), cur.data(), n, shadow.data());
+      for (int i = 0; i < n; ++i) out.setPosition(pool.node_offset[k] + i, shadow[i]);
+    });
+    if (outside) (*outside)(level, out, list);
+  }
   tbb::parallel_for(0, ns, [&](int sec) {
     const SectionLod& L = state.section_lod[sec];
     const Level level = state.section_level[sec];
@@ -85,24 +123,16 @@ float TransitionMeasure::measure(const Model& model, const State& state, double 
     const int li = levelIndex(level);
     const bool kept = kept_level_[sec] == li, predicted = predicted_level_[sec] == li;
     const SkeletonPool& pool = model.pool(level);
-    const Mat3& R = state.head_rotation;
     int first = 0, end = 0;
     sectionSkeletons(model.sections[sec], level, first, end);
-    std::array<Vec3, kMaxNodes> shadow, px;
-    std::array<Frame, kMaxNodes> rest, cur;
+    std::array<Vec3, kMaxNodes> shadow;
     Points drawn, ahead, shown;
     float jump = 0.0f;
     for (int k = first; k < end; ++k) {
       const int n = pool.nodeCount(k);
       if (refined) {
-        // the child where its parent (the old level, simulated on) shows it
-        const Level pl = L.fade_from;
-        const SkeletonPool& pp = model.pool(pl);
-        const int p = pool.parent[k], po = pp.node_offset[p];
-        for (int i = 0; i < n; ++i) px[i] = state.level(pl).position(po + i);
-        restFrames(pp, p, rest.data());
-        nodeFrames([&](int i) { return px[i]; }, n, rootFrame(pp, p, R), cur.data());
-        placeChild(pool, k, px.data(), rest.data(), cur.data(), n, shadow.data());
+        for (int i = 0; i < n; ++i)
+          shadow[i] = shadows_.nodes[li].position(pool.node_offset[k] + i);
       } else {
         parentFromChildren(model, state, level, k, R, shadow.data());
       }

@@ -8,7 +8,8 @@
 // without a pop:
 //  - the old level's motion (its shadow): where the old level shows that point — for a
 //    refinement, the child placed from its parent's current nodes (placeChild, the placement a
-//    refinement makes); for a coarsening, the parent where its children's mean shows it
+//    refinement makes, then taken out of the head and body as the refinement takes it); for a
+//    coarsening, the parent where its children's mean shows it
 //    (parentFromChildren). With D(t) the drawn point less that shadow, the residual is
 //    |D(t) − D(t − 1)|, D taken as 0 before the switch (the old level drew the hair where it
 //    shows it);
@@ -27,6 +28,7 @@
 
 #include "core/model.h"
 #include "core/state.h"
+#include "lod/transition.h"
 
 namespace hairlod::lod {
 
@@ -36,8 +38,13 @@ class TransitionMeasure {
   /// switched this frame keep where their new level's inertia takes its drawn points over
   /// the frame of length dt.
   void switched(const Model& model, const State& state, double dt);
-  /// After the frame's step (dynamics, collisions, geomorphs): the largest jump (m).
-  float measure(const Model& model, const State& state, double dt);
+  /// After the frame's step (dynamics, collisions, geomorphs): the largest jump (m). With
+  /// `outside`, a refinement's shadow (its children placed from the old level) is taken out
+  /// of the head and body as the refinement took them (PlaceOutside), so that it is where
+  /// the old level shows the hair: what a refinement places, and what a cache of a coarser
+  /// section holds.
+  float measure(const Model& model, const State& state, double dt,
+                const PlaceOutside* outside = nullptr);
 
  private:
   void prepare(const Model& model);
@@ -48,6 +55,7 @@ class TransitionMeasure {
   std::array<std::vector<Vec3>, kLevelCount> offset_, predicted_;
   // per section: the level whose D (and whose prediction) is kept (-1: none)
   std::vector<int> kept_level_, predicted_level_;
+  PlacedNodes shadows_;  // refinements' shadows, by level
 };
 
 }  // namespace hairlod::lod

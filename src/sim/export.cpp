@@ -4,9 +4,17 @@
 
 namespace hairlod::sim {
 
-void strandCurves(const Model& model, const State& state, HairCurves& out, bool attributes) {
+void strandCurves(const Model& model, const State& state, HairCurves& out, bool attributes,
+                  Stepper* stepper) {
   const SkeletonPool& pool = model.pool(Level::Strand);
-  lod::renderedStrandNodes(model, state, out.point_offset, out.points);
+  if (stepper != nullptr && stepper->collision_world.builtFor(model)) {
+    const lod::PlaceOutside outside =
+        placedOutside(model, *stepper, stepper->head_end, stepper->params);
+    lod::renderedStrandNodes(model, state, out.point_offset, out.points, stepper->placed_nodes,
+                             &outside);
+  } else {
+    lod::renderedStrandNodes(model, state, out.point_offset, out.points);
+  }
   const std::size_t np = out.points.size();
   out.thickness.resize(attributes ? np : 0);
   out.colors.resize(attributes ? np : 0);

@@ -64,6 +64,16 @@ collide::CollisionParams collisionParams(const Model& model, const Controls& con
   return p;
 }
 
+lod::PlaceOutside placedOutside(const Model& model, Stepper& stepper,
+                                const collide::RigidMotion& head,
+                                const collide::CollisionParams& params) {
+  return [&model, &stepper, head, params](Level level, NodeState& nodes,
+                                          const std::vector<int>& skeletons) {
+    collide::resolveSkeletons(model, stepper.collision_world, nodes, head, params, level, skeletons,
+                              stepper.placement);
+  };
+}
+
 void step(const Model& model, State& state, const Controls& controls, double dt, Stepper& scratch) {
   using Clock = std::chrono::steady_clock;
   const auto t_start = Clock::now();
@@ -100,6 +110,7 @@ void step(const Model& model, State& state, const Controls& controls, double dt,
     const auto t_placed = Clock::now();
     const collide::RigidMotion start{k0.R.cast<float>(), k0.T.cast<float>(), k0.dR.cast<float>(),
                                      k0.dT.cast<float>()};
+    const lod::PlaceOutside outside = placedOutside(model, scratch, start, params);
     for (int li = 1; li < kLevelCount; ++li) {
       scratch.placed.clear();
       for (int s = 0; s < static_cast<int>(model.sections.size()); ++s) {
@@ -109,8 +120,7 @@ void step(const Model& model, State& state, const Controls& controls, double dt,
         lod::sectionSkeletons(model.sections[s], state.section_level[s], first, end);
         for (int k = first; k < end; ++k) scratch.placed.push_back(k);
       }
-      collide::resolveSkeletons(model, scratch.collision_world, state, start, params,
-                                static_cast<Level>(li), scratch.placed, scratch.collision);
+      if (!scratch.placed.empty()) outside(static_cast<Level>(li), state.nodes[li], scratch.placed);
     }
     collide_before_ms += Ms(Clock::now() - t_placed).count();
   }
@@ -162,7 +172,10 @@ void step(const Model& model, State& state, const Controls& controls, double dt,
   // what is drawn, after the step
   st.max_penetration_mm =
       1000.0f * scratch.drawn.measure(model, scratch.collision_world, state, head_motion);
-  st.max_transition_jump_mm = 1000.0f * scratch.transition.measure(model, state, dt);
+  scratch.params = params;
+  scratch.head_end = head_motion;
+  const lod::PlaceOutside outside = placedOutside(model, scratch, head_motion, params);
+  st.max_transition_jump_mm = 1000.0f * scratch.transition.measure(model, state, dt, &outside);
   st.hair_overlap_mm = 1000.0f * collide::hairOverlap(model, scratch.collision_world, state, params,
                                                       scratch.collision);
   st.lod_ms = Ms(t_lod - t_inputs).count() - collide_before_ms + Ms(t_lod_after - t_col).count();

@@ -35,7 +35,22 @@ struct Stepper {
   lod::TransitionMeasure transition;  // max_transition_jump_mm
   std::vector<Level> levels_before;   // each section's level before the frame's switches
   std::vector<int> placed;            // skeletons a refinement placed this frame
+  // placed hair taken out of the head and body (placedOutside): a refinement's children, the
+  // strands a coarser section shows (strandCurves), the transition measure's shadows
+  collide::CollisionScratch placement;
+  lod::PlacedNodes placed_nodes;    // the rendered strands' placements
+  collide::CollisionParams params;  // the last step's collision parameters
+  collide::RigidMotion head_end;    // the head's motion at the end of the last step
 };
+
+/// What hair placed from a coarser level's nodes takes before it is drawn or simulated: the
+/// head pass alone (collide::resolveSkeletons) with `params`, the head moving by `head`, with
+/// the stepper's world and its placement scratch. The same function for a refinement's
+/// children, the rendered strands of coarser sections and the transition measure's shadows, so
+/// that each lands where the others show it.
+lod::PlaceOutside placedOutside(const Model& model, Stepper& stepper,
+                                const collide::RigidMotion& head,
+                                const collide::CollisionParams& params);
 
 /// The collision parameters of a model's scene and the frame's controls.
 collide::CollisionParams collisionParams(const Model& model, const Controls& controls);

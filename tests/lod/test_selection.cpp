@@ -740,9 +740,11 @@ ZoomRun zoomOutAndIn() {
   for (int f = 0; f < 130; ++f) {
     const State before = s;
     sim::step(m, s, c, 1.0 / 30, st);
+    const lod::PlaceOutside outside = sim::placedOutside(m, st, st.head_end, st.params);
     run.transitions += s.stats.transitions;
     run.jump_mm.push_back(s.stats.max_transition_jump_mm);
-    lod::renderedStrandNodes(m, s, off, pts);
+    // the strands as the cache holds them (a coarser section's taken out of the head)
+    lod::renderedStrandNodes(m, s, off, pts, st.placed_nodes, &outside);
     run.motion.emplace_back(ns, 0.0f);
     run.mean_motion.emplace_back(ns, 0.0f);
     run.settling.emplace_back(ns, 0);
@@ -839,9 +841,9 @@ TEST(Selection, ZoomingOutAndInSwitchesBothWays) {
   EXPECT_GT(r.morph_frames, 0);
   // The rendered strands (the .hair cache's) of a section that switched or is fading should
   // move no more than the same section's move on frames without a switch, give or take 2 mm
-  // (the largest move frame to frame). Not met: measured up to 132 mm beyond (207 mm against
-  // 76 mm for one section, 2.7 times, 3.1 times in the sanitizers' build; 101 mm beyond with
-  // hair–hair "pairs" and the exact mesh),
+  // (the largest move frame to frame). Not met: measured up to 120 mm beyond (2.7 times the
+  // ordinary move, 3.1 times in the sanitizers' build; 101 mm beyond with hair–hair "pairs"
+  // and the exact mesh),
   // the hair falling from its drape in the first second: at a coarse level the
   // strands are placed from their parent, and at a refinement they go on from their own
   // simulation, which has drifted from the placement. This bound keeps it from growing; the

@@ -14,27 +14,14 @@
 
 #include "io/scene_json.h"
 #include "lod/drawn_points.h"
+#include "shaken_scene.h"
 #include "sim/step.h"
 #include "style/model_builder.h"
 
 namespace hairlod {
 namespace {
 
-SceneDesc shakenScene() {
-  SceneDesc sc;
-  sc.hair.strands = 2000;
-  sc.hair.strips = 43;
-  sc.wind.speed = 3.0f;
-  // a shake of 20° (0.8 Hz) for one and a half periods, then the head held still: the
-  // switches come 1.2 s after the head stopped, the hair still swinging from it
-  sc.motion.kind = MotionKind::Keyframes;
-  const float turn[] = {0.0f, 20.0f, -20.0f, 20.0f, 0.0f};
-  for (int k = 0; k < 5; ++k)
-    sc.motion.keyframes.push_back(
-        {0.3125f * static_cast<float>(k), Vec3(0.0f, turn[k], 0.0f), Vec3::Zero()});
-  sc.motion.keyframes.push_back({2.0f, Vec3::Zero(), Vec3::Zero()});
-  return sc;
-}
+using test::shakenScene;
 
 // The largest residual of ordinary motion over one frame at `level` (no switch): each drawn
 // point of every skeleton against where its nodes' velocities carried it (the inertia estimate
@@ -120,14 +107,15 @@ void expectSmoothSwitch(LodMode from, LodMode to, Level to_level, const char* na
 }
 
 TEST(TransitionMeasure, ClustersRefinedToStrandsLandOutsideWithoutAPop) {
-  // Not met: 2 mm beyond ordinary motion. Measured 26.0 mm against 14.6 mm of ordinary motion
-  // (23.6 against 16.4 with hair–hair "pairs" and the exact mesh; the excess moves by a few mm
-  // with any change of rounding, the hair being chaotic):
-  // direction transfer drifts from the cluster's tube along 38 cm of sagged hair, placing strand
-  // nodes up to 22 mm inside the head, and their push out (before they are drawn) shows. This
-  // bound keeps it from growing.
+  // The target is 2 mm beyond ordinary motion; measured 2.0 mm (17.9 against 15.9). The
+  // switch frame itself is 11.8 mm: the strands land where the clusters' export showed them
+  // (placed, then taken out of the head as the export takes them). What is left is the frames
+  // after it, where each strand leaves the cluster's shape for its own: a strand of a wide
+  // cluster hangs at its own angle (free of the head, one root joint sags 56° against its
+  // cluster's 45°), so the strands accelerate away from the cluster's shadow by up to ~3 g.
+  // The bound allows 2 mm more than the target for the chaotic hair's rounding.
   expectSmoothSwitch(LodMode::Clusters, LodMode::Strands, Level::Strand, "clusters → strands",
-                     13.0f);
+                     4.0f);
 }
 
 TEST(TransitionMeasure, AStripRefinedToClustersLandsOutsideWithoutAPop) {

@@ -4,10 +4,15 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <cstdio>
 #include <string>
 #include <utility>
+#include <vector>
 
+#include "collide/mesh_bvh.h"
 #include "core/controls.h"
+#include "lod/transition.h"
+#include "shaken_scene.h"
 #include "sim/step.h"
 #include "style/model_builder.h"
 
@@ -128,6 +133,83 @@ TEST(Export, CurvesOfARestStateStartAtTheRoots) {
   for (int s = 0; s < pool.skeleton_count; ++s)
     EXPECT_LT((curves.points[curves.point_offset[s]] - pool.root_position[s]).norm(), 1e-6f)
         << "strand " << s;
+}
+
+// The default hair (2000 strands) sagged onto the head and shaken (test::shakenScene) at a fixed
+// coarse level: what
+// the cache holds of that level's strands against the head mesh (exact point queries), and
+// where a refinement of the same state puts them.
+struct CoarseExport {
+  float exported_mm = 0.0f;     // deepest exported point inside the head (any frame)
+  float placement_mm = 0.0f;    // the same for the placement alone (no stepper)
+  float refined_gap_mm = 0.0f;  // exported strands against a refinement's, the last frame
+};
+
+CoarseExport exportAtCoarseLevel(LodMode mode, Level level) {
+  const SceneDesc sc = test::shakenScene();
+  const Model m = style::buildModel(sc);
+  Controls c = Controls::fromScene(sc);
+  c.lod_mode = mode;
+  State s = makeState(m, c, mode);
+  Stepper st;
+  CoarseExport out;
+  HairCurves exported, placed;
+  auto deepest = [&](const HairCurves& hc) {
+    const collide::MeshBvh& head = st.collision_world.head();
+    float worst = 0.0f;
+    for (int r = 0; r < hc.curveCount(); ++r)
+      for (auto q = hc.point_offset[r] + 1; q < hc.point_offset[r + 1]; ++q) {  // not the root
+        const Vec3 p = s.head_rotation.transpose() * (hc.points[q] - s.head_translation);
+        collide::MeshContact mc;
+        if (head.closestToPoint(p, 0.1f, mc) && mc.inside) worst = std::max(worst, mc.distance);
+      }
+    return 1e3f * worst;
+  };
+  for (int f = 0; f < 60; ++f) {
+    step(m, s, c, 1.0 / 30, st);
+    if (f < 30 || f % 10 != 4) continue;
+    strandCurves(m, s, exported, false, &st);
+    strandCurves(m, s, placed, false);
+    out.exported_mm = std::max(out.exported_mm, deepest(exported));
+    out.placement_mm = std::max(out.placement_mm, deepest(placed));
+  }
+  strandCurves(m, s, exported, false, &st);
+  // the refinement step() makes from this state: every section one level finer, its new
+  // skeletons taken out of the head as placedOutside takes them
+  State r = s;
+  const lod::HeadFrame head{s.head_rotation, s.head_omega};
+  const Level finer = static_cast<Level>(levelIndex(level) + 1);
+  std::vector<int> all;
+  for (int sec = 0; sec < static_cast<int>(m.sections.size()); ++sec) {
+    lod::refineSection(m, r, sec, level, head);
+    int first = 0, end = 0;
+    lod::sectionSkeletons(m.sections[sec], finer, first, end);
+    for (int k = first; k < end; ++k) all.push_back(k);
+  }
+  placedOutside(m, st, {s.head_rotation, s.head_translation}, st.params)(
+      finer, r.nodes[levelIndex(finer)], all);
+  for (int sec = 0; sec < static_cast<int>(m.sections.size()); ++sec) r.section_level[sec] = finer;
+  HairCurves refined;
+  strandCurves(m, r, refined, false, &st);
+  for (std::size_t q = 0; q < refined.points.size(); ++q)
+    out.refined_gap_mm =
+        std::max(out.refined_gap_mm, 1e3f * (refined.points[q] - exported.points[q]).norm());
+  return out;
+}
+
+TEST(Export, ACoarseLevelsStrandsAreOutsideTheHeadWhereARefinementPutsThem) {
+  for (const auto& [mode, level] :
+       {std::pair{LodMode::Clusters, Level::Cluster}, std::pair{LodMode::Strips, Level::Strip}}) {
+    const CoarseExport e = exportAtCoarseLevel(mode, level);
+    std::printf(
+        "%s: exported strands at most %.2f mm inside the head (the placement alone %.1f mm); "
+        "a refinement puts them within %.3f mm of the export\n",
+        levelName(level), e.exported_mm, e.placement_mm, e.refined_gap_mm);
+    // the scene lays the coarse level on the head, so the placement alone goes inside
+    EXPECT_GT(e.placement_mm, 5.0f) << levelName(level);
+    EXPECT_LE(e.exported_mm, 0.5f) << levelName(level);
+    EXPECT_LE(e.refined_gap_mm, 0.05f) << levelName(level);
+  }
 }
 
 TEST(LodMode, ParsesTheFourNames) {
