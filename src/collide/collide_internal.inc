@@ -20,7 +20,6 @@ struct Collider {
   Vec3 T;
   Mat3 dR;
   Vec3 dT;
-  int mesh;  // 1 the head, 2 the body (NodeState's contacts)
   Vec3 toLocal(const Vec3& w) const { return R.transpose() * (w - T); }
   Vec3 velocity(const Vec3& local) const { return dR * local + dT; }
 };
@@ -28,11 +27,10 @@ struct Collider {
 int colliders(const CollisionWorld& world, const RigidMotion& head, Collider out[2]) {
   int n = 0;
   if (!world.head().empty())
-    out[n++] = {&world.head(), &world.headField(), head.R, head.T, head.dR, head.dT, 1};
+    out[n++] = {&world.head(), &world.headField(), head.R, head.T, head.dR, head.dT};
   // the body follows the head's translation only
   if (!world.body().empty())
-    out[n++] = {
-        &world.body(), &world.bodyField(), Mat3::Identity(), head.T, Mat3::Zero(), head.dT, 2};
+    out[n++] = {&world.body(), &world.bodyField(), Mat3::Identity(), head.T, Mat3::Zero(), head.dT};
   return n;
 }
 

@@ -546,49 +546,6 @@ TEST(Collision, HairLandsOnTheShouldersNotInThem) {
   }
 }
 
-// Hair left on a still head (no wind, no gusts, hair–hair off) comes to rest: the contacts
-// kept from the frame's head pass hold it on the scalp through the next frame's sub-steps
-// (NodeState), where before the springs pressed it in, the pass put it back, and a crown
-// strand between its root and a node held on the scalp flicked sideways frame after frame.
-TEST(Collision, HairLeftOnAStillHeadComesToRest) {
-  SceneDesc sc;
-  sc.hair.strands = 2000;
-  sc.hair.strips = 43;
-  sc.wind.speed = 0.0f;
-  sc.wind.gust_strength = 0.0f;
-  sc.physics.hair_hair = PhysicsDesc::HairHair::Off;
-  const Model m = style::buildModel(sc);
-  Controls c = Controls::fromScene(sc);
-  c.lod_mode = LodMode::Strands;
-  State s = sim::makeState(m, c, LodMode::Strands);
-  sim::Stepper st;
-  const SkeletonPool& p = m.pool(Level::Strand);
-  const int frames = test::underSanitizer(120, 100);
-  int moving = 0;
-  for (int f = 0; f < frames; ++f) {
-    const NodeState before = s.level(Level::Strand);
-    sim::step(m, s, c, 1.0 / 30, st);
-    if (f < frames - 20) continue;
-    // strands with a node that moved more than 1 mm this frame, over the last 20 frames
-    for (int k = 0; k < p.skeleton_count; ++k)
-      for (int i = 1; i < p.nodeCount(k); ++i) {
-        const int o = p.node_offset[k] + i;
-        if ((s.level(Level::Strand).position(o) - before.position(o)).norm() > 1e-3f) {
-          ++moving;
-          break;
-        }
-      }
-  }
-  const float share = static_cast<float>(moving) / (20.0f * static_cast<float>(p.skeleton_count));
-  std::printf(
-      "a still head after %.1f s: %.2f %% of the strands move more than 1 mm a frame; the last "
-      "frame's head pass pushed %d of %d nodes\n",
-      static_cast<double>(frames) / 30.0, 100.0 * share, s.stats.head_contacts, p.node_total);
-  // measured 0.4 % and 7 nodes; 19 % and 5 400 nodes when the contacts were not kept
-  EXPECT_LE(share, 0.01f);
-  EXPECT_LE(s.stats.head_contacts, p.node_total / 100);
-}
-
 TEST(Collision, HeadOffLetsHairIn) {
   // the switch works: without head collision hair falls into the head
   SceneDesc sc = shakingScene(300, 20);
