@@ -20,6 +20,7 @@ struct Collider {
   Vec3 T;
   Mat3 dR;
   Vec3 dT;
+  int mesh;  // 1 the head, 2 the body (NodeState's contacts)
   Vec3 toLocal(const Vec3& w) const { return R.transpose() * (w - T); }
   Vec3 velocity(const Vec3& local) const { return dR * local + dT; }
 };
@@ -27,10 +28,11 @@ struct Collider {
 int colliders(const CollisionWorld& world, const RigidMotion& head, Collider out[2]) {
   int n = 0;
   if (!world.head().empty())
-    out[n++] = {&world.head(), &world.headField(), head.R, head.T, head.dR, head.dT};
+    out[n++] = {&world.head(), &world.headField(), head.R, head.T, head.dR, head.dT, 1};
   // the body follows the head's translation only
   if (!world.body().empty())
-    out[n++] = {&world.body(), &world.bodyField(), Mat3::Identity(), head.T, Mat3::Zero(), head.dT};
+    out[n++] = {
+        &world.body(), &world.bodyField(), Mat3::Identity(), head.T, Mat3::Zero(), head.dT, 2};
   return n;
 }
 

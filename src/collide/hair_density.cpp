@@ -366,7 +366,7 @@ DensityStats HairDensity::resolve(const Model& model, State& state, const Densit
       const int o = pool.node_offset[run.skeleton];
       const float inv = 1.0f / float(run.width);
       for (int i = 0; i < run.nodes; ++i) {
-        Vec3 sum_dx = Vec3::Zero(), sum_dv = Vec3::Zero();
+        Vec3 sum_dv = Vec3::Zero();
         for (int k = 0; k < run.width; ++k) {
           const Sample& s = samples_[run.first + i * run.width + k];
           const Cell c = cellOf(s.x, s.y, s.z, ox_, oy_, oz_, inv_h);
@@ -383,11 +383,11 @@ DensityStats HairDensity::resolve(const Model& model, State& state, const Densit
           const float packed = std::abs(target);
           if (target < 0.0f) a.packed += 1;
           if (i == 0) continue;  // (a root splats, and follows the head)
-          const Vec3 du(f[4], f[5], f[6]);
-          Vec3 dx = du * P.dt;
-          const float l = dx.norm();
-          if (l > P.max_push) {  // (the velocity keeps its whole change)
-            dx *= P.max_push / l;
+          // the change of velocity, which moves the node at most max_push over the next frame
+          Vec3 du(f[4], f[5], f[6]);
+          const float l = du.norm() * P.dt;
+          if (l > P.max_push) {
+            du *= P.max_push / l;
             a.capped += 1;
           }
           if (l > kMoved) {
@@ -396,13 +396,10 @@ DensityStats HairDensity::resolve(const Model& model, State& state, const Densit
           }
           const Vec3 v = Vec3(s.vx, s.vy, s.vz) + du;
           const Vec3 around(f[1], f[2], f[3]);
-          sum_dx += dx;
           sum_dv += du + (P.friction * std::min(f[0] / packed, 1.0f)) * (around - v);
         }
         if (i == 0) continue;
         const int node = o + i;
-        ns.px[node] += inv * sum_dx.x(), ns.py[node] += inv * sum_dx.y(),
-            ns.pz[node] += inv * sum_dx.z();
         ns.vx[node] += inv * sum_dv.x(), ns.vy[node] += inv * sum_dv.y(),
             ns.vz[node] += inv * sum_dv.z();
       }

@@ -122,6 +122,7 @@ struct SurfaceContact {
   bool touched = false;
   bool stick = false;  // speed along the surface taken off too (a strip's edge: see meshesForStrip)
   Vec3 normal = Vec3::UnitY(), velocity = Vec3::Zero();
+  const Collider* col = nullptr;  // the mesh of the last push
 };
 
 // How far a strand's drawn curve leaves the chord of the segment ending at `node` (the
@@ -147,12 +148,43 @@ inline float segmentReach(const SkeletonPool& pool, const NodeState& ns, int nod
   return pool.child_begin.empty() ? reach + curveBulge(pool, ns, node, index) : reach;
 }
 
+// A node the pass found clear of every surface at q: a contact kept from before stays while
+// the node rests on its plane near the point (within kContactKeep of the plane and
+// kContactReach of the point along it: the sub-steps held it there, just beyond its reach, so
+// the pass finds it clear), and ends once the node has left it.
+constexpr float kContactKeep = 5e-4f;  // m
+inline void keepOrClearContact(NodeState& ns, int node, const Vec3& q, const Collider* cols,
+                               int ncol) {
+  if (!ns.hasContacts() || ns.cw[node] == 0.0f) return;
+  for (int c = 0; c < ncol; ++c) {
+    if (static_cast<float>(cols[c].mesh) != ns.cw[node]) continue;
+    const Vec3 n(ns.cnx[node], ns.cny[node], ns.cnz[node]);
+    const Vec3 at(ns.cpx[node], ns.cpy[node], ns.cpz[node]);
+    const Vec3 off = cols[c].toLocal(q) - at;
+    if (n.dot(off) <= kContactKeep && (off - n.dot(off) * n).norm() <= kContactReach) return;
+  }
+  ns.clearContact(node);
+}
+
+// The contact a pass leaves on a node it put at q (NodeState): the plane through q along the
+// last push's surface normal, in that mesh's frame; a strip's edge contact (stick) is its
+// edge's, not its node's, and is not kept.
+inline void leaveContact(NodeState& ns, int node, const Vec3& q, const SurfaceContact& sc,
+                         const Collider* cols, int ncol) {
+  if (!ns.hasContacts()) return;
+  if (sc.touched && !sc.stick && sc.col != nullptr) {
+    ns.setContact(node, sc.col->mesh, sc.col->R.transpose() * sc.normal, sc.col->toLocal(q));
+  } else {
+    keepOrClearContact(ns, node, q, cols, ncol);
+  }
+}
+
 // The segment ending at `node` (the index-th of its skeleton, its parent final):
 // resolve(segment, q, contact, result) moves its tip q out of the surfaces, then the node
 // takes q and its velocity response.
 template <class Resolve>
-void walkNode(const SkeletonPool& pool, NodeState& ns, int node, int index,
-              const CollisionParams& P, const Resolve& resolve, SkeletonResult& res) {
+void walkNode(const SkeletonPool& pool, NodeState& ns, int node, int index, const Collider* cols,
+              int ncol, const CollisionParams& P, const Resolve& resolve, SkeletonResult& res) {
   const SkeletonSegment seg{node, index, ns.position(node - 1), pool.segment_length[node - 1],
                             segmentReach(pool, ns, node, index, P)};
   Vec3 q = ns.position(node);
@@ -160,15 +192,16 @@ void walkNode(const SkeletonPool& pool, NodeState& ns, int node, int index,
   resolve(seg, q, sc, res);
   if (sc.touched) ++res.contacts;
   setResponse(ns, node, seg.p, q, sc.touched, sc.normal, sc.velocity, P.friction, sc.stick);
+  leaveContact(ns, node, q, sc, cols, ncol);  // (for the next frame's sub-steps)
 }
 
 // Walks skeleton s from the root outward, node by node (walkNode).
 template <class Resolve>
-SkeletonResult walkSkeleton(const SkeletonPool& pool, NodeState& ns, int s,
-                            const CollisionParams& P, const Resolve& resolve) {
+SkeletonResult walkSkeleton(const SkeletonPool& pool, NodeState& ns, int s, const Collider* cols,
+                            int ncol, const CollisionParams& P, const Resolve& resolve) {
   SkeletonResult res;
   const int o = pool.node_offset[s], n = pool.nodeCount(s);
-  for (int i = 1; i < n; ++i) walkNode(pool, ns, o + i, i, P, resolve, res);
+  for (int i = 1; i < n; ++i) walkNode(pool, ns, o + i, i, cols, ncol, P, resolve, res);
   return res;
 }
 
@@ -287,6 +320,7 @@ SkeletonResult meshesForSkeleton(const SkeletonPool& pool, NodeState& ns, int s,
         q += col.R * dq;
         normal = col.R * hit.normal;
         surface_velocity = col.velocity(hit.on_mesh);
+        sc.col = &col;
         moved = touched = true;
       }
       // every mesh found the final segment clear (or skipped it); or, with one mesh, the
@@ -341,7 +375,7 @@ SkeletonResult meshesForSkeleton(const SkeletonPool& pool, NodeState& ns, int s,
     // the next segment's parent: what was found holds if the segment did not move after
     for (int c = 0; c < ncol; ++c) parent_clear[c] = moved ? -kInf : seen[c];
   };
-  const SkeletonResult res = walkSkeleton(pool, ns, s, P, resolve);
+  const SkeletonResult res = walkSkeleton(pool, ns, s, cols, ncol, P, resolve);
   for (int c = 0; c < ncol && n > 1; ++c)
     if (cache[c].hint[o + 1] >= 0) seed[c] = cache[c].hint[o + 1];
   return res;
@@ -486,6 +520,7 @@ SkeletonResult meshesForStrip(const SkeletonPool& pool, NodeState& ns, int s, co
         q += col.R * dq;
         sc.normal = col.R * needs[largest].normal;
         sc.velocity = col.velocity(needs[largest].on_mesh);
+        sc.col = &col;
         sc.stick = sc.stick || needs[largest].edge;
         moved = sc.touched = true;
       }
@@ -525,7 +560,7 @@ SkeletonResult meshesForStrip(const SkeletonPool& pool, NodeState& ns, int s, co
   SkeletonResult res;
   const int n = pool.nodeCount(s);
   for (int i = 1; i < n; ++i) {
-    walkNode(pool, ns, o + i, i, P, resolve, res);
+    walkNode(pool, ns, o + i, i, cols, ncol, P, resolve, res);
     const Vec3 e = ns.position(o + i) - ns.position(o + i - 1);
     const float l = e.norm();
     if (l > 1e-12f) frame = transportFrame(frame, e / l);
@@ -572,8 +607,8 @@ void measureFieldNode(int node, const Vec3& q, const Collider* cols, int ncol, u
 
 // Segment `seg`'s tip q moved out of the fields (see collision.h), then measured.
 void fieldSegment(const SkeletonSegment& seg, Vec3& q, SurfaceContact& sc, SkeletonResult& res,
-                  const Collider* cols, int ncol,
-                  std::array<CollisionScratch::Clearance, 2>& cache, bool measure) {
+                  const Collider* cols, int ncol, std::array<CollisionScratch::Clearance, 2>& cache,
+                  bool measure) {
   const Vec3& p = seg.p;
   const float len = seg.length, reach = seg.reach;
   bool clear = false;  // the last round found the tip clear of every field
@@ -596,6 +631,7 @@ void fieldSegment(const SkeletonSegment& seg, Vec3& q, SurfaceContact& sc, Skele
           gl > 1e-6f ? Vec3(g / gl) : Vec3(local - col.bvh->boundingSphere().p).normalized();
       const Vec3 normal = col.R * nl;
       sc.normal = normal;
+      sc.col = &col;
       // the segment turned about p (the tip moved ⊥ the segment) so that the tip gains the
       // shortfall along the gradient; a segment pointing into the surface is turned toward it
       const float shortfall = reach + kPushSlack - d;
@@ -642,7 +678,7 @@ void fieldNode(const SkeletonPool& pool, NodeState& ns, int node, int index, con
                int ncol, const CollisionParams& P,
                std::array<CollisionScratch::Clearance, 2>& cache, SkeletonResult& res) {
   walkNode(
-      pool, ns, node, index, P,
+      pool, ns, node, index, cols, ncol, P,
       [&](const SkeletonSegment& seg, Vec3& q, SurfaceContact& sc, SkeletonResult& r) {
         fieldSegment(seg, q, sc, r, cols, ncol, cache, P.measure);
       },
@@ -753,6 +789,7 @@ SkeletonResult fieldsForSkeletons(const SkeletonPool& pool, NodeState& ns, const
       }
       ns.px[k] = rx[q], ns.py[k] = ry[q], ns.pz[k] = rz[q];
       ns.vx[k] = nvx[q], ns.vy[k] = nvy[q], ns.vz[k] = nvz[q];
+      keepOrClearContact(ns, k, Vec3(rx[q], ry[q], rz[q]), cols, ncol);
       if (P.measure && measured[q] != (1u << ncol) - 1)
         measureFieldNode(k, Vec3(rx[q], ry[q], rz[q]), cols, ncol, measured[q], cache, res);
     }
@@ -804,6 +841,7 @@ SkeletonResult fieldsForStrip(const SkeletonPool& pool, NodeState& ns, int s, co
           q += ((need + kPushSlack - dist) / along) * normal;
           sc.normal = normal;
           sc.velocity = col.velocity(local - dist * nl);
+          sc.col = &col;
           moved = sc.touched = true;
           break;  // the next round measures the moved segment
         }
@@ -816,7 +854,7 @@ SkeletonResult fieldsForStrip(const SkeletonPool& pool, NodeState& ns, int s, co
   SkeletonResult res;
   const int n = pool.nodeCount(s);
   for (int i = 1; i < n; ++i) {
-    walkNode(pool, ns, o + i, i, P, resolve, res);
+    walkNode(pool, ns, o + i, i, cols, ncol, P, resolve, res);
     const Vec3 e = ns.position(o + i) - ns.position(o + i - 1);
     const float l = e.norm();
     if (l > 1e-12f) frame = transportFrame(frame, e / l);

@@ -78,7 +78,8 @@ void HairCurves::addCurve(const Vec3* p, int count) {
 }
 
 void NodeState::resize(int n) {
-  for (auto* a : {&px, &py, &pz, &vx, &vy, &vz}) a->assign(static_cast<std::size_t>(n), 0.0f);
+  for (auto* a : {&px, &py, &pz, &vx, &vy, &vz, &cnx, &cny, &cnz, &cpx, &cpy, &cpz, &cw})
+    a->assign(static_cast<std::size_t>(n), 0.0f);
 }
 
 std::uint64_t newModelId() {
@@ -95,8 +96,7 @@ std::size_t Model::memoryBytes() const {
          sizeof(int);
     b += (p.root_position.size() + p.root_normal.size() + p.root_tangent.size() +
           p.rest_direction.size() + p.rest_target.size() + p.rest_position.size() +
-          p.parent_offset.size() +
-          p.child_mean_offset.size() + p.half_width.size()) *
+          p.parent_offset.size() + p.child_mean_offset.size() + p.half_width.size()) *
          sizeof(Vec3);
     b += p.child_begin.size() * sizeof(int);
     b += (p.segment_length.size() + p.radius.size() + p.node_mass.size()) * sizeof(float);

@@ -10,10 +10,25 @@
 
 namespace hairlod {
 
-/// Positions and velocities of every node of one level, structure-of-arrays.
+/// How far along the surface from a kept contact's point a node is still held by its plane
+/// (NodeState): within it the tangent plane of a head of 9 cm radius lies within 0.09 mm of
+/// the surface; beyond it the plane would hold the node off a curved surface.
+constexpr float kContactReach = 0.004f;  // m
+
+/// Positions and velocities of every node of one level, structure-of-arrays, and the head or
+/// body contact each node had at the last head pass (collide::collide): the point it was put
+/// at and the surface's outward normal there, in the frame of the mesh it touched (so they
+/// move with the head). The next frame's dynamics keeps a node that stays near that point
+/// (kContactReach) on
+/// the outer side of the plane through it after each sub-step (sim/dynamics.h), so hair
+/// resting on the head stays on it through the frame instead of sinking in and being put back
+/// at its end. cw 0: no contact.
 struct NodeState {
-  std::vector<float> px, py, pz;  // (nnode) m, world frame
-  std::vector<float> vx, vy, vz;  // (nnode) m/s
+  std::vector<float> px, py, pz;     // (nnode) m, world frame
+  std::vector<float> vx, vy, vz;     // (nnode) m/s
+  std::vector<float> cnx, cny, cnz;  // (nnode) the contact's unit outward normal (mesh frame)
+  std::vector<float> cpx, cpy, cpz;  // (nnode) m, the point the node was put at (mesh frame)
+  std::vector<float> cw;             // (nnode) the mesh: 0 none, 1 the head, 2 the body
 
   void resize(int n);
   Vec3 position(int i) const { return {px[i], py[i], pz[i]}; }
@@ -28,6 +43,15 @@ struct NodeState {
     vy[i] = v.y();
     vz[i] = v.z();
   }
+  /// Node i touched mesh `mesh` (1 head, 2 body) and was put at p, outward normal n there
+  /// (the mesh's frame).
+  void setContact(int i, int mesh, const Vec3& n, const Vec3& p) {
+    cnx[i] = n.x(), cny[i] = n.y(), cnz[i] = n.z();
+    cpx[i] = p.x(), cpy[i] = p.y(), cpz[i] = p.z();
+    cw[i] = static_cast<float>(mesh);
+  }
+  void clearContact(int i) { cnx[i] = cny[i] = cnz[i] = cpx[i] = cpy[i] = cpz[i] = cw[i] = 0.0f; }
+  bool hasContacts() const { return !cnx.empty(); }
 };
 
 /// What the last step measured (written to stats.json per frame).

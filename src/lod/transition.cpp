@@ -119,6 +119,7 @@ float refineSkeleton(const Model& model, State& state, Level parent_level, int p
     for (int i = 0; i < m; ++i) {
       cn.setPosition(co + i, placed[i]);
       cn.setVelocity(co + i, (pb[i] - pa[i]) / (2.0f * eps));
+      if (cn.hasContacts()) cn.clearContact(co + i);  // (the head pass finds them anew)
       mean[i] += weight * placed[i];
     }
     restoreLengths(cn, co, m, &cp.segment_length[co]);  // float drift only; velocities
@@ -185,7 +186,10 @@ float coarsenSkeleton(const Model& model, State& state, Level parent_level, int 
       v += static_cast<float>(cp.weight(c)) * cn.velocity(cp.node_offset[c] + i);
     pn.setVelocity(po + i, v / total);
   }
-  for (int i = 0; i < n; ++i) pn.setPosition(po + i, target[i]);
+  for (int i = 0; i < n; ++i) {
+    pn.setPosition(po + i, target[i]);
+    if (pn.hasContacts()) pn.clearContact(po + i);  // (those of its last simulation are stale)
+  }
   restoreLengths(pn, po, n, &pp.segment_length[po]);
   // the average of diverging inextensible curves is shorter than each of them, so the
   // restored parent reaches past the mean: keep the difference for the geomorph

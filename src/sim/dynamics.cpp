@@ -97,6 +97,7 @@ void FrameInputs::prepare(const Model& model, const Controls& controls, double s
   wind = WindField::at(controls.wind, t0 + 0.5 * frame_dt, controls.wind_enabled);
   gravity = controls.gravity_enabled ? model.scene.physics.gravity : Vec3::Zero();
   motion = &controls.motion;
+  head_contacts = controls.head_collision;
 }
 
 DynamicsStats integrateLevel(const Model& model, State& state, Level level, const FrameInputs& in) {

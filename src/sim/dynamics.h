@@ -30,6 +30,7 @@ struct FrameInputs {
   WindField wind;                      // at the frame's midpoint
   Vec3 gravity{0, 0, 0};               // m/s²
   const MotionDesc* motion = nullptr;  // for head kinematics of refined sub-steps
+  bool head_contacts = false;          // the head and body collide: keep their contacts
 
   /// Fills the inputs for a frame of length frame_dt starting at t0. Reuses storage.
   /// `controls` must outlive the frame (its motion is read for refined sub-steps).

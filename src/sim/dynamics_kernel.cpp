@@ -71,7 +71,7 @@ struct BlockConsts {
 
 // Parameters shared by every block.
 struct Params {
-  float k_phi, k_theta, k_root, damping, drag;
+  float k_phi, k_theta, k_root, damping, drag, friction;
   bool implicit;  // linearly implicit Euler instead of RK4
   Vec3 gravity;
 };
@@ -120,6 +120,11 @@ struct Scratch {
   V cp[kMaxNodes], rp[kMaxNodes], T[kMaxNodes];  // tridiagonal solve
   rod::Frames<V> fr;                             // the joints' frames
   V tension_rate;                                // max |T_j| / (L_j m), 1/s²
+  // the contacts the last head pass left (NodeState): the outward normal and the point, in
+  // the head's frame (cn, cpt: a zero normal for none) and in the body's (bn, bpt); whether any
+  // lane of node i has one
+  V3 cn[kMaxNodes], cpt[kMaxNodes], bn[kMaxNodes], bpt[kMaxNodes];
+  bool contact[kMaxNodes];
 };
 
 // Joint i's stiffness k_i c_i in bend units (core/rod_energy.h).
@@ -698,6 +703,52 @@ void advance(const Params& P, const BlockConsts& c, const FrameInputs& in, doubl
   advance<kAniso>(P, c, in, t + 0.5 * h, 0.5 * h, km, kq3, k1, depth + 1, x, v, s, w, refined);
 }
 
+// The kept contacts at the end of a sub-step, the head at k there: a node behind its plane
+// (carried by the head, or the body, which follows the head's translation) is put back on it,
+// and its speed into the surface is taken off with Coulomb friction along it (the head pass's
+// response, setResponse, at the sub-step's scale). So hair resting on the head stays on it
+// through the frame, where an unhindered frame let the springs and gravity push it in, the
+// pass at the frame's end put it back, and the springs, bent further by that, gave the energy
+// back as motion (a crown strand between its root and a node held on the scalp flicked
+// sideways 3–6 mm a frame on a still head). The pass at the frame's end finds every contact
+// anew.
+// (a sub-step puts a node back at most this far: a deeper move is fast hair, left to the
+// frame's pass. Hair resting on the head, pressed in by its springs, sinks up to ~2 mm a
+// sub-step: on a still head of 2000 strands 690 nodes still reached the frame's pass with a
+// 1 mm bound, 7 with 2 mm)
+constexpr float kKeptPush = 2e-3f;  // m
+void keepContacts(const Params& P, const BlockConsts& c, const HeadKinematics& k, Nodes& x,
+                  Nodes& v, const Scratch& s) {
+  const V3 T = splat3(k.T), dT = splat3(k.dT);
+  const V reach2 = splat(kContactReach * kContactReach);
+  for (int i = 1; i < c.n; ++i) {
+    if (!s.contact[i]) continue;
+    for (int mesh = 0; mesh < 2; ++mesh) {
+      // the node in the mesh's frame against the plane through the contact's point, while it
+      // is near the point (a lane without a contact has n = 0: nothing changes)
+      const V3& nl = mesh == 0 ? s.cn[i] : s.bn[i];
+      const V3 local = mesh == 0 ? mulT(k.R, x.a[i] - T) : x.a[i] - T;
+      const V3 off = local - (mesh == 0 ? s.cpt[i] : s.bpt[i]);
+      const V along = dot(off, nl);
+      const IntV near = dot(off, off) - along * along < reach2;
+      const V3 n = mesh == 0 ? mul(k.R, nl) : nl;
+      const V push = near ? vmin(vmax(-along, splat(0)), splat(kKeptPush)) : splat(0);
+      x.a[i] = x.a[i] + n * push;
+      // the speed into the surface (moving with the head, or the body) taken off
+      const V3 vs = mesh == 0 ? mul(k.dR, local) + dT : dT;
+      const V3 vr = v.a[i] - vs;
+      const V vn = dot(vr, n);
+      const V3 vt = vr - n * vn;
+      const V vt_len = vsqrt(dot(vt, vt));
+      const V keep = vmax(splat(0), splat(1) + splat(P.friction) * vmin(vn, splat(0)) /
+                                                   vmax(vt_len, splat(1e-12f)));
+      const V3 moved = vs + vt * keep;
+      const IntV into = near & (vn < 0.0f);
+      v.a[i] = {into ? moved.x : v.a[i].x, into ? moved.y : v.a[i].y, into ? moved.z : v.a[i].z};
+    }
+  }
+}
+
 template <bool kAniso>
 BlockResult integrateBlock(const Params& P, const BlockConsts& c, const FrameInputs& in, Nodes& x,
                            Nodes& v, Scratch& s, StepScratch& w) {
@@ -713,6 +764,7 @@ BlockResult integrateBlock(const Params& P, const BlockConsts& c, const FrameInp
   for (int step = 0; step < in.substeps; ++step) {
     advance<kAniso>(P, c, in, in.t0 + step * in.dt, in.dt, in.head[2 * step], in.head[2 * step + 1],
                     in.head[2 * step + 2], 0, x, v, s, w, refined);
+    keepContacts(P, c, in.head[2 * step + 2], x, v, s);
   }
   res.refined = refined;
 
@@ -734,6 +786,7 @@ Params makeParams(const Model& m, const FrameInputs& in) {
   P.k_root = ph.k_root;
   P.damping = ph.bend_damping;
   P.drag = ph.air_drag;
+  P.friction = ph.friction;
   P.implicit = ph.integrator == PhysicsDesc::Integrator::Implicit;
   P.gravity = in.gravity;
   return P;
@@ -782,6 +835,31 @@ DynamicsStats integrateBlocks(const Model& model, State& state, Level level, con
         x.a[i] = {gather(ns.px.data(), idx), gather(ns.py.data(), idx), gather(ns.pz.data(), idx)};
         v.a[i] = {gather(ns.vx.data(), idx), gather(ns.vy.data(), idx), gather(ns.vz.data(), idx)};
       }
+      // the contacts kept from the last head pass (none while the head is off)
+      for (int i = 0; i < n; ++i) {
+        scratch.contact[i] = false;
+        if (!in.head_contacts || i == 0 || !ns.hasContacts()) continue;
+        const IntV idx = offset + i;
+        const V mesh = gather(ns.cw.data(), idx);
+        bool any = false;
+        for (int l = 0; l < kW; ++l) any |= active[l] && mesh[l] != 0.0f;
+        if (!any) continue;
+        scratch.contact[i] = true;
+        const V3 nl{gather(ns.cnx.data(), idx), gather(ns.cny.data(), idx),
+                    gather(ns.cnz.data(), idx)};
+        const V3 pl{gather(ns.cpx.data(), idx), gather(ns.cpy.data(), idx),
+                    gather(ns.cpz.data(), idx)};
+        for (int l = 0; l < kW; ++l) {
+          // (an inactive lane keeps its nodes: no contact)
+          const bool head = active[l] && mesh[l] == 1.0f, body = active[l] && mesh[l] == 2.0f;
+          scratch.cn[i].x[l] = head ? nl.x[l] : 0.0f, scratch.bn[i].x[l] = body ? nl.x[l] : 0.0f;
+          scratch.cn[i].y[l] = head ? nl.y[l] : 0.0f, scratch.bn[i].y[l] = body ? nl.y[l] : 0.0f;
+          scratch.cn[i].z[l] = head ? nl.z[l] : 0.0f, scratch.bn[i].z[l] = body ? nl.z[l] : 0.0f;
+          scratch.cpt[i].x[l] = pl.x[l], scratch.bpt[i].x[l] = pl.x[l];
+          scratch.cpt[i].y[l] = pl.y[l], scratch.bpt[i].y[l] = pl.y[l];
+          scratch.cpt[i].z[l] = pl.z[l], scratch.bpt[i].z[l] = pl.z[l];
+        }
+      }
       for (int l = 0; l < kW; ++l) {
         const int sk = lanes[l];
         const Vec3& rp = pool.root_position[sk];
@@ -805,6 +883,7 @@ DynamicsStats integrateBlocks(const Model& model, State& state, Level level, con
             const Vec3d p = pool.rest_position[o + i].cast<double>();
             ns.setPosition(o + i, ke.position(p).cast<float>());
             ns.setVelocity(o + i, ke.velocity(p).cast<float>());
+            if (ns.hasContacts()) ns.clearContact(o + i);
           }
           ++out.resets;
           continue;

@@ -841,9 +841,10 @@ TEST(Selection, ZoomingOutAndInSwitchesBothWays) {
   EXPECT_GT(r.morph_frames, 0);
   // The rendered strands (the .hair cache's) of a section that switched or is fading should
   // move no more than the same section's move on frames without a switch, give or take 2 mm
-  // (the largest move frame to frame). Not met: measured up to 120 mm beyond (2.7 times the
-  // ordinary move, 3.1 times in the sanitizers' build; 101 mm beyond with hair–hair "pairs"
-  // and the exact mesh),
+  // (the largest move frame to frame). Not met: measured up to 52 mm beyond (120 mm before the
+  // hair settled: the head's contacts kept through the frame, hair–hair by velocity; the
+  // bound, 3.5 times the ordinary move, was set when it reached 2.7 times, 3.1 under the
+  // sanitizers),
   // the hair falling from its drape in the first second: at a coarse level the
   // strands are placed from their parent, and at a refinement they go on from their own
   // simulation, which has drifted from the placement. This bound keeps it from growing; the

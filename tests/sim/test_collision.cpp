@@ -471,8 +471,10 @@ TEST(Collision, HairHairResponseReducesOverlap) {
 
 TEST(Collision, HairAsAVolumeStopsPackingAndKeepsHairApart) {
   // at every level: hair crossing freely for a second, then one volume pass (head off): the
-  // packed hair's grid velocity is made to stop converging, and the pairs that pass through
-  // each other (by the exact pair test) are fewer after it than before
+  // packed hair's grid velocity is made to stop converging, so a frame later (every node
+  // carried by its velocity) fewer pairs pass through each other (by the exact pair test)
+  // than without the pass. The pass changes velocities only: the positions it leaves are the
+  // ones it was given
   for (const LodMode mode : {LodMode::Strips, LodMode::Clusters, LodMode::Strands}) {
     const CrossedHair x = crossFreely(mode);
     const Model& m = x.model;
@@ -483,19 +485,32 @@ TEST(Collision, HairAsAVolumeStopsPackingAndKeepsHairApart) {
     collide::CollisionWorld world;
     world.build(m);
     collide::CollisionScratch probe;
-    const collide::HairOverlaps before = collide::measureHairOverlaps(m, world, s, p, 0.0f, probe);
+    const State untouched = s;
     collide::CollisionScratch scratch;
     const collide::CollisionStats cs = collide::collide(m, world, s, headMotion(s), p, scratch);
-    const collide::HairOverlaps after = collide::measureHairOverlaps(m, world, s, p, 0.0f, probe);
+    for (int li = 0; li < kLevelCount; ++li)
+      EXPECT_EQ(s.nodes[li].px, untouched.nodes[li].px) << "the pass moved positions";
+    // a frame later
+    auto ahead = [&](State a) {
+      for (NodeState& ns : a.nodes)
+        for (std::size_t k = 0; k < ns.px.size(); ++k) {
+          ns.px[k] += p.dt * ns.vx[k], ns.py[k] += p.dt * ns.vy[k], ns.pz[k] += p.dt * ns.vz[k];
+        }
+      return a;
+    };
+    const collide::HairOverlaps without =
+        collide::measureHairOverlaps(m, world, ahead(untouched), p, 0.0f, probe);
+    const collide::HairOverlaps with =
+        collide::measureHairOverlaps(m, world, ahead(s), p, 0.0f, probe);
     std::printf(
-        "mode %d: %d samples, %d packed, %d moved; pairs overlapping beyond rest %d -> %d, "
-        "deepest %.2f -> %.2f mm\n",
-        static_cast<int>(mode), cs.hair_volumes, cs.hair_contacts, cs.hair_pushes, before.count,
-        after.count, 1e3f * before.deepest, 1e3f * after.deepest);
+        "mode %d: %d samples, %d packed, %d moved; pairs overlapping beyond rest a frame later "
+        "without the pass %d, with it %d; deepest %.2f -> %.2f mm\n",
+        static_cast<int>(mode), cs.hair_volumes, cs.hair_contacts, cs.hair_pushes, without.count,
+        with.count, 1e3f * without.deepest, 1e3f * with.deepest);
     EXPECT_GT(cs.hair_contacts, 0);
     EXPECT_GT(cs.hair_pushes, 0);
     EXPECT_EQ(cs.hair_pairs_tested, 0);
-    EXPECT_LT(after.count, before.count) << "mode " << static_cast<int>(mode);
+    EXPECT_LT(with.count, without.count) << "mode " << static_cast<int>(mode);
   }
 }
 
@@ -544,6 +559,49 @@ TEST(Collision, HairLandsOnTheShouldersNotInThem) {
     EXPECT_LE(in_body, 0.5e-3f) << name;
     EXPECT_LE(collide::maxPenetration(m, world, s, headMotion(s)), 0.5e-3f) << name;
   }
+}
+
+// Hair left on a still head (no wind, no gusts, hair–hair off) comes to rest: the contacts
+// kept from the frame's head pass hold it on the scalp through the next frame's sub-steps
+// (NodeState), where before the springs pressed it in, the pass put it back, and a crown
+// strand between its root and a node held on the scalp flicked sideways frame after frame.
+TEST(Collision, HairLeftOnAStillHeadComesToRest) {
+  SceneDesc sc;
+  sc.hair.strands = 2000;
+  sc.hair.strips = 43;
+  sc.wind.speed = 0.0f;
+  sc.wind.gust_strength = 0.0f;
+  sc.physics.hair_hair = PhysicsDesc::HairHair::Off;
+  const Model m = style::buildModel(sc);
+  Controls c = Controls::fromScene(sc);
+  c.lod_mode = LodMode::Strands;
+  State s = sim::makeState(m, c, LodMode::Strands);
+  sim::Stepper st;
+  const SkeletonPool& p = m.pool(Level::Strand);
+  const int frames = 120;  // (the same under the sanitizers: settling takes its 4 s)
+  int moving = 0;
+  for (int f = 0; f < frames; ++f) {
+    const NodeState before = s.level(Level::Strand);
+    sim::step(m, s, c, 1.0 / 30, st);
+    if (f < frames - 20) continue;
+    // strands with a node that moved more than 1 mm this frame, over the last 20 frames
+    for (int k = 0; k < p.skeleton_count; ++k)
+      for (int i = 1; i < p.nodeCount(k); ++i) {
+        const int o = p.node_offset[k] + i;
+        if ((s.level(Level::Strand).position(o) - before.position(o)).norm() > 1e-3f) {
+          ++moving;
+          break;
+        }
+      }
+  }
+  const float share = static_cast<float>(moving) / (20.0f * static_cast<float>(p.skeleton_count));
+  std::printf(
+      "a still head after %.1f s: %.2f %% of the strands move more than 1 mm a frame; the last "
+      "frame's head pass pushed %d of %d nodes\n",
+      static_cast<double>(frames) / 30.0, 100.0 * share, s.stats.head_contacts, p.node_total);
+  // measured 0.4 % and 7 nodes; 19 % and 5 400 nodes when the contacts were not kept
+  EXPECT_LE(share, 0.01f);
+  EXPECT_LE(s.stats.head_contacts, p.node_total / 100);
 }
 
 TEST(Collision, HeadOffLetsHairIn) {
