@@ -92,7 +92,7 @@ void runInfo(const std::string& scene_path) {
              style::minimumSpacing(roots) * 1e3);
   const State state = sim::makeState(model, Controls::fromScene(sc), sim::LodMode::Strands);
   std::size_t state_bytes = 0;
-  for (const NodeState& n : state.nodes) state_bytes += 6 * n.px.size() * sizeof(float);
+  for (const NodeState& n : state.nodes) state_bytes += n.bytes();
   fmt::print("memory       model {:.1f} MiB, state {:.1f} MiB\n", model.memoryBytes() / 1048576.0,
              state_bytes / 1048576.0);
   const int steps = sim::stableSubsteps(model, 1.0 / sc.physics.fps);

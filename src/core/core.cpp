@@ -77,6 +77,13 @@ void HairCurves::addCurve(const Vec3* p, int count) {
   point_offset.push_back(static_cast<std::uint32_t>(points.size()));
 }
 
+std::size_t NodeState::bytes() const {
+  std::size_t b = 0;
+  for (const auto* a : {&px, &py, &pz, &vx, &vy, &vz, &cnx, &cny, &cnz, &cpx, &cpy, &cpz, &cw})
+    b += a->size() * sizeof(float);
+  return b;
+}
+
 void NodeState::resize(int n) {
   for (auto* a : {&px, &py, &pz, &vx, &vy, &vz, &cnx, &cny, &cnz, &cpx, &cpy, &cpz, &cw})
     a->assign(static_cast<std::size_t>(n), 0.0f);

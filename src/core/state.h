@@ -3,6 +3,7 @@
 // the level each section is at, time, and the statistics of the last step.
 
 #include <array>
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
@@ -52,6 +53,8 @@ struct NodeState {
   }
   void clearContact(int i) { cnx[i] = cny[i] = cnz[i] = cpx[i] = cpy[i] = cpz[i] = cw[i] = 0.0f; }
   bool hasContacts() const { return !cnx.empty(); }
+  /// The bytes its arrays hold.
+  std::size_t bytes() const;
 };
 
 /// What the last step measured (written to stats.json per frame).

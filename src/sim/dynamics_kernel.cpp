@@ -703,6 +703,12 @@ void advance(const Params& P, const BlockConsts& c, const FrameInputs& in, doubl
   advance<kAniso>(P, c, in, t + 0.5 * h, 0.5 * h, km, kq3, k1, depth + 1, x, v, s, w, refined);
 }
 
+// The most a sub-step puts a node back onto its kept contact's plane: a deeper move is fast
+// hair, left to the frame's pass. Hair resting on the head, pressed in by its springs, sinks
+// up to ~2 mm a sub-step: on a still head of 2000 strands 690 nodes still reached the frame's
+// pass with a 1 mm bound, 7 with 2 mm.
+constexpr float kKeptPush = 2e-3f;  // m
+
 // The kept contacts at the end of a sub-step, the head at k there: a node behind its plane
 // (carried by the head, or the body, which follows the head's translation) is put back on it,
 // and its speed into the surface is taken off with Coulomb friction along it (the head pass's
@@ -712,11 +718,6 @@ void advance(const Params& P, const BlockConsts& c, const FrameInputs& in, doubl
 // back as motion (a crown strand between its root and a node held on the scalp flicked
 // sideways 3–6 mm a frame on a still head). The pass at the frame's end finds every contact
 // anew.
-// (a sub-step puts a node back at most this far: a deeper move is fast hair, left to the
-// frame's pass. Hair resting on the head, pressed in by its springs, sinks up to ~2 mm a
-// sub-step: on a still head of 2000 strands 690 nodes still reached the frame's pass with a
-// 1 mm bound, 7 with 2 mm)
-constexpr float kKeptPush = 2e-3f;  // m
 void keepContacts(const Params& P, const BlockConsts& c, const HeadKinematics& k, Nodes& x,
                   Nodes& v, const Scratch& s) {
   const V3 T = splat3(k.T), dT = splat3(k.dT);
