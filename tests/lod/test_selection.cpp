@@ -841,9 +841,10 @@ TEST(Selection, ZoomingOutAndInSwitchesBothWays) {
   EXPECT_GT(r.morph_frames, 0);
   // The rendered strands (the .hair cache's) of a section that switched or is fading should
   // move no more than the same section's move on frames without a switch, give or take 2 mm
-  // (the largest move frame to frame). Not met: measured up to 52 mm beyond (120 mm before the
-  // hair settled: the head's contacts kept through the frame, hair–hair by velocity; the
-  // bound, 3.5 times the ordinary move, was set when it reached 2.7 times, 3.1 under the
+  // (the largest move frame to frame). Not met: measured up to 52 mm beyond, 159 mm in the
+  // sanitizers' build (other rounding, the same scene; 120 mm in Release before the hair
+  // settled: the head's contacts kept through the frame, hair–hair by velocity; the bound,
+  // 3.5 times the ordinary move, was set when it reached 2.7 times, 3.1 under the
   // sanitizers),
   // the hair falling from its drape in the first second: at a coarse level the
   // strands are placed from their parent, and at a refinement they go on from their own
@@ -876,10 +877,10 @@ TEST(Selection, DrawnHairMovesContinuouslyAcrossSwitches) {
   // section's skeletons, as drawn). (The gap at the switch itself, before the frame's
   // dynamics, is zero by construction: a refinement puts the children's mean on the parent, a
   // coarsening draws the parent at its children's mean; it is not tested.) Bounded loosely:
-  // measured 13.9 mm in Release, the strip as a box against the head and hair standing
-  // further out than its clusters; 35.9 mm in the sanitizers' build (the same frames, other
-  // rounding: in that frame the deepest drawn point before the head pass is 9.9 mm inside, and
-  // the refined clusters' mean drops 2 cm below their strip), bounded there at 45.
+  // measured 18.3 mm in Release and 16.4 mm in the sanitizers' build, the strip as a box
+  // against the head and hair standing further out than its clusters (before the head's
+  // contacts were kept through the frame: 13.9 mm, and 35.9 mm under the sanitizers, where the
+  // refined clusters' mean dropped 2 cm below their strip), bounded at 35 and 45 mm.
   const ZoomRun& r = zoomRun();
   ASSERT_FALSE(r.one_frame_gap.empty());
   const float bound = test::kSanitizerDivisor > 1 ? 45e-3f : 35e-3f;
