@@ -84,9 +84,10 @@ std::size_t NodeState::bytes() const {
   return b;
 }
 
-void NodeState::resize(int n) {
-  for (auto* a : {&px, &py, &pz, &vx, &vy, &vz, &cnx, &cny, &cnz, &cpx, &cpy, &cpz, &cw})
-    a->assign(static_cast<std::size_t>(n), 0.0f);
+void NodeState::resize(int n, bool contacts) {
+  for (auto* a : {&px, &py, &pz, &vx, &vy, &vz}) a->assign(static_cast<std::size_t>(n), 0.0f);
+  for (auto* a : {&cnx, &cny, &cnz, &cpx, &cpy, &cpz, &cw})
+    a->assign(contacts ? static_cast<std::size_t>(n) : 0, 0.0f);
 }
 
 std::uint64_t newModelId() {

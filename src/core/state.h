@@ -31,7 +31,9 @@ struct NodeState {
   std::vector<float> cpx, cpy, cpz;  // (nnode) m, the point the node was put at (mesh frame)
   std::vector<float> cw;             // (nnode) the mesh: 0 none, 1 the head, 2 the body
 
-  void resize(int n);
+  /// n nodes at the origin, at rest, without contacts; `contacts` false leaves the contact
+  /// arrays empty (a scratch copy that is never integrated: hasContacts() is false).
+  void resize(int n, bool contacts = true);
   Vec3 position(int i) const { return {px[i], py[i], pz[i]}; }
   Vec3 velocity(int i) const { return {vx[i], vy[i], vz[i]}; }
   void setPosition(int i, const Vec3& p) {

@@ -73,22 +73,9 @@ void renderedStrandNodes(const Model& model, const State& state,
   }
   NodeState& pc = placed.nodes[levelIndex(Level::Cluster)];
   NodeState& pk = placed.nodes[levelIndex(Level::Strand)];
-  // children are placed from their parent's simulated (inextensible) nodes, then moved by
-  // the parent's geomorph (so their mean is where the parent is drawn), then, with `outside`,
-  // taken out of the head and body as a refinement would take them
-  auto place = [&](const SkeletonPool& parent, int p, const Vec3* x, const SkeletonPool& child,
-                   NodeState& out, const Vec3* morph) {
-    const int n = parent.nodeCount(p);
-    std::array<Frame, kMaxNodes> rest, cur;
-    std::array<Vec3, kMaxNodes> xk;
-    restFrames(parent, p, rest.data());
-    nodeFrames([&](int i) { return x[i]; }, n, rootFrame(parent, p, R), cur.data());
-    for (int c = parent.child_begin[p]; c < parent.child_begin[p + 1]; ++c) {
-      placeChild(child, c, x, rest.data(), cur.data(), n, xk.data());
-      const int o = child.node_offset[c], m = std::min(n, child.nodeCount(c));
-      for (int i = 0; i < m; ++i) out.setPosition(o + i, morph ? Vec3(xk[i] + morph[i]) : xk[i]);
-    }
-  };
+  // children are placed from their parent's simulated (inextensible) nodes (placeChildren),
+  // then moved by the parent's geomorph (so their mean is where the parent is drawn), then,
+  // with `outside`, taken out of the head and body as a refinement would take them
   // the section's simulated nodes of skeleton k at `l`, and (at clusters or strips) its
   // geomorph's offsets, or false where it has none
   auto nodesOf = [&](int sec, Level l, int k, Vec3* x, Vec3* morph) {
@@ -107,7 +94,7 @@ void renderedStrandNodes(const Model& model, const State& state,
     std::array<Vec3, kMaxNodes> x, morph;
     const int k = model.sections[sec].strip;
     nodesOf(sec, Level::Strip, k, x.data(), morph.data());
-    place(strips, k, x.data(), clusters, pc, nullptr);
+    placeChildren(strips, k, x.data(), R, clusters, pc);
   });
   if (outside && !placed.skeletons[levelIndex(Level::Cluster)].empty())
     (*outside)(Level::Cluster, pc, placed.skeletons[levelIndex(Level::Cluster)]);
@@ -128,10 +115,10 @@ void renderedStrandNodes(const Model& model, const State& state,
         const int o = clusters.node_offset[c];
         for (int i = 0; i < clusters.nodeCount(c); ++i) x[i] = pc.position(o + i);
       }
-      place(clusters, c, x.data(), strands, pk,
-            !morphing                 ? nullptr
-            : level == Level::Cluster ? morph.data()
-                                      : strip_morph.data());
+      placeChildren(clusters, c, x.data(), R, strands, pk,
+                    !morphing                 ? nullptr
+                    : level == Level::Cluster ? morph.data()
+                                              : strip_morph.data());
     }
   });
   if (outside && !placed.skeletons[levelIndex(Level::Strand)].empty())

@@ -40,7 +40,7 @@ float restoreLengths(NodeState& ns, int o, int n, const float* length) {
 void PlacedNodes::prepare(const Model& model) {
   for (int li = 0; li < kLevelCount; ++li) {
     if (nodes[li].px.size() != static_cast<std::size_t>(model.pools[li].node_total))
-      nodes[li].resize(model.pools[li].node_total);
+      nodes[li].resize(model.pools[li].node_total, /*contacts=*/false);
     skeletons[li].clear();
   }
 }
@@ -70,6 +70,20 @@ void placeChild(const SkeletonPool& child, int c, const Vec3* x, const Frame* re
   for (int i = 1; i < m; ++i) {
     const Vec3 seg = child.rest_position[co + i] - child.rest_position[co + i - 1];
     out[i] = out[i - 1] + cur[i].toWorld(rest[i].toLocal(seg));
+  }
+}
+
+void placeChildren(const SkeletonPool& parent, int p, const Vec3* x, const Mat3& rotation,
+                   const SkeletonPool& child, NodeState& out, const Vec3* morph) {
+  const int n = parent.nodeCount(p);
+  std::array<Frame, kMaxNodes> rest, cur;
+  std::array<Vec3, kMaxNodes> xk;
+  restFrames(parent, p, rest.data());
+  nodeFrames([&](int i) { return x[i]; }, n, rootFrame(parent, p, rotation), cur.data());
+  for (int c = parent.child_begin[p]; c < parent.child_begin[p + 1]; ++c) {
+    placeChild(child, c, x, rest.data(), cur.data(), n, xk.data());
+    const int o = child.node_offset[c], m = std::min(n, child.nodeCount(c));
+    for (int i = 0; i < m; ++i) out.setPosition(o + i, morph ? Vec3(xk[i] + morph[i]) : xk[i]);
   }
 }
 

@@ -33,8 +33,9 @@ namespace hairlod::lod {
 using PlaceOutside =
     std::function<void(Level level, NodeState& nodes, const std::vector<int>& skeletons)>;
 
-/// Scratch nodes of placed hair, one NodeState per level sized as its pool, and the skeletons
-/// placed in each (reused: no allocation once sized).
+/// Scratch nodes of placed hair, one NodeState per level sized as its pool (positions and
+/// velocities; no contacts: it is never integrated), and the skeletons placed in each (reused:
+/// no allocation once sized).
 struct PlacedNodes {
   std::array<NodeState, kLevelCount> nodes;
   std::array<std::vector<int>, kLevelCount> skeletons;
@@ -55,6 +56,14 @@ struct HeadFrame {
 /// placement both refinement and the rendered strands of coarser sections use.
 void placeChild(const SkeletonPool& child, int c, const Vec3* x, const Frame* rest,
                 const Frame* cur, int n, Vec3* out);
+
+/// Every child of parent skeleton p of `parent` (nodes x, the head turned by `rotation`)
+/// placed by placeChild from the parent's current frames, into `out` at the child pool's
+/// indices, node i moved by morph[i] where morph is given (a geomorph of the parent). What a
+/// coarser level shows of its children: the rendered strands and the transition measure's
+/// shadows.
+void placeChildren(const SkeletonPool& parent, int p, const Vec3* x, const Mat3& rotation,
+                   const SkeletonPool& child, NodeState& out, const Vec3* morph = nullptr);
 
 /// Where parent skeleton p of `parent_level` lies given its children (one level finer, as
 /// `state` has them): their mean (weighted by the strands each stands for) less their mean

@@ -91,27 +91,23 @@ float TransitionMeasure::measure(const Model& model, const State& state, double 
     for (int k = first; k < end; ++k)
       shadows_.skeletons[levelIndex(state.section_level[sec])].push_back(k);
   }
-  for (int li = 1; li < kLevelCount; ++li) {
-    const std::vector<int>& list = shadows_.skeletons[li];
-    if (list.empty()) continue;
-    const Level level = static_cast<Level>(li);
-    const SkeletonPool& pool = model.pool(level);
-    NodeState& out = shadows_.nodes[li];
-    tbb::parallel_for(0, static_cast<int>(list.size()), [&](int q) {
-      const int k = list[q], n = pool.nodeCount(k);
-      const Level pl = static_cast<Level>(li - 1);
-      const SkeletonPool& pp = model.pool(pl);
-      const int p = pool.parent[k], po = pp.node_offset[p];
-      std::array<Vec3, kMaxNodes> px, shadow;
-      std::array<Frame, kMaxNodes> rest, cur;
-      for (int i = 0; i < n; ++i) px[i] = state.level(pl).position(po + i);
-      restFrames(pp, p, rest.data());
-      nodeFrames([&](int i) { return px[i]; }, n, rootFrame(pp, p, R), cur.data());
-      placeChild(pool, k, px.data(), rest.data(), cur.data(), n, shadow.data());
-      for (int i = 0; i < n; ++i) out.setPosition(pool.node_offset[k] + i, shadow[i]);
-    });
-    if (outside) (*outside)(level, out, list);
-  }
+  tbb::parallel_for(0, ns, [&](int sec) {
+    if (!refinedFrom(sec)) return;
+    const Level pl = state.section_lod[sec].fade_from;
+    const int li = levelIndex(state.section_level[sec]);
+    const SkeletonPool& pp = model.pool(pl);
+    int first = 0, end = 0;
+    sectionSkeletons(model.sections[sec], pl, first, end);
+    std::array<Vec3, kMaxNodes> px;
+    for (int p = first; p < end; ++p) {
+      for (int i = 0; i < pp.nodeCount(p); ++i)
+        px[i] = state.level(pl).position(pp.node_offset[p] + i);
+      placeChildren(pp, p, px.data(), R, model.pools[li], shadows_.nodes[li]);
+    }
+  });
+  for (int li = 1; li < kLevelCount; ++li)
+    if (outside && !shadows_.skeletons[li].empty())
+      (*outside)(static_cast<Level>(li), shadows_.nodes[li], shadows_.skeletons[li]);
   tbb::parallel_for(0, ns, [&](int sec) {
     const SectionLod& L = state.section_lod[sec];
     const Level level = state.section_level[sec];
