@@ -1,7 +1,7 @@
 // Collision (src/collide) per 1/30 s frame, the step's own collide_ms (manual time), on the
 // default head (8045 strands) shaking 20° at 0.8 Hz in the default gusty wind, after 20 frames
-// of settling. The defaults: hair–hair as a volume, the head by its fields for strands and
-// clusters and by its mesh for strips (collision_surface "auto").
+// of settling. The defaults: hair–hair as a volume, the head by its fields at every level
+// (collision_surface "field").
 //  - BM_CollideStrands/threads: at strands, hair–hair + head;
 //  - BM_CollideStrandsHeadOnly, BM_CollideStrandsHairOnly: one of the two parts alone;
 //  - BM_CollideStrandsPairs (hair–hair "pairs", strands as groups), BM_CollideStrandsMesh
@@ -157,8 +157,8 @@ void BM_CollideStrandsHairOnly(benchmark::State& bs) {
 BENCHMARK(BM_CollideStrandsHairOnly)->Apply(oneAndTwoThreads);
 
 void BM_CollideStrandsPairs(benchmark::State& bs) {
-  runCollide(bs, variantModel(CS::Auto, HH::Pairs), LodMode::Strands, static_cast<int>(bs.range(0)),
-             collide::StrandVolumes::Groups);
+  runCollide(bs, variantModel(CS::Field, HH::Pairs), LodMode::Strands,
+             static_cast<int>(bs.range(0)), collide::StrandVolumes::Groups);
 }
 BENCHMARK(BM_CollideStrandsPairs)->Apply(oneAndTwoThreads);
 
@@ -175,8 +175,8 @@ void BM_CollideStrandsMeshPairs(benchmark::State& bs) {
 BENCHMARK(BM_CollideStrandsMeshPairs)->Apply(oneAndTwoThreads);
 
 void BM_CollideStrandsEach(benchmark::State& bs) {
-  runCollide(bs, variantModel(CS::Auto, HH::Pairs), LodMode::Strands, static_cast<int>(bs.range(0)),
-             collide::StrandVolumes::Each);
+  runCollide(bs, variantModel(CS::Field, HH::Pairs), LodMode::Strands,
+             static_cast<int>(bs.range(0)), collide::StrandVolumes::Each);
 }
 BENCHMARK(BM_CollideStrandsEach)
     ->Arg(2)
@@ -195,7 +195,7 @@ void BM_CollideClusters(benchmark::State& bs) {
 BENCHMARK(BM_CollideClusters)->Apply(levelBenchmarks);
 
 void BM_CollideClustersPairs(benchmark::State& bs) {
-  runCollide(bs, variantModel(CS::Auto, HH::Pairs), LodMode::Clusters,
+  runCollide(bs, variantModel(CS::Field, HH::Pairs), LodMode::Clusters,
              static_cast<int>(bs.range(0)), collide::StrandVolumes::Groups);
 }
 BENCHMARK(BM_CollideClustersPairs)->Apply(levelBenchmarks);
@@ -207,7 +207,7 @@ void BM_CollideStrips(benchmark::State& bs) {
 BENCHMARK(BM_CollideStrips)->Apply(levelBenchmarks);
 
 void BM_CollideStripsPairs(benchmark::State& bs) {
-  runCollide(bs, variantModel(CS::Auto, HH::Pairs), LodMode::Strips, static_cast<int>(bs.range(0)),
+  runCollide(bs, variantModel(CS::Field, HH::Pairs), LodMode::Strips, static_cast<int>(bs.range(0)),
              collide::StrandVolumes::Groups);
 }
 BENCHMARK(BM_CollideStripsPairs)->Apply(levelBenchmarks);

@@ -67,6 +67,25 @@ using lanes::I8;
   return p + len * d.normalized();
 }
 
+// The tip of segment p → q (length len) turned about p, in the plane of the segment and n (a
+// unit normal), the least that brings n·q up to `height`, or as near as the length allows: a
+// move of the tip along n and the length restored after it does nothing where the segment
+// points into the surface (a strip's tip coming down onto the shoulders).
+inline Vec3 liftTip(const Vec3& p, const Vec3& q, float len, const Vec3& n, float height) {
+  const Vec3 d = (q - p).normalized();
+  const float now = d.dot(n), want = std::clamp((height - n.dot(p)) / len, -1.0f, 1.0f);
+  if (want <= now) return q;
+  Vec3 t = d - now * n;
+  const float tl = t.norm();
+  if (tl > 1e-6f) {
+    t /= tl;
+  } else {  // (along n: any direction across it)
+    t = std::abs(n.x()) < 0.9f ? Vec3(n.cross(Vec3::UnitX())) : Vec3(n.cross(Vec3::UnitY()));
+    t.normalize();
+  }
+  return p + len * (std::sqrt(std::max(0.0f, 1.0f - want * want)) * t + want * n);
+}
+
 // The last resort for the tip q of segment p → q (length len) found inside a surface after
 // the rounds: turned onto the tangent plane of each surface it is inside (insideOf(x, c,
 // outward): whether x is inside surface c, and its outward normal there). With two surfaces,
@@ -799,56 +818,113 @@ SkeletonResult fieldsForSkeletons(const SkeletonPool& pool, NodeState& ns, const
 
 // Head and body by their distance fields for one strip, root outward: the segment's three
 // lines (meshesForStrip: the centre with the strip's reach, the drawn edges with a quarter of
-// the offset) sampled at their tip ends and midpoints, each nearer than its reach
-// turning the segment about its parent node by its shortfall over where along it lies; then
-// the tip node measured as fieldSegment does.
+// the offset) sampled at their tip ends and midpoints. Each round gathers what every sample
+// nearer than its reach needs of the tip (its shortfall over where along the segment it lies,
+// along the field's gradient) and makes one move that gives each what it needs, the largest
+// first and each other's remainder along its own gradient after it, as meshesForStrip does
+// (one sample a round left strips of fig1 with an edge 24 mm inside the head); then a sample
+// still inside is lifted out, four times at most (liftTip: turning the segment, where pushing
+// the tip along the gradient and restoring the length undid the push on a strip coming down
+// onto the shoulders), and the tip node measured as fieldSegment does.
 SkeletonResult fieldsForStrip(const SkeletonPool& pool, NodeState& ns, int s, const Mat3& head_R,
                               const Collider* cols, int ncol, const CollisionParams& P,
                               std::array<CollisionScratch::Clearance, 2>& cache) {
   Frame frame = rootFrame(pool, s, head_R);
   const int o = pool.node_offset[s];
   Vec3 base_w = frame.toWorld(pool.half_width[o]);
+  const float edge_reach = 0.25f * P.offset;
+  const auto widthAt = [&](const Vec3& p, const Vec3& q, int node) {
+    const Frame f = transportFrame(frame, (q - p).normalized());
+    const Vec3 w = f.toWorld(pool.half_width[node]);
+    return Vec3(w - w.dot(f.z) * f.z);
+  };
+  // the field of collider c at x (world): its value, and the outward normal (world)
+  const auto fieldAt = [&](const Collider& col, const Vec3& x, Vec3& normal, Vec3& on_surface) {
+    const Vec3 local = col.toLocal(x);
+    Vec3 g;
+    const float dist = col.field->sample(local, g);
+    const float gl = g.norm();
+    const Vec3 nl =
+        gl > 1e-6f ? Vec3(g / gl) : Vec3(local - col.bvh->boundingSphere().p).normalized();
+    normal = col.R * nl;
+    on_surface = local - dist * nl;
+    return dist;
+  };
   const auto resolve = [&](const SkeletonSegment& seg, Vec3& q, SurfaceContact& sc,
                            SkeletonResult& res) {
     const Vec3& p = seg.p;
     const float len = seg.length, reach = seg.reach;
+    bool moved = false;
     for (int round = 0; round < kFieldRounds; ++round) {
       const Vec3 e = q - p;
       const float el = e.norm();
       if (el > 1e-12f) q = p + (len / el) * e;
-      const Frame f = transportFrame(frame, (q - p).normalized());
-      Vec3 w = f.toWorld(pool.half_width[seg.node]);
-      w -= w.dot(f.z) * f.z;
-      bool moved = false;
+      const Vec3 w = widthAt(p, q, seg.node);
+      moved = false;
       for (int c = 0; c < ncol; ++c) {
         const Collider& col = cols[c];
         if (col.field->empty()) continue;
+        struct Need {
+          Vec3 normal, on_surface;
+          float amount;  // m of the tip, along the normal
+          bool edge;
+        };
+        Need needs[6];
+        int count = 0, largest = -1;
         for (int j = 0; j < (seg.index == 1 ? 3 : 6); ++j) {
           const float k = static_cast<float>(j % 3 - 1);
           const float along = j < 3 ? 1.0f : 0.5f;
           const Vec3 x = j < 3 ? Vec3(q + k * w) : Vec3(0.5f * (p + q) + 0.5f * k * (base_w + w));
-          const Vec3 local = col.toLocal(x);
-          Vec3 g;
-          const float dist = col.field->sample(local, g);
+          Vec3 normal, on_surface;
+          const float dist = fieldAt(col, x, normal, on_surface);
           // the centre keeps the strip's reach, the drawn edges a quarter of the offset (as
           // meshesForStrip)
-          const float need = j % 3 == 1 ? reach : std::min(0.25f * P.offset, reach);
+          const float need = j % 3 == 1 ? reach : std::min(edge_reach, reach);
           if (dist >= need) continue;
-          const float gl = g.norm();
-          const Vec3 nl =
-              gl > 1e-6f ? Vec3(g / gl) : Vec3(local - col.bvh->boundingSphere().p).normalized();
-          const Vec3 normal = col.R * nl;
-          q += ((need + kPushSlack - dist) / along) * normal;
-          sc.normal = normal;
-          sc.velocity = col.velocity(local - dist * nl);
-          sc.col = &col;
-          moved = sc.touched = true;
-          break;  // the next round measures the moved segment
+          needs[count] = {normal, on_surface, (need + kPushSlack - dist) / along, j % 3 != 1};
+          if (largest < 0 || needs[count].amount > needs[largest].amount) largest = count;
+          ++count;
         }
+        if (count == 0) continue;
+        Vec3 dq = needs[largest].amount * needs[largest].normal;
+        for (int k = 0; k < count; ++k) {
+          const float rest = needs[k].amount - dq.dot(needs[k].normal);
+          if (k != largest && rest > 0.0f) dq += rest * needs[k].normal;
+        }
+        q += dq;
+        sc.normal = needs[largest].normal;
+        sc.velocity = col.velocity(needs[largest].on_surface);
+        sc.col = &col;
+        sc.stick = sc.stick || needs[largest].edge;
+        moved = sc.touched = true;
       }
       if (!moved) break;
     }
     q = p + len * (q - p).normalized();
+    if (moved) {
+      // the rounds ended with a move: a sample (the tip node, an end of its drawn width, a
+      // midpoint) still inside is put back on the surface (the segment turned about p, its
+      // length kept, liftTip), twice at most
+      for (int mend = 0; mend < 4; ++mend) {
+        const Vec3 w = widthAt(p, q, seg.node);
+        bool inside = false;
+        for (int c = 0; c < ncol; ++c) {
+          if (cols[c].field->empty()) continue;
+          for (int j = 0; j < (seg.index == 1 ? 3 : 6); ++j) {
+            const float k = static_cast<float>(j % 3 - 1);
+            const float along = j < 3 ? 1.0f : 0.5f;
+            const Vec3 x = j < 3 ? Vec3(q + k * w) : Vec3(0.5f * (p + q) + 0.5f * k * (base_w + w));
+            Vec3 normal, on_surface;
+            const float dist = fieldAt(cols[c], x, normal, on_surface);
+            if (dist >= 0.0f) continue;
+            q = liftTip(p, q, len, normal,
+                        normal.dot(q) + (edge_reach + kPushSlack - dist) / along);
+            inside = true;
+          }
+        }
+        if (!inside) break;
+      }
+    }
     if (P.measure) measureFieldNode(seg.node, q, cols, ncol, 0, cache, res);
   };
   SkeletonResult res;

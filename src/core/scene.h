@@ -91,12 +91,12 @@ struct PhysicsDesc {
   float air_drag = 5.0e-4f;         // N·s/m per node, drag toward the wind velocity (air damping)
   float friction = 0.3f;            // Coulomb friction against the head and body
   float collision_offset = 0.002f;  // m, hair keeps this far outside the head and body surfaces
-  // what hair collides with: the meshes themselves (exact, the hierarchy's queries), their
-  // signed distance fields sampled on a grid (fast, approximate; collide/distance_field.h), or
-  // (auto) the fields for strands and clusters and the meshes for strips, whose wide edges the
-  // fields' node samples keep less well out (docs/benchmarks.md)
-  enum class CollisionSurface : std::uint8_t { Mesh, Field, Auto };
-  CollisionSurface collision_surface = CollisionSurface::Auto;
+  // what hair collides with: the meshes themselves (exact, the hierarchy's queries) or their
+  // signed distance fields sampled on a grid (fast, approximate; collide/distance_field.h),
+  // which keep the drawn hair as far out as the meshes at every level (ARCHITECTURE.md,
+  // "Distance fields"). A scene's "auto" reads as the fields.
+  enum class CollisionSurface : std::uint8_t { Mesh, Field };
+  CollisionSurface collision_surface = CollisionSurface::Field;
   float field_spacing = 0.003f;  // m, the distance field's grid spacing
   // hair–hair: pairs of swept-sphere volumes (paper §5.3, collide/hair_grid.h), the hair as a
   // density on a grid (collide/hair_density.h), or none

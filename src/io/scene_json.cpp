@@ -568,8 +568,9 @@ void readPhysics(Obj o, PhysicsDesc& p) {
   o.number("friction", p.friction, {0, 2});
   o.number("collision_offset", p.collision_offset, {0, 0.05, kM});
   int surface = static_cast<int>(p.collision_surface);
-  if (o.choice("collision_surface", surface, {"mesh", "field", "auto"}))
-    p.collision_surface = static_cast<PhysicsDesc::CollisionSurface>(surface);
+  if (o.choice("collision_surface", surface, {"mesh", "field", "auto"}))  // ("auto": the fields)
+    p.collision_surface =
+        surface == 0 ? PhysicsDesc::CollisionSurface::Mesh : PhysicsDesc::CollisionSurface::Field;
   o.number("field_spacing", p.field_spacing, {0.0005, 0.05, kM});
   if (o.get("hair_collision") != nullptr)
     o.fail("hair_collision", "replaced by physics.hair_hair: \"pairs\", \"volume\" or \"off\"");
@@ -874,7 +875,7 @@ Json physicsJson(const PhysicsDesc& p) {
   j["friction"] = floatJson(p.friction);
   j["collision_offset"] = floatJson(p.collision_offset);
   j["collision_surface"] =
-      std::array<const char*, 3>{"mesh", "field", "auto"}[static_cast<int>(p.collision_surface)];
+      std::array<const char*, 2>{"mesh", "field"}[static_cast<int>(p.collision_surface)];
   j["field_spacing"] = floatJson(p.field_spacing);
   j["hair_hair"] =
       std::array<const char*, 3>{"pairs", "volume", "off"}[static_cast<int>(p.hair_hair)];

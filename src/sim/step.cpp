@@ -58,9 +58,7 @@ collide::CollisionParams collisionParams(const Model& model, const Controls& con
   p.hair_friction = ph.hair_friction;
   p.strands_as = ph.strand_groups ? collide::StrandVolumes::Groups : collide::StrandVolumes::Each;
   using CS = PhysicsDesc::CollisionSurface;
-  for (int li = 0; li < kLevelCount; ++li)
-    p.field[li] = ph.collision_surface == CS::Field ||
-                  (ph.collision_surface == CS::Auto && static_cast<Level>(li) != Level::Strip);
+  for (int li = 0; li < kLevelCount; ++li) p.field[li] = ph.collision_surface == CS::Field;
   return p;
 }
 

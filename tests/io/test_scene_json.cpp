@@ -270,7 +270,7 @@ SceneDesc nonDefaultScene() {
   s.physics.air_drag = 3.0e-4f;
   s.physics.friction = 0.7f;
   s.physics.collision_offset = 0.003f;
-  s.physics.collision_surface = PhysicsDesc::CollisionSurface::Field;
+  s.physics.collision_surface = PhysicsDesc::CollisionSurface::Mesh;
   s.physics.field_spacing = 0.004f;
   s.physics.hair_hair = PhysicsDesc::HairHair::Pairs;
   s.physics.hair_damping = 0.75f;
@@ -351,6 +351,20 @@ TEST(SceneJson, EmptySectionObjectsGiveDefaults) {
           "motion": {"keyframes": []}, "camera": {}, "lod": {}, "simulation": {}})",
       "empty.json");
   expectSameScene(s, SceneDesc{});
+}
+
+TEST(SceneJson, TheCollisionSurfaceIsTheFieldsUnlessTheMeshIsAskedFor) {
+  // the fields by default; "auto" (the default before the fields held strips as well as the
+  // meshes) reads as the fields and is written as them
+  EXPECT_EQ(SceneDesc{}.physics.collision_surface, PhysicsDesc::CollisionSurface::Field);
+  for (const char* name : {"field", "auto"}) {
+    const SceneDesc s = parseScene(
+        std::string(R"({"physics": {"collision_surface": ")") + name + "\"}}", "surface.json");
+    EXPECT_EQ(s.physics.collision_surface, PhysicsDesc::CollisionSurface::Field) << name;
+    EXPECT_EQ(sceneToJson(s), sceneToJson(SceneDesc{})) << name;
+  }
+  const SceneDesc mesh = parseScene(R"({"physics": {"collision_surface": "mesh"}})", "m.json");
+  EXPECT_EQ(mesh.physics.collision_surface, PhysicsDesc::CollisionSurface::Mesh);
 }
 
 TEST(SceneJson, TheTipColourFollowsTheHairColourUnlessGiven) {

@@ -92,7 +92,7 @@ TEST(Collision, EveryLevelStaysOutOfTheHead) {
       float worst = 0.0f;
       for (int f = 0; f < 40; ++f) {
         sim::step(m, s, c, 1.0 / 30, st);
-        if (mode == LodMode::Clusters) {
+        if (mode == LodMode::Clusters || surface == PhysicsDesc::CollisionSurface::Field) {
           ASSERT_LE(s.stats.max_penetration_mm, 0.5f) << "frame " << f;
         }
         deep_frames += s.stats.max_penetration_mm > 0.5f ? 1 : 0;
@@ -103,15 +103,14 @@ TEST(Collision, EveryLevelStaysOutOfTheHead) {
           "surface %d mode %d: deepest drawn point %.2f mm inside, %d of 40 frames over "
           "0.5 mm\n",
           static_cast<int>(surface), static_cast<int>(mode), worst, deep_frames);
-      // Not met for strips: 0.5 mm on every frame. These strips are wide (24 for the head) and
-      // their roll is carried from the root (parallel transport), not free: shaken hard, a
-      // strip rolled across the head's curve has its drawn edge up to 12 mm inside on a frame,
-      // which turning its segments cannot take out (the exact mesh: 1 frame of 40; by the
-      // distance field, six samples a segment, 38 frames, up to 9.4 mm, since the springs
-      // are an energy and nodes weigh their hair; 31 before). Bounded so as not to grow.
-      const bool field = surface == PhysicsDesc::CollisionSurface::Field;
-      EXPECT_LE(deep_frames, field ? 39 : 4);
-      EXPECT_LE(worst, field ? 20.0f : 15.0f);
+      // By the distance fields (the default) every frame of every level holds 0.5 mm (above;
+      // strips measured 0.13 mm, and 38 frames over it, up to 9.4 mm, while the field strip
+      // mended one sample a round and not its corners). Not met by the exact mesh at strips:
+      // these strips are wide (24 for the head) and their roll is carried from the root
+      // (parallel transport), not free; shaken hard, a strip rolled across the head's curve
+      // keeps a drawn edge inside on a frame (1 of 40, 2.0 mm). Bounded so as not to grow.
+      EXPECT_LE(deep_frames, 4);
+      EXPECT_LE(worst, 15.0f);
       EXPECT_LE(collide::maxPenetration(m, world, s, headMotion(s)), 0.5e-3f);
       EXPECT_GT(contacts, 0);
     }
@@ -135,7 +134,7 @@ float stripClearance(const Model& m, const State& s, int k, const Vec3& c, float
 // and its edges outside; else beside it along its width, so that one edge is 5 mm inside and
 // the centre line outside). One collision pass (head and body only) must leave no drawn point
 // of the strip (centre line, edges, corners) more than 0.5 mm inside the sphere.
-void stripLeavesASphere(bool across) {
+void stripLeavesASphere(bool across, bool field) {
   SceneDesc sc;
   sc.hair.strands = 240;
   sc.hair.strips = 8;  // wide strips
@@ -167,20 +166,23 @@ void stripLeavesASphere(bool across) {
   collide::CollisionParams p;
   p.hair = false;
   p.offset = m.scene.physics.collision_offset;
+  p.field[levelIndex(Level::Strip)] = field;
   collide::CollisionScratch scratch;
   collide::collide(m, world, s, headMotion(s), p, scratch);
   const float after = stripClearance(m, s, k, center, r);
-  std::printf("strip %s a sphere: drawn points from %.2f mm to %.2f mm outside it\n",
-              across ? "across" : "beside", 1e3 * before, 1e3 * after);
+  std::printf("strip %s a sphere (%s): drawn points from %.2f mm to %.2f mm outside it\n",
+              across ? "across" : "beside", field ? "field" : "mesh", 1e3 * before, 1e3 * after);
   EXPECT_GE(after, -0.5e-3f);
 }
 
 TEST(Collision, AStripLaidAcrossAHeadEndsOutsideIt) {
-  stripLeavesASphere(true);
+  stripLeavesASphere(true, false);
+  stripLeavesASphere(true, true);
 }
 
 TEST(Collision, AStripPushedIntoAHeadIsPutOutWithItsEdgesOutside) {
-  stripLeavesASphere(false);
+  stripLeavesASphere(false, false);
+  stripLeavesASphere(false, true);
 }
 
 TEST(Collision, ResultsDoNotDependOnThreads) {
