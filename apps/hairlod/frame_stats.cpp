@@ -25,6 +25,7 @@ nlohmann::json frameStats(int frame, const StepStats& s) {
       {"hair_pushes", s.hair_pushes},
       {"hair_max_push_mm", s.hair_max_push_mm},
       {"hair_pushes_capped", s.hair_pushes_capped},
+      {"hair_pushes_large", s.hair_pushes_large},
       {"hair_overlap_mm", s.hair_overlap_mm},
       {"head_contacts", s.head_contacts},
       {"hair_pairs_tested", s.hair_pairs_tested},

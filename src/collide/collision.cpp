@@ -150,6 +150,7 @@ CollisionStats collide(const Model& model, const CollisionWorld& world, State& s
     out.hair_contacts = ds.packed;
     out.hair_pushes = ds.pushes;
     out.hair_pushes_capped = ds.capped;
+    out.hair_pushes_large = ds.large;
     out.hair_max_push = ds.max_push;
     w.response_chunks = 0;  // (no pairs pushed)
   } else if (P.hair) {

@@ -131,6 +131,7 @@ struct CollisionStats {
                                        //   volume: samples denser than they may be)
   int hair_pushes = 0;                 // of those, the ones that moved hair
   int hair_pushes_capped = 0;          // of those, the pushes cut to max_push
+  int hair_pushes_large = 0;           // of those, the pushes of more than kLargePush
   float hair_max_push = 0.0f;          // m, the largest push
   int head_contacts = 0;               // segments that touched the head or body
   int head_queries = 0;                // segment queries against the meshes (the rest skipped;

@@ -18,6 +18,10 @@ namespace {
 constexpr int kMaxVertices = 1 << 22;  // the grid grows its cell beyond this many vertices
 constexpr int kMaxWidth = 64;          // samples across a strip at most
 constexpr float kMoved = 1e-6f;        // m, a sample moved less than this was not pushed
+constexpr float kMaxSupport = 40.0f;   // m/s², the most hair–hair support a node keeps
+// a packed cell is spread only where its density exceeds its target by this fraction of it
+// beyond the target itself; between, the hair only stops converging (HairDensity)
+constexpr float kSpreadBand = 2.0f;
 
 // Trilinear weights of point x in the grid (origin o, cell h): the lower vertex and the
 // fractions along each axis.
@@ -86,6 +90,16 @@ int HairDensity::gatherSamples(const Model& model, const State* state, int rest_
         nodeFrames(position, n, rootFrame(pool, s, R), frames);
       } else {
         mass[0] = strandsOf(model, lv, s);
+      }
+      // a section fading between two levels simulates both: each splats its share of the
+      // hair (its blend), so the section is not packed twice over
+      if (state != nullptr) {
+        const SectionLod& L = state->section_lod[pool.section[s]];
+        if (L.fading) {
+          const float share =
+              state->section_level[pool.section[s]] == lv ? L.blend : 1.0f - L.blend;
+          for (int k = 0; k < run.width; ++k) mass[k] *= share;
+        }
       }
       const float* rest = nullptr;
       if (state != nullptr) rest = rest_[run.level].data() + rest_first_[run.level][s];
@@ -318,7 +332,9 @@ DensityStats HairDensity::resolve(const Model& model, State& state, const Densit
             free += solid_[corner[c]] == 2 ? 0 : 1;
           }
           div *= 0.25f / h;
-          const float wanted = std::min(relax * (rho / packed - 1.0f), spread);
+          // (stop converging; spread only beyond the band)
+          const float over = rho / packed - 1.0f - kSpreadBand;
+          const float wanted = over > 0.0f ? std::min(relax * over, spread) : 0.0f;
           if (div >= wanted || free == 0) continue;
           const float kappa = (wanted - div) * 4.0f * h / (3.0f * float(free));
           for (int c = 0; c < 8; ++c) {
@@ -352,7 +368,7 @@ DensityStats HairDensity::resolve(const Model& model, State& state, const Densit
   // each node (but the root, which follows the head) takes the mean over its samples of the
   // grid's change of velocity where they are, and friction
   struct Acc {
-    int packed = 0, pushes = 0, capped = 0;
+    int packed = 0, pushes = 0, capped = 0, large = 0;
     float max_push = 0.0f;
   };
   tbb::combinable<Acc> acc;
@@ -366,7 +382,8 @@ DensityStats HairDensity::resolve(const Model& model, State& state, const Densit
       const int o = pool.node_offset[run.skeleton];
       const float inv = 1.0f / float(run.width);
       for (int i = 0; i < run.nodes; ++i) {
-        Vec3 sum_dv = Vec3::Zero();
+        Vec3 sum_dv = Vec3::Zero(), sum_du = Vec3::Zero();
+        bool in_packed = false;
         for (int k = 0; k < run.width; ++k) {
           const Sample& s = samples_[run.first + i * run.width + k];
           const Cell c = cellOf(s.x, s.y, s.z, ox_, oy_, oz_, inv_h);
@@ -381,7 +398,7 @@ DensityStats HairDensity::resolve(const Model& model, State& state, const Densit
             }
           const float target = final_[vertex(c.i, c.j, c.k)][7];
           const float packed = std::abs(target);
-          if (target < 0.0f) a.packed += 1;
+          if (target < 0.0f) a.packed += 1, in_packed = true;
           if (i == 0) continue;  // (a root splats, and follows the head)
           // the change of velocity, which moves the node at most max_push over the next frame
           Vec3 du(f[4], f[5], f[6]);
@@ -390,23 +407,37 @@ DensityStats HairDensity::resolve(const Model& model, State& state, const Densit
             du *= P.max_push / l;
             a.capped += 1;
           }
+          if (l > kLargePush) a.large += 1;
           if (l > kMoved) {
             a.pushes += 1;
             a.max_push = std::max(a.max_push, std::min(l, P.max_push));
           }
           const Vec3 v = Vec3(s.vx, s.vy, s.vz) + du;
           const Vec3 around(f[1], f[2], f[3]);
+          sum_du += du;
           sum_dv += du + (P.friction * std::min(f[0] / packed, 1.0f)) * (around - v);
         }
         if (i == 0) continue;
         const int node = o + i;
         ns.vx[node] += inv * sum_dv.x(), ns.vy[node] += inv * sum_dv.y(),
             ns.vz[node] += inv * sum_dv.z();
+        if (!ns.hasContacts()) continue;
+        // the support kept for the next frame: what held the node this frame (applied through
+        // it) plus what the projection still had to add, as an acceleration; none once the
+        // node is in no packed cell
+        Vec3 support = Vec3::Zero();
+        if (in_packed) {
+          support =
+              Vec3(ns.ax[node], ns.ay[node], ns.az[node]) + (inv / std::max(P.dt, 1e-6f)) * sum_du;
+          const float sl = support.norm();
+          if (sl > kMaxSupport) support *= kMaxSupport / sl;
+        }
+        ns.ax[node] = support.x(), ns.ay[node] = support.y(), ns.az[node] = support.z();
       }
     }
   });
   acc.combine_each([&](const Acc& a) {
-    out.packed += a.packed, out.pushes += a.pushes, out.capped += a.capped;
+    out.packed += a.packed, out.pushes += a.pushes, out.capped += a.capped, out.large += a.large;
     out.max_push = std::max(out.max_push, a.max_push);
   });
   return out;

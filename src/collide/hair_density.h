@@ -61,11 +61,16 @@ struct DensityParams {
   DensitySolid solids[2];   // (empty fields: none)
 };
 
+/// m: a hair–hair push (of either model) that moves hair more than this over a frame is a
+/// large one (hair_pushes_large): hair that has settled moves less.
+constexpr float kLargePush = 1e-4f;
+
 struct DensityStats {
   int samples = 0;        // splatted points (hair_volumes)
   int packed = 0;         // samples in packed cells (hair_contacts)
   int pushes = 0;         // samples moved by the constraint (more than 1 µm; hair_pushes)
   int capped = 0;         // of those, moves cut to max_push
+  int large = 0;          // of those, moves of more than kLargePush
   float max_push = 0.0f;  // m, the largest move
 };
 

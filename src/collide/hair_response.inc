@@ -274,7 +274,7 @@ void hairHair(const Model& model, const CollisionWorld& world, State& state,
   out.hair_contacts = nc;
   // summed per node: each part's responses in order into its own sums, then the parts in
   // order per node (so independent of the thread count)
-  std::array<int, kParts> capped{}, pushed{};
+  std::array<int, kParts> capped{}, pushed{}, large{};
   std::array<float, kParts> largest{};
   tbb::parallel_for(0, kParts, [&](int h) {
     const int begin = static_cast<int>(static_cast<std::int64_t>(nc) * h / kParts);
@@ -290,6 +290,7 @@ void hairHair(const Model& model, const CollisionWorld& world, State& state,
         const PairResponse& pr = rs[j - w.chunk_first[k]];
         capped[h] += pr.push > 0.0f && pr.push >= P.max_push ? 1 : 0;
         pushed[h] += pr.push > 0.0f ? 1 : 0;
+        large[h] += pr.push > kLargePush ? 1 : 0;
         largest[h] = std::max(largest[h], pr.push);
         addCorrection(pr, 0, w.targets, w.parts[h]);
         addCorrection(pr, 1, w.targets, w.parts[h]);
@@ -297,6 +298,7 @@ void hairHair(const Model& model, const CollisionWorld& world, State& state,
     }
   });
   for (const int c : capped) out.hair_pushes_capped += c;
+  for (const int c : large) out.hair_pushes_large += c;
   out.hair_pushes = 0;
   for (const int c : pushed) out.hair_pushes += c;
   for (const float l : largest) out.hair_max_push = std::max(out.hair_max_push, l);

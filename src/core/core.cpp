@@ -79,14 +79,15 @@ void HairCurves::addCurve(const Vec3* p, int count) {
 
 std::size_t NodeState::bytes() const {
   std::size_t b = 0;
-  for (const auto* a : {&px, &py, &pz, &vx, &vy, &vz, &cnx, &cny, &cnz, &cpx, &cpy, &cpz, &cw})
+  for (const auto* a :
+       {&px, &py, &pz, &vx, &vy, &vz, &cnx, &cny, &cnz, &cpx, &cpy, &cpz, &cw, &ax, &ay, &az})
     b += a->size() * sizeof(float);
   return b;
 }
 
 void NodeState::resize(int n, bool contacts) {
   for (auto* a : {&px, &py, &pz, &vx, &vy, &vz}) a->assign(static_cast<std::size_t>(n), 0.0f);
-  for (auto* a : {&cnx, &cny, &cnz, &cpx, &cpy, &cpz, &cw})
+  for (auto* a : {&cnx, &cny, &cnz, &cpx, &cpy, &cpz, &cw, &ax, &ay, &az})
     a->assign(contacts ? static_cast<std::size_t>(n) : 0, 0.0f);
 }
 

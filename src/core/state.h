@@ -30,6 +30,10 @@ struct NodeState {
   std::vector<float> cnx, cny, cnz;  // (nnode) the contact's unit outward normal (mesh frame)
   std::vector<float> cpx, cpy, cpz;  // (nnode) m, the point the node was put at (mesh frame)
   std::vector<float> cw;             // (nnode) the mesh: 0 none, 1 the head, 2 the body
+  // (nnode) m/s², the hair–hair support the last frame's volume response left (world frame;
+  // collide/hair_density.h): applied through the next frame's sub-steps, so hair resting on
+  // hair is held through the frame as the head's kept contacts hold it on the scalp
+  std::vector<float> ax, ay, az;
 
   /// n nodes at the origin, at rest, without contacts; `contacts` false leaves the contact
   /// arrays empty (a scratch copy that is never integrated: hasContacts() is false).
@@ -54,6 +58,11 @@ struct NodeState {
     cw[i] = static_cast<float>(mesh);
   }
   void clearContact(int i) { cnx[i] = cny[i] = cnz[i] = cpx[i] = cpy[i] = cpz[i] = cw[i] = 0.0f; }
+  /// The head contact and the hair–hair support both forgotten (a node placed anew).
+  void clearKept(int i) {
+    clearContact(i);
+    ax[i] = ay[i] = az[i] = 0.0f;
+  }
   bool hasContacts() const { return !cnx.empty(); }
   /// The bytes its arrays hold.
   std::size_t bytes() const;
@@ -85,6 +94,7 @@ struct StepStats {
                                        //   samples denser than their rest density)
   int hair_pushes = 0;                 // of those, the ones that moved hair
   int hair_pushes_capped = 0;          // of those, the pushes cut to physics.hair_max_push
+  int hair_pushes_large = 0;           // of those, the pushes of more than 0.1 mm
   float hair_max_push_mm = 0.0f;       // the largest hair–hair push this step
   float hair_overlap_mm = 0.0f;        // deepest hair–hair overlap beyond rest after response
   int head_contacts = 0;               // hair segments touching the head or body this step

@@ -133,7 +133,7 @@ float refineSkeleton(const Model& model, State& state, Level parent_level, int p
     for (int i = 0; i < m; ++i) {
       cn.setPosition(co + i, placed[i]);
       cn.setVelocity(co + i, (pb[i] - pa[i]) / (2.0f * eps));
-      if (cn.hasContacts()) cn.clearContact(co + i);  // (the head pass finds them anew)
+      if (cn.hasContacts()) cn.clearKept(co + i);  // (the next passes find them anew)
       mean[i] += weight * placed[i];
     }
     restoreLengths(cn, co, m, &cp.segment_length[co]);  // float drift only; velocities
@@ -202,7 +202,7 @@ float coarsenSkeleton(const Model& model, State& state, Level parent_level, int 
   }
   for (int i = 0; i < n; ++i) {
     pn.setPosition(po + i, target[i]);
-    if (pn.hasContacts()) pn.clearContact(po + i);  // (those of its last simulation are stale)
+    if (pn.hasContacts()) pn.clearKept(po + i);  // (those of its last simulation are stale)
   }
   restoreLengths(pn, po, n, &pp.segment_length[po]);
   // the average of diverging inextensible curves is shorter than each of them, so the

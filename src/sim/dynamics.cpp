@@ -98,6 +98,8 @@ void FrameInputs::prepare(const Model& model, const Controls& controls, double s
   gravity = controls.gravity_enabled ? model.scene.physics.gravity : Vec3::Zero();
   motion = &controls.motion;
   head_contacts = controls.head_collision;
+  hair_support =
+      controls.hair_collision && model.scene.physics.hair_hair == PhysicsDesc::HairHair::Volume;
 }
 
 DynamicsStats integrateLevel(const Model& model, State& state, Level level, const FrameInputs& in) {

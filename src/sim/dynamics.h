@@ -31,6 +31,7 @@ struct FrameInputs {
   Vec3 gravity{0, 0, 0};               // m/s²
   const MotionDesc* motion = nullptr;  // for head kinematics of refined sub-steps
   bool head_contacts = false;          // the head and body collide: keep their contacts
+  bool hair_support = false;           // hair–hair as a volume: apply its kept support
 
   /// Fills the inputs for a frame of length frame_dt starting at t0. Reuses storage.
   /// `controls` must outlive the frame (its motion is read for refined sub-steps).

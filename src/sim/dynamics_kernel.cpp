@@ -125,6 +125,7 @@ struct Scratch {
   // lane of node i has one
   V3 cn[kMaxNodes], cpt[kMaxNodes], bn[kMaxNodes], bpt[kMaxNodes];
   bool contact[kMaxNodes];
+  V3 support[kMaxNodes];  // the hair–hair support kept from the last volume pass, m/s²
 };
 
 // Joint i's stiffness k_i c_i in bend units (core/rod_energy.h).
@@ -163,7 +164,8 @@ void accelerations(const Params& P, const BlockConsts& c, const Nodes& x, const 
     s.d[i] = e * inv;
     s.L[i] = L;
     s.invL[i] = inv;
-    s.f[i + 1] = g * c.mass(i + 1) + (s.wind[i + 1] - v.a[i + 1]) * splat(P.drag);
+    s.f[i + 1] =
+        (g + s.support[i + 1]) * c.mass(i + 1) + (s.wind[i + 1] - v.a[i + 1]) * splat(P.drag);
   }
 
   // angular springs: −∂E/∂x of the joints' energy (core/rod_energy.h), the frames carried
@@ -836,6 +838,17 @@ DynamicsStats integrateBlocks(const Model& model, State& state, Level level, con
         x.a[i] = {gather(ns.px.data(), idx), gather(ns.py.data(), idx), gather(ns.pz.data(), idx)};
         v.a[i] = {gather(ns.vx.data(), idx), gather(ns.vy.data(), idx), gather(ns.vz.data(), idx)};
       }
+      // the hair–hair support kept from the last volume pass (none while hair–hair is off)
+      for (int i = 0; i < n; ++i) {
+        scratch.support[i] = {splat(0), splat(0), splat(0)};
+        if (!in.hair_support || i == 0 || !ns.hasContacts()) continue;
+        const IntV idx = offset + i;
+        const V3 a{gather(ns.ax.data(), idx), gather(ns.ay.data(), idx), gather(ns.az.data(), idx)};
+        for (int l = 0; l < kW; ++l)  // (an inactive lane keeps its nodes: no support)
+          if (active[l])
+            scratch.support[i].x[l] = a.x[l], scratch.support[i].y[l] = a.y[l],
+            scratch.support[i].z[l] = a.z[l];
+      }
       // the contacts kept from the last head pass (none while the head is off)
       for (int i = 0; i < n; ++i) {
         scratch.contact[i] = false;
@@ -884,7 +897,7 @@ DynamicsStats integrateBlocks(const Model& model, State& state, Level level, con
             const Vec3d p = pool.rest_position[o + i].cast<double>();
             ns.setPosition(o + i, ke.position(p).cast<float>());
             ns.setVelocity(o + i, ke.velocity(p).cast<float>());
-            if (ns.hasContacts()) ns.clearContact(o + i);
+            if (ns.hasContacts()) ns.clearKept(o + i);
           }
           ++out.resets;
           continue;

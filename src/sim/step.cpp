@@ -159,6 +159,7 @@ void step(const Model& model, State& state, const Controls& controls, double dt,
   st.hair_contacts = cs.hair_contacts;
   st.hair_pushes = cs.hair_pushes;
   st.hair_pushes_capped = cs.hair_pushes_capped;
+  st.hair_pushes_large = cs.hair_pushes_large;
   st.hair_max_push_mm = 1000.0f * cs.hair_max_push;
   st.head_contacts = cs.head_contacts;
   st.hair_pairs_tested = cs.hair_pairs_tested;

@@ -88,9 +88,9 @@ TEST(Consistency, StripFollowsTheMeanOfItsStrands) {
   RecordProperty("rms_percent_of_length", std::to_string(100.0 * rms / length));
   RecordProperty("rest_rms_percent_of_length", std::to_string(100.0 * rest_rms / length));
   EXPECT_GT(moved2, 0.05) << "the wind and the head should move the hair";
-  // Not met: the paper's claim, 1 % of the length. With collisions on it is 5.6 % with the
-  // defaults (hair–hair "volume", the head by its fields for strands and its mesh for strips;
-  // 4.8 % before the head's contacts were kept through the frame's sub-steps),
+  // Not met: the paper's claim, 1 % of the length. With collisions on it is 5.0 % with the
+  // defaults (hair–hair "volume", the head by its fields; 5.6 % while strips met the exact mesh
+  // and the volume kept no support, 4.8 % before the head's contacts were kept),
   // 2.8 % with hair–hair "pairs" and the mesh (0.74 % with the head off): a strip meets the head
   // as one box and its 46 strands one by one, and the mean of collided strands is not the
   // collided mean; in the volume the strands are slowed toward their neighbours' grid velocity

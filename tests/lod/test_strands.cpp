@@ -74,7 +74,7 @@ TEST(Strands, HybridStrandsKeepTheirOffsetDistance) {
   ASSERT_EQ(static_cast<int>(pts.size()), 3 * p.node_total);
   EXPECT_EQ(static_cast<int>(off[nr]), 3 * p.node_total);
   const NodeState& ns = s.level(Level::Strand);
-  float bent = 0.0f;  // how far the skeletons are from straight (so the frames turn)
+  float bent = 0.0f;  // how far the skeletons are from their rest shape (so the frames turn)
   for (int r = 0; r < nr; ++r) {
     const int k = r / 3;
     const int n = p.nodeCount(k);
@@ -96,9 +96,11 @@ TEST(Strands, HybridStrandsKeepTheirOffsetDistance) {
       }
     }
     const Vec3 a = ns.position(p.node_offset[k]), b = ns.position(p.node_offset[k] + n - 1);
-    bent = std::max(bent, 1.0f - (b - a).norm() / (p.rest_position[p.node_offset[k] + n - 1] -
-                                                   p.rest_position[p.node_offset[k]])
-                                                      .norm());
+    // (either way: hair pressed together shortens, hair pulled straight lengthens)
+    bent =
+        std::max(bent, std::abs(1.0f - (b - a).norm() / (p.rest_position[p.node_offset[k] + n - 1] -
+                                                         p.rest_position[p.node_offset[k]])
+                                                            .norm()));
   }
   EXPECT_GT(bent, 0.01f) << "the test should run on bent hair";
 }

@@ -606,6 +606,46 @@ TEST(Collision, HairLeftOnAStillHeadComesToRest) {
   EXPECT_LE(s.stats.head_contacts, p.node_total / 100);
 }
 
+// Hair lying on hair comes to rest too (still head, no wind, hair–hair as a volume): each
+// node keeps the support the volume's projection gave it and takes it through the next
+// frame's sub-steps (NodeState ax, ay, az), so the projection has almost nothing left to do;
+// between its target and three times it, packed hair only stops converging. Before, the
+// layers fell into each other for a frame and were put back at its end, every frame.
+TEST(Collision, HairOnHairComesToRestOnAStillHead) {
+  SceneDesc sc;
+  sc.hair.strands = 2000;
+  sc.hair.strips = 100;
+  sc.wind.speed = 0.0f;
+  sc.wind.gust_strength = 0.0f;
+  const Model m = style::buildModel(sc);
+  Controls c = Controls::fromScene(sc);
+  c.lod_mode = LodMode::Strands;
+  State s = sim::makeState(m, c, LodMode::Strands);
+  sim::Stepper st;
+  const int frames = 150;  // (the same under the sanitizers: settling takes its 4 s)
+  std::int64_t packed = 0, pushes = 0, large = 0;
+  float largest = 0.0f;
+  for (int f = 0; f < frames; ++f) {
+    sim::step(m, s, c, 1.0 / 30, st);
+    if (f < frames - 30) continue;
+    packed += s.stats.hair_contacts;
+    pushes += s.stats.hair_pushes;
+    large += s.stats.hair_pushes_large;
+    largest = std::max(largest, s.stats.hair_max_push_mm);
+  }
+  const double share =
+      static_cast<double>(large) / static_cast<double>(std::max<std::int64_t>(packed, 1));
+  std::printf(
+      "hair on hair on a still head, the last second: %lld samples in packed cells a frame, "
+      "%lld moved at all, %lld (%.2f %%) by more than 0.1 mm; the largest move %.3f mm\n",
+      static_cast<long long>(packed / 30), static_cast<long long>(pushes / 30),
+      static_cast<long long>(large / 30), 100.0 * share, static_cast<double>(largest));
+  // measured 0.14 % (49 a frame); without the kept support 45 % (17 k a frame; 36 k and
+  // 5 000 cut to hair_max_push before the band)
+  EXPECT_GT(packed, 0) << "the hair should lie on hair";
+  EXPECT_LE(share, 0.02);
+}
+
 TEST(Collision, HeadOffLetsHairIn) {
   // the switch works: without head collision hair falls into the head
   SceneDesc sc = shakingScene(300, 20);
