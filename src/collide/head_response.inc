@@ -591,8 +591,11 @@ SkeletonResult meshesForStrip(const SkeletonPool& pool, NodeState& ns, int s, co
 
 // Head and body by their distance fields for one skeleton, root outward: a node nearer than
 // its reach is moved out along the field's gradient (turned about its final parent, its length
-// kept), then measured against the true meshes (see collision.h).
-constexpr int kFieldRounds = 4;
+// kept), then measured against the true meshes (see collision.h). Eight rounds at most: in the
+// crease where the neck enters the body a push out of one field goes into the other, and
+// alternating pushes converge slowly (with four, strands' curves and a cluster's tube were
+// left up to 1.9 and 6 mm inside there on the shoulders scene).
+constexpr int kFieldRounds = 8;
 // a segment whose direction is within asin(√0.05) ≈ 13° of the gradient points into the
 // surface: pushing its tip ⊥ it would take it far; it is pushed along the gradient instead
 constexpr float kTurnable = 0.05f;
@@ -823,7 +826,7 @@ SkeletonResult fieldsForSkeletons(const SkeletonPool& pool, NodeState& ns, const
 // along the field's gradient) and makes one move that gives each what it needs, the largest
 // first and each other's remainder along its own gradient after it, as meshesForStrip does
 // (one sample a round left strips of fig1 with an edge 24 mm inside the head); then a sample
-// still inside is lifted out, four times at most (liftTip: turning the segment, where pushing
+// still inside is lifted out, eight times at most (liftTip: turning the segment, where pushing
 // the tip along the gradient and restoring the length undid the push on a strip coming down
 // onto the shoulders), and the tip node measured as fieldSegment does.
 SkeletonResult fieldsForStrip(const SkeletonPool& pool, NodeState& ns, int s, const Mat3& head_R,
@@ -904,8 +907,8 @@ SkeletonResult fieldsForStrip(const SkeletonPool& pool, NodeState& ns, int s, co
     if (moved) {
       // the rounds ended with a move: a sample (the tip node, an end of its drawn width, a
       // midpoint) still inside is put back on the surface (the segment turned about p, its
-      // length kept, liftTip), twice at most
-      for (int mend = 0; mend < 4; ++mend) {
+      // length kept, liftTip), eight times at most
+      for (int mend = 0; mend < 8; ++mend) {
         const Vec3 w = widthAt(p, q, seg.node);
         bool inside = false;
         for (int c = 0; c < ncol; ++c) {

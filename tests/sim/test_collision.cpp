@@ -9,6 +9,7 @@
 #include <cstdio>
 
 #include "collide/collision.h"
+#include "io/scene_json.h"
 #include "lod/drawn_points.h"
 #include "sanitizer.h"
 #include "sim/step.h"
@@ -516,6 +517,42 @@ TEST(Collision, HairAsAVolumeStopsPackingAndKeepsHairApart) {
   }
 }
 
+// The shipped scenes with their heads shaking 20° at 0.8 Hz, every level, by the default
+// distance fields: after the first frames no drawn point (strand curve points, cluster tube
+// rings, strip edges and corners) is more than 0.5 mm inside the head or body mesh. (The
+// shoulders scene's groom starts up to 50 mm inside its body, and the first frames take it
+// out.) Fewer strands than shipped, for the suite's time; the full scenes measured the same
+// (docs/benchmarks.md).
+TEST(Collision, TheShippedScenesStayOutOfTheHeadAndBodyAtEveryLevel) {
+  for (const char* name :
+       {"default", "fig1-long-curly-red", "fig2-short-wavy-brown", "shoulders"}) {
+    SceneDesc sc = io::readScene(std::string(HAIRLOD_SOURCE_DIR) + "/scenes/" + name + ".json");
+    sc.hair.strands = 1500;
+    sc.motion = MotionDesc{};
+    sc.motion.kind = MotionKind::Shake;
+    sc.motion.amplitude_deg = 20.0f;
+    sc.motion.frequency = 0.8f;
+    const Model m = style::buildModel(sc);
+    for (const auto& [mode, level] :
+         {std::pair{LodMode::Strands, "strands"}, std::pair{LodMode::Clusters, "clusters"},
+          std::pair{LodMode::Strips, "strips"}}) {
+      Controls c = Controls::fromScene(sc);
+      c.lod_mode = mode;
+      State s = sim::makeState(m, c, mode);
+      sim::Stepper st;
+      float worst = 0.0f;
+      const int frames = test::underSanitizer(60, 30);
+      for (int f = 0; f < frames; ++f) {
+        sim::step(m, s, c, 1.0 / 30, st);
+        if (f >= 10) worst = std::max(worst, s.stats.max_penetration_mm);
+      }
+      std::printf("%s at %s: deepest drawn point %.2f mm inside over frames 10-%d\n", name, level,
+                  static_cast<double>(worst), frames);
+      EXPECT_LE(worst, 0.5f) << name << " at " << level;
+    }
+  }
+}
+
 TEST(Collision, HairLandsOnTheShouldersNotInThem) {
   // by the meshes' hierarchies and by their distance fields. Hair caught in the crease where
   // the neck enters the body, where a push out of one goes into the other, leaves it along
@@ -535,11 +572,11 @@ TEST(Collision, HairLandsOnTheShouldersNotInThem) {
     for (int f = 0; f < 45; ++f) {
       sim::step(m, s, c, 1.0 / 30, st);
       ASSERT_EQ(s.stats.resets, 0) << name << " frame " << f;
-      // Not met: 0.5 mm. With the body, strands' drawn curves (the four-point scheme's points
-      // between nodes) dip up to 1.5 mm into the neck where it enters the shoulders: a node
-      // pushed out of one surface after its segment's neighbour was resolved bends the
-      // curve into the crease (the nodes themselves stay out: maxPenetration below)
-      EXPECT_LE(s.stats.max_penetration_mm, 2.0f) << name << " frame " << f;
+      // 0.5 mm by the fields (the default) after the first frame, which takes out a groom
+      // that starts partly inside the body (0.88 mm there). Not met by the meshes: 0.64 mm on
+      // frame 40, in the crease; bounded so as not to grow
+      const bool held = surface == PhysicsDesc::CollisionSurface::Field && f > 0;
+      EXPECT_LE(s.stats.max_penetration_mm, held ? 0.5f : 2.0f) << name << " frame " << f;
       worst = std::max(worst, s.stats.max_penetration_mm);
     }
     std::printf("shoulders (%s): worst %.3f mm inside over 45 frames\n", name, worst);
