@@ -841,6 +841,13 @@ SkeletonResult fieldsForStrip(const SkeletonPool& pool, NodeState& ns, int s, co
     const Vec3 w = f.toWorld(pool.half_width[node]);
     return Vec3(w - w.dot(f.z) * f.z);
   };
+  // sample j of segment p → q (its tip's drawn half width w): the three lines' tip ends
+  // (j < 3), then their midpoints, and how far along the segment it lies
+  const auto samplePoint = [&](int j, const Vec3& p, const Vec3& q, const Vec3& w, float& along) {
+    const float k = static_cast<float>(j % 3 - 1);
+    along = j < 3 ? 1.0f : 0.5f;
+    return j < 3 ? Vec3(q + k * w) : Vec3(0.5f * (p + q) + 0.5f * k * (base_w + w));
+  };
   // the field of collider c at x (world): its value, and the outward normal (world)
   const auto fieldAt = [&](const Collider& col, const Vec3& x, Vec3& normal, Vec3& on_surface) {
     const Vec3 local = col.toLocal(x);
@@ -875,9 +882,8 @@ SkeletonResult fieldsForStrip(const SkeletonPool& pool, NodeState& ns, int s, co
         Need needs[6];
         int count = 0, largest = -1;
         for (int j = 0; j < (seg.index == 1 ? 3 : 6); ++j) {
-          const float k = static_cast<float>(j % 3 - 1);
-          const float along = j < 3 ? 1.0f : 0.5f;
-          const Vec3 x = j < 3 ? Vec3(q + k * w) : Vec3(0.5f * (p + q) + 0.5f * k * (base_w + w));
+          float along;
+          const Vec3 x = samplePoint(j, p, q, w, along);
           Vec3 normal, on_surface;
           const float dist = fieldAt(col, x, normal, on_surface);
           // the centre keeps the strip's reach, the drawn edges a quarter of the offset (as
@@ -914,9 +920,8 @@ SkeletonResult fieldsForStrip(const SkeletonPool& pool, NodeState& ns, int s, co
         for (int c = 0; c < ncol; ++c) {
           if (cols[c].field->empty()) continue;
           for (int j = 0; j < (seg.index == 1 ? 3 : 6); ++j) {
-            const float k = static_cast<float>(j % 3 - 1);
-            const float along = j < 3 ? 1.0f : 0.5f;
-            const Vec3 x = j < 3 ? Vec3(q + k * w) : Vec3(0.5f * (p + q) + 0.5f * k * (base_w + w));
+            float along;
+            const Vec3 x = samplePoint(j, p, q, w, along);
             Vec3 normal, on_surface;
             const float dist = fieldAt(cols[c], x, normal, on_surface);
             if (dist >= 0.0f) continue;
