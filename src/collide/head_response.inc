@@ -180,7 +180,7 @@ inline void keepOrClearContact(NodeState& ns, int node, const Vec3& q, const Col
     const Vec3 n(ns.cnx[node], ns.cny[node], ns.cnz[node]);
     const Vec3 at(ns.cpx[node], ns.cpy[node], ns.cpz[node]);
     const Vec3 off = cols[c].toLocal(q) - at;
-    if (n.dot(off) <= kContactKeep && (off - n.dot(off) * n).norm() <= kContactReach) return;
+    if (n.dot(off) <= kContactKeep && nearContactPoint(off.squaredNorm(), n.dot(off))) return;
   }
   ns.clearContact(node);
 }

@@ -16,6 +16,14 @@ namespace hairlod {
 /// the surface; beyond it the plane would hold the node off a curved surface.
 constexpr float kContactReach = 0.004f;  // m
 
+/// Whether a node off_sq (squared) from its kept contact's point and `along` off the contact's
+/// plane is still within kContactReach of the point along the surface: the one test by which
+/// the head pass keeps a contact and the dynamics' sub-steps hold one (scalars or lanes).
+template <class S>
+inline auto nearContactPoint(const S& off_sq, const S& along) {
+  return off_sq - along * along <= kContactReach * kContactReach;
+}
+
 /// Positions and velocities of every node of one level, structure-of-arrays, and the head or
 /// body contact each node had at the last head pass (collide::collide): the point it was put
 /// at and the surface's outward normal there, in the frame of the mesh it touched (so they

@@ -723,7 +723,6 @@ constexpr float kKeptPush = 2e-3f;  // m
 void keepContacts(const Params& P, const BlockConsts& c, const HeadKinematics& k, Nodes& x,
                   Nodes& v, const Scratch& s) {
   const V3 T = splat3(k.T), dT = splat3(k.dT);
-  const V reach2 = splat(kContactReach * kContactReach);
   for (int i = 1; i < c.n; ++i) {
     if (!s.contact[i]) continue;
     for (int mesh = 0; mesh < 2; ++mesh) {
@@ -733,7 +732,7 @@ void keepContacts(const Params& P, const BlockConsts& c, const HeadKinematics& k
       const V3 local = mesh == 0 ? mulT(k.R, x.a[i] - T) : x.a[i] - T;
       const V3 off = local - (mesh == 0 ? s.cpt[i] : s.bpt[i]);
       const V along = dot(off, nl);
-      const IntV near = dot(off, off) - along * along < reach2;
+      const IntV near = nearContactPoint(dot(off, off), along);
       const V3 n = mesh == 0 ? mul(k.R, nl) : nl;
       const V push = near ? vmin(vmax(-along, splat(0)), splat(kKeptPush)) : splat(0);
       x.a[i] = x.a[i] + n * push;
