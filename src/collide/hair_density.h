@@ -10,25 +10,30 @@
 //    hair fills at rest, ρ_r the rest density the hair in the cell carries (each sample's
 //    density in the rest shape, splatted with its mass: roots crowd at the scalp, a strip's
 //    clusters overlap, and that packing is the style's, not a collision);
-//  - in packed cells the velocity may not converge faster than the packing relaxes:
-//        ∇·u ≥ s_c = min(stiffness · (ρ_c / ρ_t − 1) / dt, max_push / (h · dt))
-//    (unilateral: expanding hair is left alone; packed hair is spread by `stiffness` of its
-//    excess a frame, no faster than max_push a frame across a cell). The divergence of a cell
-//    is (1/4h) Σ over its corners of s·u (s the corner's ±1 signs), so moving each of its n
-//    free corners by κ s, κ = (s_c − ∇·u) · 4h / (3n), meets the constraint; corners inside a
-//    solid (the head, the body) are not free, so hair packed against the head spreads away
+//  - in packed cells the velocity may not converge, and well beyond the target it must spread:
+//        ∇·u ≥ s_c, s_c = 0 while ρ_c / ρ_t − 1 ≤ b (kSpreadBand, 2), else
+//        s_c = min(stiffness · (ρ_c / ρ_t − 1 − b) / dt, max_push / (h · dt))
+//    (unilateral: expanding hair is left alone; hair packed beyond the band is spread by
+//    `stiffness` of its excess a frame, no faster than max_push a frame across a cell). The
+//    divergence of a cell is (1/4h) Σ over its corners of s·u (s the corner's ±1 signs), so moving
+//    each of its n free corners by κ s, κ = (s_c − ∇·u) · 4h / (3n), meets the constraint; corners
+//    inside a solid (the head, the body) are not free, so hair packed against the head spreads away
 //    from it. `kIterations` Gauss–Seidel sweeps go over the packed cells in eight colours
 //    (cells of one colour share no corner: independent of order and threads);
-//  - each node takes the change of the grid's velocity where it is (FLIP), as a velocity and as
-//    the position that velocity would have made this frame (Δx = Δu·dt, at most max_push), so
-//    position and velocity agree; and friction draws it toward the grid's velocity by
-//    friction × min(1, ρ/ρ_t) a frame (velocity smoothing: hair in contact moves together,
-//    sliding hair is slowed).
+//  - each node takes the change of the grid's velocity where it is (FLIP), as a velocity only
+//    (cut so that it moves the node at most max_push over the next frame); and friction draws
+//    it toward the grid's velocity by friction × min(1, ρ/ρ_t) a frame (velocity smoothing:
+//    hair in contact moves together, sliding hair is slowed);
+//  - each node keeps the support a (NodeState ax, ay, az), a ← a + Δu/dt (at most
+//    kMaxSupport; 0 once its samples lie in no packed cell), which the next frame's dynamics
+//    applies at every sub-step: hair lying on hair is held through the frame, and the
+//    projection has almost nothing left to do once it rests (warm starting).
 //
 // Every level splats the mass it stands for where it lies: a strand one strand at each node, a
 // cluster its strands, a strip its clusters' strands at its clusters' centre lines across its
 // width (the node ± its core half width), so a strip weighs its strands and the density does
-// not depend on the level. The cost is linear in the simulated nodes (a splat and a read of
+// not depend on the level; a section fading between two levels splats each level's share of
+// its hair (its blend). The cost is linear in the simulated nodes (a splat and a read of
 // eight vertices each) and in the grid's cells, and so follows the level of detail.
 // Deterministic for any thread count: samples are splatted in fixed parts summed in order.
 #include <array>
