@@ -133,7 +133,14 @@ float refineSkeleton(const Model& model, State& state, Level parent_level, int p
     for (int i = 0; i < m; ++i) {
       cn.setPosition(co + i, placed[i]);
       cn.setVelocity(co + i, (pb[i] - pa[i]) / (2.0f * eps));
-      if (cn.hasContacts()) cn.clearKept(co + i);  // (the next passes find them anew)
+      if (cn.hasContacts()) {
+        // the head's contacts are found anew; the hair–hair support holding the parent held
+        // the hair it stands for, so its children keep it (an acceleration, as the parent's)
+        cn.clearContact(co + i);
+        if (pn.hasContacts())
+          cn.ax[co + i] = pn.ax[po + i], cn.ay[co + i] = pn.ay[po + i],
+                     cn.az[co + i] = pn.az[po + i];
+      }
       mean[i] += weight * placed[i];
     }
     restoreLengths(cn, co, m, &cp.segment_length[co]);  // float drift only; velocities
@@ -202,7 +209,18 @@ float coarsenSkeleton(const Model& model, State& state, Level parent_level, int 
   }
   for (int i = 0; i < n; ++i) {
     pn.setPosition(po + i, target[i]);
-    if (pn.hasContacts()) pn.clearKept(po + i);  // (those of its last simulation are stale)
+    if (!pn.hasContacts()) continue;
+    // its head contacts from its last simulation are stale; the hair–hair support is its
+    // children's (weighted) mean
+    pn.clearContact(po + i);
+    Vec3 a = Vec3::Zero();
+    if (cn.hasContacts())
+      for (int c = first; c < end; ++c) {
+        const int k = cp.node_offset[c] + i;
+        a += static_cast<float>(cp.weight(c)) * Vec3(cn.ax[k], cn.ay[k], cn.az[k]);
+      }
+    a /= total;
+    pn.ax[po + i] = a.x(), pn.ay[po + i] = a.y(), pn.az[po + i] = a.z();
   }
   restoreLengths(pn, po, n, &pp.segment_length[po]);
   // the average of diverging inextensible curves is shorter than each of them, so the

@@ -107,31 +107,34 @@ void expectSmoothSwitch(LodMode from, LodMode to, Level to_level, const char* na
 }
 
 // Not met for any of the three: 2 mm beyond ordinary motion. The hair now settles (the head's
-// contacts and the hair–hair support kept through the frame), so ordinary motion is far
-// calmer than before (the largest residual 11.5 and 6.8 mm against 15.9 and 19.1), while the
-// switches' jumps are about what they were (18.4, 10.6 and 14.0 mm against 17.9, 10.7 and
+// contacts and the hair–hair support kept through the frame; a refinement's children keep
+// their parent's support, a coarsening's parent its children's mean), so ordinary motion is
+// far calmer than before (the largest residual 12.6 and 6.8 mm against 15.9 and 19.1), while
+// the switches' jumps are about what they were (17.8, 10.0 and 14.8 mm against 17.9, 10.7 and
 // 12.5): what is left is the frames after a switch, where each skeleton leaves
 // the old level's shape for its own (a strand of a wide cluster hangs at its own angle, one
 // root joint sagging 56° where its cluster's sags 45°), so it accelerates away from the old
 // level's shadow. The bounds keep the excess from growing.
 TEST(TransitionMeasure, ClustersRefinedToStrandsLandOutsideWithoutAPop) {
-  // measured 6.8 mm beyond (18.4 against 11.5); 4.5 (17.1 against 12.6) before a fading
-  // section's levels splatted their shares of its hair into the volume (each splatted all of
-  // it) and the volume's support was kept; 23.8 against 15.9 while the strands were placed
-  // inside the head (the export and the refinement now take them out alike)
+  // measured 5.2 mm beyond (17.8 against 12.6; the sanitizers' build 6.8, 17.6 against 10.8:
+  // two builds' rounding drift apart by that much); 6.8 while the children started without
+  // their parent's hair–hair support; 4.5 (17.1 against 12.6) before a fading section's levels
+  // splatted their shares of its hair into the volume and the support was kept; 23.8 against
+  // 15.9 while the strands were placed inside the head
   expectSmoothSwitch(LodMode::Clusters, LodMode::Strands, Level::Strand, "clusters → strands",
                      8.0f);
 }
 
 TEST(TransitionMeasure, AStripRefinedToClustersLandsOutsideWithoutAPop) {
-  // measured 3.8 mm beyond (10.6 against 6.8); 9.5 (16.6 against 7.1) before the hair–hair
-  // support was kept, and a strip's corner up to 0.67 mm inside while strips met the exact
-  // mesh (0 by the fields)
+  // measured 3.2 mm beyond (10.0 against 6.8); 3.8 while the clusters started without their
+  // strip's support, 9.5 (16.6 against 7.1) before the hair–hair support was kept, and a
+  // strip's corner up to 0.67 mm inside while strips met the exact mesh (0 by the fields)
   expectSmoothSwitch(LodMode::Strips, LodMode::Clusters, Level::Cluster, "strip → clusters", 6.0f);
 }
 
 TEST(TransitionMeasure, StrandsCoarsenedToClustersStayOutside) {
-  // measured 7.2 mm beyond (14.0 against 6.8)
+  // measured 8.0 mm beyond (14.8 against 6.8; 7.2 while the parent started without its
+  // children's support)
   expectSmoothSwitch(LodMode::Strands, LodMode::Clusters, Level::Cluster, "strands → clusters",
                      9.0f);
 }
