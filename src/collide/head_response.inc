@@ -627,6 +627,14 @@ void measureFieldNode(int node, const Vec3& q, const Collider* cols, int ncol, u
   }
 }
 
+// The unit outward direction of col's field at `local` (the mesh's frame), its gradient there
+// g: along the gradient; where it vanishes (deep inside, where the field is flat at −band),
+// away from the mesh's centre.
+inline Vec3 fieldOutward(const Collider& col, const Vec3& local, const Vec3& g) {
+  const float gl = g.norm();
+  return gl > 1e-6f ? Vec3(g / gl) : Vec3(local - col.bvh->boundingSphere().p).normalized();
+}
+
 // Segment `seg`'s tip q moved out of the fields (see collision.h), then measured.
 void fieldSegment(const SkeletonSegment& seg, Vec3& q, SurfaceContact& sc, SkeletonResult& res,
                   const Collider* cols, int ncol, std::array<CollisionScratch::Clearance, 2>& cache,
@@ -646,11 +654,7 @@ void fieldSegment(const SkeletonSegment& seg, Vec3& q, SurfaceContact& sc, Skele
       Vec3 g;
       const float d = col.field->sample(local, g);
       if (d >= reach) continue;
-      // out along the gradient; where it vanishes (deep inside, where the field is flat
-      // at −band), away from the mesh's centre
-      const float gl = g.norm();
-      const Vec3 nl =
-          gl > 1e-6f ? Vec3(g / gl) : Vec3(local - col.bvh->boundingSphere().p).normalized();
+      const Vec3 nl = fieldOutward(col, local, g);
       const Vec3 normal = col.R * nl;
       sc.normal = normal;
       sc.col = &col;
@@ -853,9 +857,7 @@ SkeletonResult fieldsForStrip(const SkeletonPool& pool, NodeState& ns, int s, co
     const Vec3 local = col.toLocal(x);
     Vec3 g;
     const float dist = col.field->sample(local, g);
-    const float gl = g.norm();
-    const Vec3 nl =
-        gl > 1e-6f ? Vec3(g / gl) : Vec3(local - col.bvh->boundingSphere().p).normalized();
+    const Vec3 nl = fieldOutward(col, local, g);
     normal = col.R * nl;
     on_surface = local - dist * nl;
     return dist;

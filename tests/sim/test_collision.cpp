@@ -604,16 +604,22 @@ TEST(Collision, HairLandsOnTheShouldersNotInThem) {
   }
 }
 
+// The default head with 2000 strands in `strips` strips, the head still, no wind and no gusts.
+SceneDesc stillHeadScene(int strips) {
+  SceneDesc sc;
+  sc.hair.strands = 2000;
+  sc.hair.strips = strips;
+  sc.wind.speed = 0.0f;
+  sc.wind.gust_strength = 0.0f;
+  return sc;
+}
+
 // Hair left on a still head (no wind, no gusts, hair–hair off) comes to rest: the contacts
 // kept from the frame's head pass hold it on the scalp through the next frame's sub-steps
 // (NodeState), where before the springs pressed it in, the pass put it back, and a crown
 // strand between its root and a node held on the scalp flicked sideways frame after frame.
 TEST(Collision, HairLeftOnAStillHeadComesToRest) {
-  SceneDesc sc;
-  sc.hair.strands = 2000;
-  sc.hair.strips = 43;
-  sc.wind.speed = 0.0f;
-  sc.wind.gust_strength = 0.0f;
+  SceneDesc sc = stillHeadScene(43);
   sc.physics.hair_hair = PhysicsDesc::HairHair::Off;
   const Model m = style::buildModel(sc);
   Controls c = Controls::fromScene(sc);
@@ -653,11 +659,7 @@ TEST(Collision, HairLeftOnAStillHeadComesToRest) {
 // between its target and three times it, packed hair only stops converging. Before, the
 // layers fell into each other for a frame and were put back at its end, every frame.
 TEST(Collision, HairOnHairComesToRestOnAStillHead) {
-  SceneDesc sc;
-  sc.hair.strands = 2000;
-  sc.hair.strips = 100;
-  sc.wind.speed = 0.0f;
-  sc.wind.gust_strength = 0.0f;
+  const SceneDesc sc = stillHeadScene(100);
   const Model m = style::buildModel(sc);
   Controls c = Controls::fromScene(sc);
   c.lod_mode = LodMode::Strands;
